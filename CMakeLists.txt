@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+project(hdc-eval VERSION 0.1.0 LANGUAGES CXX C)
+
+# hdc-eval: offline dataset tooling and evaluation for transparent-object depth completion.
+# Every dependency comes from Debian 12 packages; nothing is vendored or downloaded.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HDC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HDC_BUILD_TESTS "Build the test suite" ON)
+option(HDC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(HDC_WERROR "Treat compiler warnings as errors" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(HDC_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(HDC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo)
+find_package(OpenImageIO CONFIG REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Threads REQUIRED)
+# Debian's python3 (with python3-torch, python3-numpy, python3-h5py) runs tools/ and the parity
+# tests; prefer it over any other python3 on PATH.
+find_program(HDC_PYTHON3 NAMES python3 HINTS /usr/bin NO_DEFAULT_PATH)
+if(NOT HDC_PYTHON3)
+  find_program(HDC_PYTHON3 NAMES python3 REQUIRED)
+endif()
+
+# Version and commit are baked into every report's provenance.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE HDC_GIT_COMMIT
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT HDC_GIT_COMMIT)
+  set(HDC_GIT_COMMIT "unknown")
+endif()
+
+# Libraries include each other as "io/...", "metrics/...", "model/...", "calib/...",
+# and "reports/...".
+set(HDC_INCLUDE_DIRS ${CMAKE_SOURCE_DIR}/lib ${CMAKE_SOURCE_DIR})
+
+add_subdirectory(lib/io)
+add_subdirectory(lib/metrics)
+add_subdirectory(lib/calib)
+add_subdirectory(lib/model)
+add_subdirectory(reports)
+add_subdirectory(cli)
+
+if(HDC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,12 @@
+// Each hdc-eval command lives in its own file and registers itself on the CLI11 app here.
+// Libraries do the work; these files only parse options, call the libraries and print.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace hdc::cli {
+
+// One declaration per command module, e.g. `void add_info_command(CLI::App& app);`.
+// The main job (`hdc-eval --dataset ... --out ...`) puts its options on the root app itself.
+
+}  // namespace hdc::cli

@@ -1,0 +1,26 @@
+// hdc-eval: a thin command line over the hdc libraries. Every failure reaches the user as one
+// readable line on stderr and a non-zero exit code.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "cli/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "hdc-eval: dataset tooling and evaluation for depth completion of transparent objects"};
+  app.set_version_flag("--version", std::string(HDC_EVAL_VERSION) + " (" + HDC_GIT_COMMIT + ")");
+  app.require_subcommand(0, 1);
+
+  // Each command module registers itself here (one line per module).
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "hdc-eval: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

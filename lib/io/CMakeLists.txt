@@ -1,0 +1,6 @@
+add_library(hdc_io STATIC
+  error.cpp
+)
+target_include_directories(hdc_io PUBLIC ${HDC_INCLUDE_DIRS})
+target_link_libraries(hdc_io PUBLIC opencv_core opencv_imgproc
+  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdf5::hdf5 TBB::tbb)

@@ -1,0 +1,55 @@
+// A dataset: an index of frames built at open time (ids and file paths only), with pixel data
+// loaded lazily, one frame at a time, by index or by id.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/frame.h"
+
+namespace hdc::io {
+
+// What a user selects on the command line.
+struct DatasetOptions {
+  std::string dataset;               // "transcg" | "cleargrasp"
+  std::filesystem::path root;        // TransCG: folder with metadata.json; ClearGrasp: the folder
+                                     // holding real-test/, real-val/, synthetic-val/, ...
+  std::string split = "test";        // TransCG: "train" | "test" | "all"
+  std::string camera = "both";       // TransCG: "d435" | "l515" | "both"
+  std::vector<std::string> subsets;  // ClearGrasp: e.g. {"real-val/d435", "synthetic-val"};
+                                     // empty = every subset present under root
+};
+
+// Everything known about a frame without decoding its pixels.
+struct FrameRecord {
+  std::string id;
+  std::string camera;
+  std::string scene_type;
+  FrameSources sources;
+};
+
+class Dataset {
+ public:
+  virtual ~Dataset() = default;
+
+  virtual std::string name() const = 0;  // "transcg" | "cleargrasp"
+  virtual std::size_t size() const = 0;
+  virtual const FrameRecord& record(std::size_t index) const = 0;
+  // Decodes one frame. Thread-safe: frames may be loaded concurrently. Throws IoError.
+  virtual Frame load(std::size_t index) const = 0;
+
+  // Index of the frame with this id, if the dataset has it.
+  std::optional<std::size_t> find(std::string_view id) const;
+  Frame load(std::string_view id) const;
+};
+
+// Opens a dataset and builds its index. Throws IoError naming the file or option at fault
+// (missing metadata, unknown split or camera, empty selection, ...).
+std::unique_ptr<Dataset> open_dataset(const DatasetOptions& options);
+
+}  // namespace hdc::io

@@ -1,0 +1,44 @@
+// One RGB-D frame of a depth-completion dataset, as every other module sees it.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "io/intrinsics.h"
+
+namespace hdc::io {
+
+// Where each part of a frame was read from (empty where a part does not come from a file, e.g.
+// the synthetic ClearGrasp input depth, which is derived from the GT).
+struct FrameSources {
+  std::string rgb;
+  std::string raw_depth;
+  std::string gt_depth;
+  std::string mask;
+  std::string intrinsics;
+  std::string metadata;
+};
+
+// Pixel data are always in these representations, whatever the dataset stores:
+//   rgb        CV_8UC3, channel order R, G, B
+//   raw_depth  CV_32FC1, metres; 0 or NaN means "no depth" (never a sentinel such as 65535)
+//   gt_depth   CV_32FC1, metres; same convention
+//   mask       CV_8UC1, 255 = object (transparent / reflective) pixel, 0 = background
+// All four have the same size, and `intrinsics` is expressed at that size.
+struct Frame {
+  std::string id;          // e.g. "scene12/3/d435", "real-val/d435/000000080"
+  std::string dataset;     // "transcg" | "cleargrasp"
+  std::string camera;      // "d435" | "l515" | "d415" | "synthetic"
+  std::string scene_type;  // TransCG: "cluttered" | "isolated"; ClearGrasp: "real" | "synthetic"
+  cv::Mat rgb;
+  cv::Mat raw_depth;
+  cv::Mat gt_depth;
+  cv::Mat mask;
+  Intrinsics intrinsics;
+  FrameSources sources;
+
+  int width() const { return rgb.cols; }
+  int height() const { return rgb.rows; }
+};
+
+}  // namespace hdc::io
