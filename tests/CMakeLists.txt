@@ -13,16 +13,17 @@ target_compile_definitions(hdc_test_support PUBLIC
   HDC_PYTHON3="${HDC_PYTHON3}"
   HDC_EVAL_EXE="$<TARGET_FILE:hdc-eval>")
 
-# hdc_add_gtest(NAME SOURCES a.cpp b.cpp LIBS hdc_io ...): one GoogleTest program, each TEST
-# registered with CTest on its own. GTEST_SKIP() shows as a skip, not a pass.
+# hdc_add_gtest(NAME SOURCES a.cpp b.cpp LIBS hdc_io ... [LABELS python]): one GoogleTest
+# program, each TEST registered with CTest on its own. GTEST_SKIP() shows as a skip, not a pass.
+# Label `python` marks tests that drive Debian's python3/torch; the sanitizer run leaves them out.
 function(hdc_add_gtest name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} hdc_test_support GTest::gtest_main)
   add_dependencies(${name} hdc-eval)
   gtest_discover_tests(${name}
     DISCOVERY_TIMEOUT 120
-    PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+    PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" LABELS "${T_LABELS}")
 endfunction()
 
 foreach(dir io metrics calib model reports cli)
