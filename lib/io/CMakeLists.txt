@@ -1,5 +1,12 @@
 add_library(hdc_io STATIC
   error.cpp
+  atomic_file.cpp
+  npy.cpp
+  image.cpp
+  load_policy.cpp
+  dataset.cpp
+  transcg_dataset.cpp
+  cleargrasp_dataset.cpp
 )
 target_include_directories(hdc_io PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_io PUBLIC opencv_core opencv_imgproc

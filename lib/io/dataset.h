@@ -5,9 +5,11 @@
 #include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "io/frame.h"
@@ -43,9 +45,16 @@ class Dataset {
   // Decodes one frame. Thread-safe: frames may be loaded concurrently. Throws IoError.
   virtual Frame load(std::size_t index) const = 0;
 
-  // Index of the frame with this id, if the dataset has it.
+  // Index of the frame with this id, if the dataset has it (a hash lookup; thread-safe).
   std::optional<std::size_t> find(std::string_view id) const;
+  // Loads the frame with this id; throws IoError if the dataset has no such frame.
   Frame load(std::string_view id) const;
+  // Disambiguates string literals: load("scene1/0/d435") is a lookup by id.
+  Frame load(const char* id) const { return load(std::string_view(id)); }
+
+ private:
+  mutable std::once_flag ids_once_;
+  mutable std::unordered_map<std::string, std::size_t> ids_;
 };
 
 // Opens a dataset and builds its index. Throws IoError naming the file or option at fault

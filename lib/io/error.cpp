@@ -6,9 +6,10 @@ namespace {
 std::string compose(const std::string& file, const std::string& what, const std::string& frame_id,
                     const std::string& field) {
   std::string message = file.empty() ? std::string("<no file>") : file;
-  if (!frame_id.empty()) message += " [frame " + frame_id + "]";
-  if (!field.empty()) message += " [" + field + "]";
-  message += ": " + what;
+  // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on literal + std::string chains.
+  if (!frame_id.empty()) message.append(" [frame ").append(frame_id).append("]");
+  if (!field.empty()) message.append(" [").append(field).append("]");
+  message.append(": ").append(what);
   return message;
 }
 

@@ -1,6 +1,7 @@
 // One RGB-D frame of a depth-completion dataset, as every other module sees it.
 #pragma once
 
+#include <cstddef>
 #include <opencv2/core.hpp>
 #include <string>
 
@@ -36,6 +37,9 @@ struct Frame {
   cv::Mat mask;
   Intrinsics intrinsics;
   FrameSources sources;
+  // Pixels whose stored depth was NaN or +-Inf (now 0 = no depth in raw_depth / gt_depth).
+  std::size_t raw_non_finite = 0;
+  std::size_t gt_non_finite = 0;
 
   int width() const { return rgb.cols; }
   int height() const { return rgb.rows; }

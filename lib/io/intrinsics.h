@@ -8,7 +8,7 @@ struct Intrinsics {
   double fy = 0.0;
   double cx = 0.0;
   double cy = 0.0;
-  int width = 0;   // the resolution these values are expressed at
+  int width = 0;  // the resolution these values are expressed at
   int height = 0;
 
   // The same camera at another image size: fx and cx scale with the width, fy and cy with the

@@ -1,0 +1,268 @@
+// ClearGrasp reader: real captures (real-test/d415, real-test/d435, real-val/d435) and synthetic
+// renders (synthetic-val/<object>-val, synthetic-test/<object>-test). Layout: datasets.md.
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <regex>
+
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/image.h"
+#include "io/reader_support.h"
+
+namespace hdc::io::detail {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::vector<std::string> kTopLevel = {"real-test", "real-val", "synthetic-val",
+                                            "synthetic-test"};
+
+bool is_real(const std::string& top) { return top.rfind("real-", 0) == 0; }
+
+std::vector<fs::path> sorted_subfolders(const fs::path& dir) {
+  std::vector<fs::path> result;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_directory()) result.push_back(e.path());
+  if (ec) throw IoError(dir.string(), "cannot list folder: " + ec.message());
+  std::sort(result.begin(), result.end());
+  return result;
+}
+
+// Frame numbers NNNNNNNNN of the files in `dir` named NNNNNNNNN<suffix>, sorted.
+std::vector<std::string> frame_numbers(const fs::path& dir, const std::string& suffix) {
+  static const std::regex kNumber("^([0-9]+)$");
+  std::vector<std::string> numbers;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() <= suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const std::string number = name.substr(0, name.size() - suffix.size());
+    if (std::regex_match(number, kNumber)) numbers.push_back(number);
+  }
+  if (ec) throw IoError(dir.string(), "cannot list folder: " + ec.message());
+  std::sort(numbers.begin(), numbers.end());
+  return numbers;
+}
+
+double yaml_number(const YAML::Node& root, const std::string& key, const std::string& file) {
+  const YAML::Node node = root[key];
+  if (!node) throw IoError(file, "missing key '" + key + "'", "", key);
+  try {
+    const double v = node.as<double>();
+    if (!std::isfinite(v)) throw IoError(file, "'" + key + "' is not finite", "", key);
+    return v;
+  } catch (const YAML::Exception&) {
+    throw IoError(file, "'" + key + "' is not a number", "", key);
+  }
+}
+
+Intrinsics read_yaml_intrinsics(const fs::path& path) {
+  const std::string file = path.string();
+  YAML::Node root;
+  try {
+    root = YAML::Load(read_file(path));
+  } catch (const YAML::Exception& e) {
+    throw IoError(file, std::string("malformed YAML: ") + e.what());
+  }
+  if (!root.IsMap()) throw IoError(file, "expected a YAML mapping with xres, yres, fx, fy, cx, cy");
+  const double xres = yaml_number(root, "xres", file);
+  const double yres = yaml_number(root, "yres", file);
+  if (xres < 1 || yres < 1 || xres > 1e5 || yres > 1e5 || xres != std::floor(xres) ||
+      yres != std::floor(yres))
+    throw IoError(file, "xres/yres must be positive integers");
+  Intrinsics k{yaml_number(root, "fx", file), yaml_number(root, "fy", file),
+               yaml_number(root, "cx", file), yaml_number(root, "cy", file),
+               static_cast<int>(xres),        static_cast<int>(yres)};
+  check_intrinsics(k, file);
+  return k;
+}
+
+// Synthetic frames: pinhole intrinsics from the field of view in the frame's JSON file.
+Intrinsics read_fov_intrinsics(const fs::path& path) {
+  const std::string file = path.string();
+  const json j = read_json(path);
+  const json& camera = require_key(j, "camera", file);
+  const json& fov = require_key(camera, "field_of_view", file);
+  const json& image = require_key(j, "image", file);
+  const json& fx_rad = require_key(fov, "x_axis_rads", file);
+  const json& fy_rad = require_key(fov, "y_axis_rads", file);
+  const json& w = require_key(image, "width_px", file);
+  const json& h = require_key(image, "height_px", file);
+  if (!fx_rad.is_number() || !fy_rad.is_number() || !w.is_number_integer() ||
+      !h.is_number_integer())
+    throw IoError(file, "field of view / image size are not numbers");
+  const double ax = fx_rad.get<double>(), ay = fy_rad.get<double>();
+  const long long width = w.get<long long>(), height = h.get<long long>();
+  if (!(ax > 0 && ax < M_PI) || !(ay > 0 && ay < M_PI))
+    throw IoError(file, "field of view must be in (0, pi) radians", "", "camera.field_of_view");
+  if (width < 1 || height < 1 || width > 100000 || height > 100000)
+    throw IoError(file, "image size is not positive", "", "image");
+  Intrinsics k{(width / 2.0) / std::tan(ax / 2.0),
+               (height / 2.0) / std::tan(ay / 2.0),
+               width / 2.0,
+               height / 2.0,
+               static_cast<int>(width),
+               static_cast<int>(height)};
+  check_intrinsics(k, file);
+  return k;
+}
+
+struct Entry {
+  FrameRecord record;
+  bool real;
+  Intrinsics intrinsics;  // real folders: from the YAML (read at open); synthetic: per frame
+};
+
+class ClearGraspDataset final : public Dataset {
+ public:
+  explicit ClearGraspDataset(std::vector<Entry> entries) : entries_(std::move(entries)) {}
+
+  std::string name() const override { return "cleargrasp"; }
+  std::size_t size() const override { return entries_.size(); }
+  const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
+
+  Frame load(std::size_t index) const override {
+    const Entry& entry = entries_.at(index);
+    Frame frame;
+    frame.id = entry.record.id;
+    frame.dataset = "cleargrasp";
+    frame.camera = entry.record.camera;
+    frame.scene_type = entry.record.scene_type;
+    frame.sources = entry.record.sources;
+    Intrinsics k = entry.intrinsics;
+    try {
+      frame.rgb = read_rgb(frame.sources.rgb);
+      frame.gt_depth = read_depth(frame.sources.gt_depth, 1.0, &frame.gt_non_finite);
+      frame.mask = read_mask(frame.sources.mask);
+      if (entry.real) {
+        frame.raw_depth = read_depth(frame.sources.raw_depth, 1.0, &frame.raw_non_finite);
+      } else {
+        // No sensor depth in the synthetic data: the protocol deletes the object pixels.
+        frame.raw_depth = frame.gt_depth.clone();
+        frame.raw_non_finite = frame.gt_non_finite;
+        k = read_fov_intrinsics(frame.sources.intrinsics);
+      }
+    } catch (const IoError& e) {
+      throw IoError(e.file(), e.problem(), frame.id, e.field());
+    }
+    check_frame_consistency(frame);
+    if (!entry.real) frame.raw_depth.setTo(0.0f, frame.mask);
+    frame.intrinsics = k.scaled_to(frame.rgb.cols, frame.rgb.rows);
+    return frame;
+  }
+
+ private:
+  std::vector<Entry> entries_;
+};
+
+void add_real_folder(const fs::path& root, const std::string& top, const fs::path& dir,
+                     std::vector<Entry>& entries) {
+  const std::string camera = dir.filename().string();
+  const fs::path yaml = dir / "camera_intrinsics.yaml";
+  const Intrinsics k = read_yaml_intrinsics(yaml);
+  for (const std::string& n : frame_numbers(dir, "-transparent-rgb-img.jpg")) {
+    Entry e;
+    e.real = true;
+    e.intrinsics = k;
+    e.record.id = top + "/" + camera + "/" + n;
+    e.record.camera = camera;
+    e.record.scene_type = "real";
+    FrameSources& s = e.record.sources;
+    s.rgb = (dir / (n + "-transparent-rgb-img.jpg")).string();
+    s.raw_depth = (dir / (n + "-transparent-depth-img.exr")).string();
+    s.gt_depth = (dir / (n + "-opaque-depth-img.exr")).string();
+    s.mask = (dir / (n + "-mask.png")).string();
+    s.intrinsics = yaml.string();
+    entries.push_back(std::move(e));
+  }
+  (void)root;
+}
+
+void add_synthetic_folder(const std::string& top, const fs::path& dir,
+                          std::vector<Entry>& entries) {
+  const std::string object = dir.filename().string();
+  const fs::path rgb_dir = dir / "rgb-imgs";
+  std::error_code ec;
+  if (!fs::is_directory(rgb_dir, ec))
+    throw IoError(rgb_dir.string(), "folder not found (not a ClearGrasp synthetic folder?)");
+  for (const std::string& n : frame_numbers(rgb_dir, "-rgb.jpg")) {
+    Entry e;
+    e.real = false;
+    e.record.id = top + "/" + object + "/" + n;
+    e.record.camera = "synthetic";
+    e.record.scene_type = "synthetic";
+    FrameSources& s = e.record.sources;
+    s.rgb = (rgb_dir / (n + "-rgb.jpg")).string();
+    s.gt_depth = (dir / "depth-imgs-rectified" / (n + "-depth-rectified.exr")).string();
+    s.mask = (dir / "segmentation-masks" / (n + "-segmentation-mask.png")).string();
+    s.intrinsics = (dir / "json-files" / (n + "-masks.json")).string();
+    s.metadata = s.intrinsics;
+    entries.push_back(std::move(e));
+  }
+}
+
+void add_folder(const fs::path& root, const std::string& top, const fs::path& dir,
+                std::vector<Entry>& entries) {
+  if (is_real(top))
+    add_real_folder(root, top, dir, entries);
+  else
+    add_synthetic_folder(top, dir, entries);
+}
+
+}  // namespace
+
+std::unique_ptr<Dataset> open_cleargrasp(const DatasetOptions& options) {
+  const fs::path& root = options.root;
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) throw IoError(root.string(), "dataset root folder not found");
+
+  std::vector<std::string> selection = options.subsets;
+  if (selection.empty()) {
+    for (const std::string& top : kTopLevel)
+      if (fs::is_directory(root / top, ec)) selection.push_back(top);
+    if (selection.empty())
+      throw IoError(root.string(),
+                    "no ClearGrasp subset folders (real-test, real-val, synthetic-val, "
+                    "synthetic-test) found here");
+  }
+
+  std::vector<Entry> entries;
+  std::vector<std::string> seen;
+  for (std::string subset : selection) {
+    while (!subset.empty() && subset.back() == '/') subset.pop_back();
+    const auto slash = subset.find('/');
+    const std::string top = subset.substr(0, slash);
+    if (std::find(kTopLevel.begin(), kTopLevel.end(), top) == kTopLevel.end() ||
+        (slash != std::string::npos && subset.find('/', slash + 1) != std::string::npos))
+      throw IoError(root.string(), "unknown ClearGrasp subset '" + subset +
+                                       "' (expected e.g. real-val, real-val/d435, synthetic-val, "
+                                       "synthetic-val/<object>-val)");
+    if (std::find(seen.begin(), seen.end(), subset) != seen.end()) continue;
+    seen.push_back(subset);
+    const fs::path dir = root / subset;
+    if (!fs::is_directory(dir, ec)) throw IoError(dir.string(), "subset folder not found");
+    if (slash == std::string::npos) {
+      for (const fs::path& sub : sorted_subfolders(dir)) add_folder(root, top, sub, entries);
+    } else {
+      add_folder(root, top, dir, entries);
+    }
+  }
+  // A subset given twice in different spellings ("real-val" and "real-val/d435") must not
+  // list a frame twice.
+  std::sort(entries.begin(), entries.end(),
+            [](const Entry& a, const Entry& b) { return a.record.id < b.record.id; });
+  entries.erase(
+      std::unique(entries.begin(), entries.end(),
+                  [](const Entry& a, const Entry& b) { return a.record.id == b.record.id; }),
+      entries.end());
+  if (entries.empty()) throw IoError(root.string(), "selection holds no frames");
+  return std::make_unique<ClearGraspDataset>(std::move(entries));
+}
+
+}  // namespace hdc::io::detail

@@ -1,0 +1,85 @@
+#include "io/dataset.h"
+
+#include <cmath>
+
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/reader_support.h"
+
+namespace hdc::io {
+
+std::optional<std::size_t> Dataset::find(std::string_view id) const {
+  std::call_once(ids_once_, [this] {
+    ids_.reserve(size());
+    for (std::size_t i = 0; i < size(); ++i) ids_.emplace(record(i).id, i);
+  });
+  const auto it = ids_.find(std::string(id));
+  if (it == ids_.end()) return std::nullopt;
+  return it->second;
+}
+
+Frame Dataset::load(std::string_view id) const {
+  const auto index = find(id);
+  if (!index) throw IoError(name(), "no frame with this id in the dataset", std::string(id));
+  return load(*index);
+}
+
+std::unique_ptr<Dataset> open_dataset(const DatasetOptions& options) {
+  if (options.dataset == "transcg") return detail::open_transcg(options);
+  if (options.dataset == "cleargrasp") return detail::open_cleargrasp(options);
+  throw IoError(options.root.string(),
+                "unknown dataset '" + options.dataset + "' (expected transcg or cleargrasp)");
+}
+
+namespace detail {
+
+nlohmann::json parse_json(const std::string& text, const std::string& name) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    std::string what = e.what();
+    for (char& c : what)
+      if (c == '\n') c = ' ';
+    throw IoError(name, "malformed JSON: " + what);
+  }
+}
+
+nlohmann::json read_json(const std::filesystem::path& path) {
+  return parse_json(read_file(path), path.string());
+}
+
+const nlohmann::json& require_key(const nlohmann::json& object, const std::string& key,
+                                  const std::string& file) {
+  if (!object.is_object()) throw IoError(file, "expected a JSON object", "", key);
+  const auto it = object.find(key);
+  if (it == object.end()) throw IoError(file, "missing key '" + key + "'", "", key);
+  return *it;
+}
+
+void check_frame_consistency(const Frame& frame) {
+  const cv::Size size = frame.rgb.size();
+  auto check = [&](const cv::Mat& m, const std::string& file, const char* what) {
+    if (m.size() != size)
+      throw IoError(file,
+                    std::string(what) + " is " + std::to_string(m.cols) + "x" +
+                        std::to_string(m.rows) + " but the RGB image (" + frame.sources.rgb +
+                        ") is " + std::to_string(size.width) + "x" + std::to_string(size.height),
+                    frame.id);
+  };
+  check(frame.raw_depth,
+        frame.sources.raw_depth.empty() ? frame.sources.gt_depth : frame.sources.raw_depth,
+        "raw depth");
+  check(frame.gt_depth, frame.sources.gt_depth, "GT depth");
+  check(frame.mask, frame.sources.mask, "mask");
+}
+
+void check_intrinsics(const Intrinsics& k, const std::string& file) {
+  const bool finite =
+      std::isfinite(k.fx) && std::isfinite(k.fy) && std::isfinite(k.cx) && std::isfinite(k.cy);
+  if (!finite || k.fx <= 0 || k.fy <= 0)
+    throw IoError(file, "invalid intrinsics (need finite values, fx > 0, fy > 0)");
+  if (k.width <= 0 || k.height <= 0) throw IoError(file, "intrinsics resolution is not positive");
+}
+
+}  // namespace detail
+}  // namespace hdc::io

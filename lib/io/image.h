@@ -1,0 +1,47 @@
+// Image files through OpenImageIO, converted to the Frame pixel conventions (io/frame.h).
+// Every reader checks bit depth and channel count against what the caller expects and throws
+// IoError naming the file; writers are atomic (temporary file + rename).
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+namespace hdc::io {
+
+// 8-bit colour image (PNG, JPEG, ...) with 3 or 4 channels -> CV_8UC3 in R, G, B order (alpha is
+// dropped). A grey or 16-bit file is an error.
+cv::Mat read_rgb(const std::filesystem::path& path);
+
+// Depth image -> CV_32FC1 metres, 0 = no depth.
+//  - 16-bit single-channel PNG (or other uint16 file): value * scale_to_metres (e.g. 0.001 for
+//    millimetres). An 8-bit file is an error ("8-bit image where 16-bit depth is expected").
+//  - Floating-point file (EXR half or float): channel R, else Y, else the first, stored in metres;
+//    `scale_to_metres` does not apply (float files store metres).
+// Non-finite values (NaN, +-Inf) and negative values are "no depth" and become 0; the number of
+// non-finite pixels is stored in *non_finite when given (so callers can report it).
+cv::Mat read_depth(const std::filesystem::path& path, double scale_to_metres,
+                   std::size_t* non_finite = nullptr);
+
+// 8-bit mask (first channel if several) -> CV_8UC1, nonzero -> 255. 16-bit/float is an error.
+cv::Mat read_mask(const std::filesystem::path& path);
+
+// Resolution of an image file without decoding pixels. Throws IoError.
+cv::Size read_image_size(const std::filesystem::path& path);
+
+// CV_32FC1 metres -> single-channel uint16 PNG holding round(metres * units_per_metre);
+// non-finite or non-positive -> 0. Values beyond the uint16 range are an error.
+void write_depth_png16(const std::filesystem::path& path, const cv::Mat& metres,
+                       double units_per_metre);
+
+// CV_32FC1 metres -> EXR with channels R, G, B (identical, as ClearGrasp stores depth), ZIP
+// compressed; `half` stores 16-bit half floats (like the released files), else 32-bit float.
+void write_depth_exr(const std::filesystem::path& path, const cv::Mat& metres, bool half = false);
+
+// CV_8UC3 R,G,B -> 8-bit file, format by extension (.png, .jpg with `jpeg_quality`).
+void write_rgb(const std::filesystem::path& path, const cv::Mat& rgb, int jpeg_quality = 95);
+
+// CV_8UC1 -> 8-bit single-channel PNG.
+void write_mask(const std::filesystem::path& path, const cv::Mat& mask);
+
+}  // namespace hdc::io

@@ -1,0 +1,276 @@
+#include "io/prediction_store.h"
+
+#include <hdf5.h>
+
+#include <array>
+#include <vector>
+
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/image.h"
+#include "io/npy.h"
+
+namespace hdc::io {
+namespace {
+
+// Every HDF5 call of this file runs under this lock: the library keeps global state, and
+// serialising here keeps us correct whether or not it was built thread-safe.
+std::mutex& hdf5_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// Owns one HDF5 identifier and closes it with the matching function.
+class H5Handle {
+ public:
+  H5Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  ~H5Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  H5Handle(const H5Handle&) = delete;
+  H5Handle& operator=(const H5Handle&) = delete;
+  hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+void check_id(const std::string& id, const std::string& where) {
+  if (id.empty() || id.front() == '/' || id.find("..") != std::string::npos ||
+      id.find('\\') != std::string::npos) {
+    throw IoError(where, "invalid frame id '" + id + "'", id);
+  }
+}
+
+bool is_hdf5_name(const std::filesystem::path& p) {
+  const std::string ext = p.extension().string();
+  return ext == ".h5" || ext == ".hdf5";
+}
+
+// Drops leading 1-sized axes: (1, H, W) and (1, 1, H, W) are what batch-first code saves.
+std::array<std::int64_t, 2> image_shape(std::vector<std::int64_t> shape, const std::string& file,
+                                        const std::string& id) {
+  while (shape.size() > 2 && shape.front() == 1) shape.erase(shape.begin());
+  if (shape.size() != 2 || shape[0] <= 0 || shape[1] <= 0) {
+    std::string text;
+    for (auto s : shape) text += (text.empty() ? "" : ", ") + std::to_string(s);
+    throw IoError(file, "prediction must be a 2-D array (H, W), got shape (" + text + ")", id);
+  }
+  return {shape[0], shape[1]};
+}
+
+class FolderSource final : public PredictionSource {
+ public:
+  explicit FolderSource(std::filesystem::path root) : PredictionSource(std::move(root)) {}
+
+  bool contains(const std::string& id) const override { return !candidates(id).empty(); }
+
+  std::string location(const std::string& id) const override {
+    const auto c = candidates(id);
+    return c.empty() ? (path() / (id + ".{png,exr,npy}")).string() : c.front().string();
+  }
+
+  cv::Mat read(const std::string& id) const override {
+    check_id(id, path().string());
+    const auto c = candidates(id);
+    if (c.empty()) {
+      throw IoError((path() / (id + ".{png,exr,npy}")).string(), "no prediction for this frame",
+                    id);
+    }
+    if (c.size() > 1) {
+      throw IoError(c.front().string(),
+                    "ambiguous prediction: also " + c[1].filename().string() + " exists", id);
+    }
+    const std::filesystem::path& file = c.front();
+    const std::string ext = file.extension().string();
+    try {
+      if (ext == ".npy") {
+        NpyArray a = read_npy(file);
+        const auto hw = image_shape(a.shape, file.string(), id);
+        cv::Mat m(static_cast<int>(hw[0]), static_cast<int>(hw[1]), CV_32FC1, a.data.data());
+        return m.clone();
+      }
+      // PNG: uint16 millimetres; EXR: float metres (the scale does not apply to float files).
+      return read_depth(file, 0.001);
+    } catch (const IoError& e) {
+      if (!e.frame_id().empty()) throw;
+      throw IoError(e.file(), e.problem(), id, e.field());
+    }
+  }
+
+ private:
+  std::vector<std::filesystem::path> candidates(const std::string& id) const {
+    std::vector<std::filesystem::path> found;
+    if (id.empty()) return found;
+    std::error_code ec;
+    for (const char* ext : {".npy", ".exr", ".png"}) {
+      std::filesystem::path p = path() / (id + ext);
+      if (std::filesystem::is_regular_file(p, ec)) found.push_back(std::move(p));
+    }
+    return found;
+  }
+};
+
+class Hdf5Source final : public PredictionSource {
+ public:
+  explicit Hdf5Source(std::filesystem::path file) : PredictionSource(std::move(file)) {
+    std::lock_guard lock(hdf5_mutex());
+    quiet_hdf5();
+    if (H5Fis_accessible(path().c_str(), H5P_DEFAULT) <= 0) {
+      throw IoError(path().string(), "not a readable HDF5 file");
+    }
+    file_ = H5Fopen(path().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file_ < 0) throw IoError(path().string(), "cannot open HDF5 file");
+  }
+  ~Hdf5Source() override {
+    std::lock_guard lock(hdf5_mutex());
+    H5Fclose(file_);
+  }
+  Hdf5Source(const Hdf5Source&) = delete;
+  Hdf5Source& operator=(const Hdf5Source&) = delete;
+
+  bool contains(const std::string& id) const override {
+    std::lock_guard lock(hdf5_mutex());
+    quiet_hdf5();
+    return is_dataset(id);
+  }
+
+  std::string location(const std::string& id) const override { return path().string() + ":/" + id; }
+
+  cv::Mat read(const std::string& id) const override {
+    check_id(id, path().string());
+    std::lock_guard lock(hdf5_mutex());
+    quiet_hdf5();
+    if (!is_dataset(id)) throw IoError(path().string(), "no dataset /" + id, id);
+    H5Handle dset(H5Dopen2(file_, ("/" + id).c_str(), H5P_DEFAULT), H5Dclose);
+    if (!dset.ok()) throw IoError(path().string(), "cannot open dataset /" + id, id);
+    H5Handle type(H5Dget_type(dset.get()), H5Tclose);
+    if (!type.ok() || H5Tget_class(type.get()) != H5T_FLOAT) {
+      throw IoError(path().string(), "dataset /" + id + " is not floating point", id);
+    }
+    H5Handle space(H5Dget_space(dset.get()), H5Sclose);
+    const int rank = space.ok() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+    if (rank < 0 || rank > 8) throw IoError(path().string(), "bad dataspace of /" + id, id);
+    std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+    H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+    const auto hw =
+        image_shape(std::vector<std::int64_t>(dims.begin(), dims.end()), location(id), id);
+    cv::Mat m(static_cast<int>(hw[0]), static_cast<int>(hw[1]), CV_32FC1);
+    if (H5Dread(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0) {
+      throw IoError(path().string(), "cannot read dataset /" + id, id);
+    }
+    return m;
+  }
+
+ private:
+  // True if every link along /a/b/c exists and the last is a dataset (caller holds the lock).
+  bool is_dataset(const std::string& id) const {
+    if (id.empty() || id.front() == '/') return false;
+    std::size_t pos = 0;
+    while (true) {
+      pos = id.find('/', pos);
+      const std::string prefix = "/" + id.substr(0, pos);
+      if (H5Lexists(file_, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+      if (pos == std::string::npos) break;
+      ++pos;
+    }
+    H5O_info2_t info;
+    if (H5Oget_info_by_name3(file_, ("/" + id).c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
+      return false;
+    }
+    return info.type == H5O_TYPE_DATASET;
+  }
+
+  hid_t file_ = -1;
+};
+
+}  // namespace
+
+std::unique_ptr<PredictionSource> PredictionSource::open(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return std::make_unique<FolderSource>(path);
+  if (std::filesystem::is_regular_file(path, ec)) {
+    if (!is_hdf5_name(path)) {
+      throw IoError(path.string(), "a prediction store is a folder or an .h5/.hdf5 file");
+    }
+    return std::make_unique<Hdf5Source>(path);
+  }
+  throw IoError(path.string(), "prediction store not found");
+}
+
+struct PredictionStoreWriter::Impl {
+  explicit Impl(const std::filesystem::path& target) : temp(target) {}
+  AtomicFile temp;
+  hid_t file = -1;
+};
+
+PredictionStoreWriter::PredictionStoreWriter(std::filesystem::path target)
+    : target_(std::move(target)) {
+  if (!is_hdf5_name(target_)) {
+    throw IoError(target_.string(), "prediction store file must end in .h5 or .hdf5");
+  }
+  impl_ = std::make_unique<Impl>(target_);
+  std::lock_guard lock(hdf5_mutex());
+  quiet_hdf5();
+  impl_->file = H5Fcreate(impl_->temp.temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (impl_->file < 0) throw IoError(target_.string(), "cannot create HDF5 file");
+}
+
+PredictionStoreWriter::~PredictionStoreWriter() {
+  if (impl_ && impl_->file >= 0) {
+    std::lock_guard lock(hdf5_mutex());
+    H5Fclose(impl_->file);
+  }
+  // impl_->temp removes the unfinished temporary file.
+}
+
+void PredictionStoreWriter::write(const std::string& id, const cv::Mat& metres) {
+  check_id(id, target_.string());
+  if (metres.empty() || metres.channels() != 1 ||
+      (metres.depth() != CV_32F && metres.depth() != CV_64F)) {
+    throw IoError(target_.string(), "prediction must be a non-empty 1-channel float image", id);
+  }
+  cv::Mat m;
+  metres.convertTo(m, CV_32F);
+  if (!m.isContinuous()) m = m.clone();
+  std::lock_guard lock(mutex_);
+  if (!impl_ || impl_->file < 0) throw IoError(target_.string(), "writer already finished", id);
+  if (!written_.insert(id).second) {
+    throw IoError(target_.string(), "prediction written twice", id);
+  }
+  std::lock_guard h5lock(hdf5_mutex());
+  quiet_hdf5();
+  const std::array<hsize_t, 2> dims = {static_cast<hsize_t>(m.rows), static_cast<hsize_t>(m.cols)};
+  H5Handle space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
+  H5Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl.get(), 1);
+  H5Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_chunk(dcpl.get(), 2, dims.data());
+  H5Pset_shuffle(dcpl.get());
+  H5Pset_deflate(dcpl.get(), 1);
+  H5Handle dset(H5Dcreate2(impl_->file, ("/" + id).c_str(), H5T_IEEE_F32LE, space.get(), lcpl.get(),
+                           dcpl.get(), H5P_DEFAULT),
+                H5Dclose);
+  if (!dset.ok()) throw IoError(target_.string(), "cannot create dataset /" + id, id);
+  if (H5Dwrite(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0) {
+    throw IoError(target_.string(), "cannot write dataset /" + id, id);
+  }
+}
+
+void PredictionStoreWriter::finish() {
+  std::lock_guard lock(mutex_);
+  if (!impl_ || impl_->file < 0) throw IoError(target_.string(), "writer already finished");
+  {
+    std::lock_guard h5lock(hdf5_mutex());
+    const herr_t status = H5Fclose(impl_->file);
+    impl_->file = -1;
+    if (status < 0) throw IoError(target_.string(), "cannot close HDF5 file");
+  }
+  impl_->temp.commit();
+}
+
+}  // namespace hdc::io

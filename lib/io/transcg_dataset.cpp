@@ -1,0 +1,193 @@
+// TransCG reader (layout and units: /work/shared/spec/datasets.md, summarised in datasets.md).
+#include <algorithm>
+#include <array>
+#include <set>
+
+#include "io/error.h"
+#include "io/image.h"
+#include "io/npy.h"
+#include "io/reader_support.h"
+
+namespace hdc::io::detail {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The released intrinsics matrices are in pixels of the full 1280x720 images; frames of another
+// size get them scaled (the rule of Intrinsics::scaled_to).
+constexpr int kIntrinsicsWidth = 1280;
+constexpr int kIntrinsicsHeight = 720;
+
+struct Camera {
+  std::string name;      // "d435" | "l515"
+  int index;             // file suffix: rgb1.png / rgb2.png
+  std::string list_key;  // key of the scene metadata listing valid perspectives
+  std::string intrinsics_file;
+  double metres_per_unit;
+};
+
+const std::array<Camera, 2> kCameras = {{
+    {"d435", 1, "D435_valid_perspective_list", "1-camIntrinsics-D435.npy", 1.0 / 1000.0},
+    {"l515", 2, "L515_valid_perspective_list", "2-camIntrinsics-L515.npy", 1.0 / 4000.0},
+}};
+
+Intrinsics read_intrinsics_npy(const fs::path& path) {
+  std::vector<std::int64_t> shape;
+  const std::vector<double> k = read_npy_f64(path, &shape);
+  if (shape != std::vector<std::int64_t>{3, 3}) {
+    std::string dims;
+    for (const auto d : shape) dims += (dims.empty() ? "" : "x") + std::to_string(d);
+    throw IoError(path.string(), "intrinsics must be a 3x3 matrix, got shape (" + dims + ")");
+  }
+  Intrinsics result{k[0], k[4], k[2], k[5], kIntrinsicsWidth, kIntrinsicsHeight};
+  if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0)
+    throw IoError(path.string(), "not a pinhole intrinsics matrix [[fx,0,cx],[0,fy,cy],[0,0,1]]");
+  check_intrinsics(result, path.string());
+  return result;
+}
+
+std::vector<int> scene_list(const json& metadata, const std::string& key, const std::string& file) {
+  const json& list = require_key(metadata, key, file);
+  if (!list.is_array()) throw IoError(file, "'" + key + "' is not a list of scene ids", "", key);
+  std::vector<int> scenes;
+  for (const json& v : list) {
+    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > 1000000)
+      throw IoError(file, "'" + key + "' holds a non-integer or out-of-range scene id", "", key);
+    scenes.push_back(v.get<int>());
+  }
+  return scenes;
+}
+
+std::vector<std::string> perspective_list(const json& metadata, const std::string& key,
+                                          const std::string& file) {
+  const json& list = require_key(metadata, key, file);
+  if (!list.is_array()) throw IoError(file, "'" + key + "' is not a list", "", key);
+  std::vector<std::string> result;
+  for (const json& v : list) {
+    if (v.is_number_integer() && v.get<long long>() >= 0) {
+      result.push_back(std::to_string(v.get<long long>()));
+    } else if (v.is_string() && !v.get<std::string>().empty() &&
+               v.get<std::string>().find_first_of("/\\.") == std::string::npos) {
+      result.push_back(v.get<std::string>());
+    } else {
+      throw IoError(file, "'" + key + "' holds an invalid perspective id", "", key);
+    }
+  }
+  return result;
+}
+
+struct Entry {
+  FrameRecord record;
+  const Camera* camera;
+  fs::path folder;
+};
+
+class TransCgDataset final : public Dataset {
+ public:
+  TransCgDataset(std::vector<Entry> entries, std::array<Intrinsics, 2> intrinsics)
+      : entries_(std::move(entries)), intrinsics_(intrinsics) {}
+
+  std::string name() const override { return "transcg"; }
+  std::size_t size() const override { return entries_.size(); }
+  const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
+
+  Frame load(std::size_t index) const override {
+    const Entry& entry = entries_.at(index);
+    Frame frame;
+    frame.id = entry.record.id;
+    frame.dataset = "transcg";
+    frame.camera = entry.record.camera;
+    frame.scene_type = entry.record.scene_type;
+    frame.sources = entry.record.sources;
+    try {
+      frame.rgb = read_rgb(frame.sources.rgb);
+      frame.raw_depth =
+          read_depth(frame.sources.raw_depth, entry.camera->metres_per_unit, &frame.raw_non_finite);
+      frame.gt_depth =
+          read_depth(frame.sources.gt_depth, entry.camera->metres_per_unit, &frame.gt_non_finite);
+      frame.mask = read_mask(frame.sources.mask);
+    } catch (const IoError& e) {
+      throw IoError(e.file(), e.problem(), frame.id, e.field());
+    }
+    check_frame_consistency(frame);
+    frame.intrinsics =
+        intrinsics_[entry.camera->index - 1].scaled_to(frame.rgb.cols, frame.rgb.rows);
+    return frame;
+  }
+
+ private:
+  std::vector<Entry> entries_;
+  std::array<Intrinsics, 2> intrinsics_;
+};
+
+}  // namespace
+
+std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
+  const fs::path& root = options.root;
+  const fs::path root_metadata_file = root / "metadata.json";
+  const std::string root_file = root_metadata_file.string();
+  const json metadata = read_json(root_metadata_file);
+
+  std::vector<int> scenes;
+  if (options.split == "train" || options.split == "test") {
+    scenes = scene_list(metadata, options.split, root_file);
+  } else if (options.split == "all") {
+    std::set<int> all;
+    for (const char* key : {"train", "test"})
+      for (int s : scene_list(metadata, key, root_file)) all.insert(s);
+    scenes.assign(all.begin(), all.end());
+  } else {
+    throw IoError(root_file, "unknown split '" + options.split + "' (expected train, test or all)");
+  }
+  if (scenes.empty()) throw IoError(root_file, "split '" + options.split + "' lists no scenes");
+
+  std::vector<const Camera*> cameras;
+  for (const Camera& c : kCameras)
+    if (options.camera == "both" || options.camera == c.name) cameras.push_back(&c);
+  if (cameras.empty())
+    throw IoError(root_file,
+                  "unknown camera '" + options.camera + "' (expected d435, l515 or both)");
+
+  std::array<Intrinsics, 2> intrinsics{};
+  for (const Camera* c : cameras)
+    intrinsics[c->index - 1] = read_intrinsics_npy(root / "camera_intrinsics" / c->intrinsics_file);
+
+  std::vector<Entry> entries;
+  for (const int scene : scenes) {
+    const std::string scene_name = "scene" + std::to_string(scene);
+    const fs::path scene_dir = root / scene_name;
+    const fs::path scene_file = scene_dir / "metadata.json";
+    const json scene_metadata = read_json(scene_file);
+    const json& type = require_key(scene_metadata, "type", scene_file.string());
+    if (!type.is_string() || (type != "cluttered" && type != "isolated"))
+      throw IoError(scene_file.string(), "'type' must be \"cluttered\" or \"isolated\"", "",
+                    "type");
+    for (const Camera* camera : cameras) {
+      for (const std::string& perspective :
+           perspective_list(scene_metadata, camera->list_key, scene_file.string())) {
+        Entry entry;
+        entry.camera = camera;
+        entry.folder = scene_dir / perspective;
+        FrameRecord& r = entry.record;
+        r.id = scene_name + "/" + perspective + "/" + camera->name;
+        r.camera = camera->name;
+        r.scene_type = type.get<std::string>();
+        const std::string n = std::to_string(camera->index);
+        r.sources.rgb = (entry.folder / ("rgb" + n + ".png")).string();
+        r.sources.raw_depth = (entry.folder / ("depth" + n + ".png")).string();
+        r.sources.gt_depth = (entry.folder / ("depth" + n + "-gt.png")).string();
+        r.sources.mask = (entry.folder / ("depth" + n + "-gt-mask.png")).string();
+        r.sources.intrinsics = (root / "camera_intrinsics" / camera->intrinsics_file).string();
+        r.sources.metadata = scene_file.string();
+        entries.push_back(std::move(entry));
+      }
+    }
+  }
+  if (entries.empty())
+    throw IoError(root_file, "selection is empty: split '" + options.split + "', camera '" +
+                                 options.camera + "' has no valid perspectives");
+  return std::make_unique<TransCgDataset>(std::move(entries), intrinsics);
+}
+
+}  // namespace hdc::io::detail
