@@ -31,6 +31,25 @@ def exported_tensors(state_dict: Dict[str, torch.Tensor]) -> Dict[str, np.ndarra
     return out
 
 
+def _create_file(path: str) -> h5py.File:
+    """A new file without object timestamps (so regenerated files are byte-identical), HDF5 1.10
+    format (compact single-chunk indexes), links kept in creation order."""
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    fapl.set_libver_bounds(h5py.h5f.LIBVER_LATEST, h5py.h5f.LIBVER_LATEST)
+    fcpl = h5py.h5p.create(h5py.h5p.FILE_CREATE)
+    fcpl.set_obj_track_times(False)
+    fcpl.set_link_creation_order(h5py.h5p.CRT_ORDER_TRACKED | h5py.h5p.CRT_ORDER_INDEXED)
+    fid = h5py.h5f.create(path.encode(), h5py.h5f.ACC_TRUNC, fapl=fapl, fcpl=fcpl)
+    return h5py.File(fid)
+
+
+def _create_group(parent: h5py.Group, name: str) -> h5py.Group:
+    gcpl = h5py.h5p.create(h5py.h5p.GROUP_CREATE)
+    gcpl.set_obj_track_times(False)
+    gcpl.set_link_creation_order(h5py.h5p.CRT_ORDER_TRACKED | h5py.h5p.CRT_ORDER_INDEXED)
+    return h5py.Group(h5py.h5g.create(parent.id, name.encode(), gcpl=gcpl))
+
+
 def write_weights(path: str, arch: str, config: dict, state_dict: Dict[str, torch.Tensor],
                   golden: Optional[Dict[str, np.ndarray]] = None, compress: bool = False) -> None:
     """Write atomically: a temp file in the destination folder, then os.replace."""
@@ -46,7 +65,7 @@ def write_weights(path: str, arch: str, config: dict, state_dict: Dict[str, torc
     os.chmod(tmp, 0o666 & ~umask)
     opts = dict(compression="gzip", compression_opts=9, shuffle=True) if compress else {}
     try:
-        with h5py.File(tmp, "w", libver="earliest", track_order=True) as f:
+        with _create_file(tmp) as f:
             f.attrs["hdc_format"] = FORMAT_NAME
             f.attrs["hdc_format_version"] = np.int32(FORMAT_VERSION)
             f.attrs["arch"] = arch
@@ -60,14 +79,14 @@ def write_weights(path: str, arch: str, config: dict, state_dict: Dict[str, torc
                     f.attrs[key] = np.float64(value)
                 elif isinstance(value, str):
                     f.attrs[key] = value
-            g = f.create_group("tensors", track_order=True)
+            g = _create_group(f, "tensors")
             for key, arr in exported_tensors(state_dict).items():
-                g.create_dataset(key, data=arr, dtype="<f4", **(opts if arr.size >= 64 else {}))
+                g.create_dataset(key, data=arr, dtype="<f4", track_times=False, **(opts if arr.size >= 64 else {}))
             if golden is not None:
-                gg = f.create_group("golden", track_order=True)
+                gg = _create_group(f, "golden")
                 for key in ("rgb", "depth", "pred"):
                     gg.create_dataset(key, data=np.ascontiguousarray(golden[key], dtype=np.float32), dtype="<f4",
-                                      **opts)
+                                      track_times=False, **opts)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
