@@ -31,6 +31,10 @@ def apply_batchnorm_eps(model: nn.Module, eps: Dict[str, float]) -> None:
         modules[name].eps = float(value)
 
 
+# ceil(49 / 16) = 4: the smallest stage-4 map that the decoder's 7x7 reflect padding accepts.
+MIN_INPUT_SIZE = 49
+
+
 class HDCNet(nn.Module):
     def __init__(self, cfg: HDCNetConfig):
         super().__init__()
@@ -59,6 +63,9 @@ class HDCNet(nn.Module):
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         """rgb (N,3,H,W) in [0,1], depth (N,H,W) metres -> (N,H,W) metres."""
         n, h, w = depth.shape
+        if min(h, w) < MIN_INPUT_SIZE:
+            raise ValueError(f"input {h}x{w} is too small: the 7x7 reflect-padded convolutions of the decoder "
+                             f"need at least 4x4 at 1/16 scale, i.e. an input of at least {MIN_INPUT_SIZE}x{MIN_INPUT_SIZE}")
         d = depth.view(n, 1, h, w)
         fd = self.resnet(d)
         fr = self.encoder(torch.cat([rgb, d], dim=1))

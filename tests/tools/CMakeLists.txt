@@ -1,0 +1,6 @@
+# Python side of the model runner (tools/): reference modules vs upstream goldens, converter,
+# committed golden files. Needs Debian's python3 with torch and h5py.
+add_test(NAME tools_python_reference
+         COMMAND ${HDC_PYTHON3} -m unittest discover -s ${CMAKE_SOURCE_DIR}/tools/tests -v)
+set_tests_properties(tools_python_reference PROPERTIES LABELS python TIMEOUT 900
+                     ENVIRONMENT "OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
