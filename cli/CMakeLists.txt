@@ -1,7 +1,14 @@
 add_executable(hdc-eval
   main.cpp
+  info_command.cpp
+  synth_command.cpp
+  run_model_command.cpp
+  report_command.cpp
 )
 target_include_directories(hdc-eval PRIVATE ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc-eval PRIVATE
   HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
 target_link_libraries(hdc-eval PRIVATE hdc_io CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(hdc-eval PRIVATE hdc_model)
+target_link_libraries(hdc-eval PRIVATE hdc_reports)
+target_link_libraries(hdc-eval PRIVATE TBB::tbb)

@@ -8,5 +8,9 @@ namespace hdc::cli {
 
 // One declaration per command module, e.g. `void add_info_command(CLI::App& app);`.
 // The main job (`hdc-eval --dataset ... --out ...`) puts its options on the root app itself.
+void add_run_model_command(CLI::App& app);
+void add_report_command(CLI::App& app);
+void add_info_command(CLI::App& app);
+void add_synth_command(CLI::App& app);
 
 }  // namespace hdc::cli

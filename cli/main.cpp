@@ -13,6 +13,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(0, 1);
 
   // Each command module registers itself here (one line per module).
+  hdc::cli::add_run_model_command(app);
+  hdc::cli::add_report_command(app);
+  hdc::cli::add_info_command(app);
+  hdc::cli::add_synth_command(app);
 
   try {
     app.parse(argc, argv);

@@ -173,6 +173,7 @@ void add_real_folder(const fs::path& root, const std::string& top, const fs::pat
     e.record.id = top + "/" + camera + "/" + n;
     e.record.camera = camera;
     e.record.scene_type = "real";
+    e.record.split = top;
     FrameSources& s = e.record.sources;
     s.rgb = (dir / (n + "-transparent-rgb-img.jpg")).string();
     s.raw_depth = (dir / (n + "-transparent-depth-img.exr")).string();
@@ -197,6 +198,7 @@ void add_synthetic_folder(const std::string& top, const fs::path& dir,
     e.record.id = top + "/" + object + "/" + n;
     e.record.camera = "synthetic";
     e.record.scene_type = "synthetic";
+    e.record.split = top;
     FrameSources& s = e.record.sources;
     s.rgb = (rgb_dir / (n + "-rgb.jpg")).string();
     s.gt_depth = (dir / "depth-imgs-rectified" / (n + "-depth-rectified.exr")).string();

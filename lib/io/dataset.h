@@ -32,6 +32,8 @@ struct FrameRecord {
   std::string id;
   std::string camera;
   std::string scene_type;
+  std::string split;  // TransCG: "train" | "test"; ClearGrasp: "real-test" | "real-val" |
+                      // "synthetic-val" | "synthetic-test"
   FrameSources sources;
 };
 

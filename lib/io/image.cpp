@@ -197,6 +197,14 @@ void write_depth_exr(const std::filesystem::path& path, const cv::Mat& metres, b
   write_image(path, spec, OIIO::TypeDesc::FLOAT, rgb.data);
 }
 
+void write_exr_rgb(const std::filesystem::path& path, const cv::Mat& rgb, bool half) {
+  require(rgb, CV_32FC3, path, "image must be a non-empty CV_32FC3 image");
+  const cv::Mat continuous = rgb.isContinuous() ? rgb : rgb.clone();
+  OIIO::ImageSpec spec(rgb.cols, rgb.rows, 3, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
+  spec.attribute("compression", "zip");
+  write_image(path, spec, OIIO::TypeDesc::FLOAT, continuous.data);
+}
+
 void write_rgb(const std::filesystem::path& path, const cv::Mat& rgb, int jpeg_quality) {
   require(rgb, CV_8UC3, path, "RGB must be a non-empty CV_8UC3 image");
   cv::Mat continuous = rgb.isContinuous() ? rgb : rgb.clone();

@@ -38,6 +38,9 @@ void write_depth_png16(const std::filesystem::path& path, const cv::Mat& metres,
 // compressed; `half` stores 16-bit half floats (like the released files), else 32-bit float.
 void write_depth_exr(const std::filesystem::path& path, const cv::Mat& metres, bool half = false);
 
+// CV_32FC3 (channels stored as R, G, B in that order) -> ZIP-compressed EXR, e.g. normals.
+void write_exr_rgb(const std::filesystem::path& path, const cv::Mat& rgb, bool half = false);
+
 // CV_8UC3 R,G,B -> 8-bit file, format by extension (.png, .jpg with `jpeg_quality`).
 void write_rgb(const std::filesystem::path& path, const cv::Mat& rgb, int jpeg_quality = 95);
 

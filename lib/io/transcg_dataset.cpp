@@ -37,7 +37,10 @@ Intrinsics read_intrinsics_npy(const fs::path& path) {
   const std::vector<double> k = read_npy_f64(path, &shape);
   if (shape != std::vector<std::int64_t>{3, 3}) {
     std::string dims;
-    for (const auto d : shape) dims += (dims.empty() ? "" : "x") + std::to_string(d);
+    for (const auto d : shape) {
+      if (!dims.empty()) dims += 'x';
+      dims += std::to_string(d);
+    }
     throw IoError(path.string(), "intrinsics must be a 3x3 matrix, got shape (" + dims + ")");
   }
   Intrinsics result{k[0], k[4], k[2], k[5], kIntrinsicsWidth, kIntrinsicsHeight};
@@ -130,12 +133,15 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
   const json metadata = read_json(root_metadata_file);
 
   std::vector<int> scenes;
+  std::set<int> train_scenes;
   if (options.split == "train" || options.split == "test") {
     scenes = scene_list(metadata, options.split, root_file);
+    if (options.split == "train") train_scenes.insert(scenes.begin(), scenes.end());
   } else if (options.split == "all") {
     std::set<int> all;
     for (const char* key : {"train", "test"})
       for (int s : scene_list(metadata, key, root_file)) all.insert(s);
+    for (int s : scene_list(metadata, "train", root_file)) train_scenes.insert(s);
     scenes.assign(all.begin(), all.end());
   } else {
     throw IoError(root_file, "unknown split '" + options.split + "' (expected train, test or all)");
@@ -173,6 +179,7 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
         r.id = scene_name + "/" + perspective + "/" + camera->name;
         r.camera = camera->name;
         r.scene_type = type.get<std::string>();
+        r.split = train_scenes.count(scene) ? "train" : "test";
         const std::string n = std::to_string(camera->index);
         r.sources.rgb = (entry.folder / ("rgb" + n + ".png")).string();
         r.sources.raw_depth = (entry.folder / ("depth" + n + ".png")).string();
