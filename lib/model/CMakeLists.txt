@@ -1,1 +1,28 @@
-# Targets of this module are defined here (see the module's headers for what it offers).
+# hdc_model: the CPU inference engine (tensor, layers, TDCNet/HDCNet/DFNet, HDF5 weights loader).
+# Deliberately free of OpenCV and of lib/io: images and .npy files are the CLI's business.
+add_library(hdc_model STATIC
+  activations.cpp
+  attention.cpp
+  batch_norm.cpp
+  conv.cpp
+  decoder.cpp
+  dfnet.cpp
+  fusion.cpp
+  hdcnet.cpp
+  layout.cpp
+  linear.cpp
+  mamba.cpp
+  model.cpp
+  parallel.cpp
+  pooling.cpp
+  resnet.cpp
+  swin.cpp
+  swin_window.cpp
+  tensor.cpp
+  weight_source.cpp
+  weights_file.cpp
+)
+target_include_directories(hdc_model PUBLIC ${HDC_INCLUDE_DIRS})
+target_link_libraries(hdc_model
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE hdf5::hdf5 TBB::tbb Threads::Threads)

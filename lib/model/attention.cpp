@@ -1,0 +1,86 @@
+#include "model/attention.h"
+
+#include <cmath>
+
+#include "model/error.h"
+#include "model/parallel.h"
+
+namespace hdc::model {
+
+Matrix attend(const Matrix& qkv, std::int64_t heads, std::int64_t group,
+              const std::vector<float>& bias, const std::vector<float>& mask) {
+  const std::int64_t rows = qkv.rows(), c = qkv.cols() / 3, d = c / heads;
+  if (qkv.cols() != 3 * c || c % heads || rows % group)
+    throw ModelError("attention: qkv " + std::to_string(rows) + "x" + std::to_string(qkv.cols()) +
+                     " does not split into " + std::to_string(heads) + " heads of groups of " +
+                     std::to_string(group));
+  const std::int64_t groups = rows / group;
+  const float scale = 1.0f / std::sqrt(static_cast<float>(d));
+  Matrix out(rows, c);
+  parallel_for(groups * heads, 1, [&](std::int64_t begin, std::int64_t end) {
+    Matrix scores(group, group);
+    for (std::int64_t task = begin; task < end; ++task) {
+      const std::int64_t g = task / heads, h = task % heads, r0 = g * group;
+      auto q = qkv.block(r0, h * d, group, d);
+      auto k = qkv.block(r0, c + h * d, group, d);
+      auto v = qkv.block(r0, 2 * c + h * d, group, d);
+      scores.noalias() = (q * scale) * k.transpose();
+      if (!bias.empty()) scores += ConstMatrixMap(bias.data() + h * group * group, group, group);
+      if (!mask.empty()) scores += ConstMatrixMap(mask.data() + g * group * group, group, group);
+      for (std::int64_t i = 0; i < group; ++i) {
+        auto row = scores.row(i);
+        const float m = row.maxCoeff();
+        row = (row.array() - m).exp();
+        row /= row.sum();
+      }
+      out.block(r0, h * d, group, d).noalias() = scores * v;
+    }
+  });
+  return out;
+}
+
+std::vector<std::int64_t> relative_position_index(std::int64_t window) {
+  const std::int64_t n = window * window, span = 2 * window - 1;
+  std::vector<std::int64_t> index(static_cast<std::size_t>(n * n));
+  for (std::int64_t i = 0; i < n; ++i)
+    for (std::int64_t j = 0; j < n; ++j) {
+      const std::int64_t dy = i / window - j / window + window - 1;
+      const std::int64_t dx = i % window - j % window + window - 1;
+      index[static_cast<std::size_t>(i * n + j)] = dy * span + dx;
+    }
+  return index;
+}
+
+WindowAttention::WindowAttention(WeightSource& w, const std::string& prefix, std::int64_t dim,
+                                 std::int64_t heads, std::int64_t window)
+    : heads_(heads), tokens_(window * window) {
+  const std::int64_t span = 2 * window - 1;
+  Tensor table = w.take(prefix + ".relative_position_bias_table", {span * span, heads});
+  qkv_ = Linear::load(w, prefix + ".qkv", dim, 3 * dim, true);
+  proj_ = Linear::load(w, prefix + ".proj", dim, dim, true);
+  const std::vector<std::int64_t> index = relative_position_index(window);
+  bias_.resize(static_cast<std::size_t>(heads * tokens_ * tokens_));
+  for (std::int64_t h = 0; h < heads; ++h)
+    for (std::int64_t ij = 0; ij < tokens_ * tokens_; ++ij)
+      bias_[static_cast<std::size_t>(h * tokens_ * tokens_ + ij)] =
+          table[index[static_cast<std::size_t>(ij)] * heads + h];
+}
+
+Matrix WindowAttention::forward(const Matrix& windows, const std::vector<float>& mask) const {
+  return proj_.forward(attend(qkv_.forward(windows), heads_, tokens_, bias_, mask));
+}
+
+MultiHeadAttention::MultiHeadAttention(WeightSource& w, const std::string& prefix, std::int64_t dim,
+                                       std::int64_t heads)
+    : heads_(heads) {
+  Tensor in_w = w.take(prefix + ".in_proj_weight", {3 * dim, dim});
+  std::vector<float> in_b = w.take(prefix + ".in_proj_bias", {3 * dim}).values();
+  in_proj_ = Linear(in_w, std::move(in_b));
+  out_proj_ = Linear::load(w, prefix + ".out_proj", dim, dim, true);
+}
+
+Matrix MultiHeadAttention::forward(const Matrix& x) const {
+  return out_proj_.forward(attend(in_proj_.forward(x), heads_, x.rows(), {}, {}));
+}
+
+}  // namespace hdc::model

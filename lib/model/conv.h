@@ -1,0 +1,58 @@
+// 2-D convolution (any kernel, stride, zero or reflect padding, groups incl. depthwise) and the
+// 2x2-stride-2 style transposed convolution, computed as im2col + Eigen matrix products.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "model/batch_norm.h"
+#include "model/tensor.h"
+#include "model/weight_source.h"
+
+namespace hdc::model {
+
+enum class PadMode { Zeros, Reflect };
+
+struct ConvSpec {
+  std::int64_t in = 0, out = 0, kernel = 1, stride = 1, padding = 0, groups = 1;
+  PadMode pad_mode = PadMode::Zeros;
+  bool bias = true;
+};
+
+class Conv2d {
+ public:
+  Conv2d() = default;
+  // weight (out, in/groups, k, k) as in PyTorch; bias empty = zeros.
+  Conv2d(ConvSpec spec, Tensor weight, std::vector<float> bias);
+  // Reads <prefix>.weight (and <prefix>.bias when spec.bias).
+  static Conv2d load(WeightSource& w, const std::string& prefix, ConvSpec spec);
+
+  // y = bn(conv(x)) becomes one convolution.
+  void fold(const BatchNorm& bn);
+  Tensor forward(const Tensor& x) const;
+  const ConvSpec& spec() const { return spec_; }
+
+ private:
+  ConvSpec spec_;
+  Tensor weight_;
+  std::vector<float> bias_;
+};
+
+// ConvTranspose2d with kernel == stride (no overlap), padding 0, as in TDCNet's decoder.
+class ConvTranspose2d {
+ public:
+  ConvTranspose2d() = default;
+  // weight (in, out, k, k) as in PyTorch.
+  ConvTranspose2d(std::int64_t kernel, Tensor weight, std::vector<float> bias);
+  static ConvTranspose2d load(WeightSource& w, const std::string& prefix, std::int64_t in,
+                              std::int64_t out, std::int64_t kernel);
+  void fold(const BatchNorm& bn);
+  Tensor forward(const Tensor& x) const;
+
+ private:
+  std::int64_t kernel_ = 2, in_ = 0, out_ = 0;
+  Tensor rows_;  // (out * k * k, in): one row per output channel and kernel tap
+  std::vector<float> bias_;
+};
+
+}  // namespace hdc::model

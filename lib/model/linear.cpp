@@ -1,0 +1,79 @@
+#include "model/linear.h"
+
+#include <cmath>
+
+#include "model/error.h"
+#include "model/parallel.h"
+
+namespace hdc::model {
+
+Linear::Linear(const Tensor& weight, std::vector<float> bias) {
+  if (weight.rank() != 2)
+    throw ModelError("linear: weight " + shape_string(weight.shape()) + " is not 2-D");
+  transposed_ = ConstMatrixMap(weight.data(), weight.dim(0), weight.dim(1)).transpose();
+  if (!bias.empty()) {
+    if (static_cast<std::int64_t>(bias.size()) != weight.dim(0))
+      throw ModelError("linear: bias has " + std::to_string(bias.size()) + " values");
+    bias_ =
+        Eigen::Map<const Eigen::RowVectorXf>(bias.data(), static_cast<Eigen::Index>(bias.size()));
+  }
+}
+
+Linear Linear::load(WeightSource& w, const std::string& prefix, std::int64_t in, std::int64_t out,
+                    bool bias) {
+  Tensor weight = w.take(prefix + ".weight", {out, in});
+  std::vector<float> b;
+  if (bias) b = w.take(prefix + ".bias", {out}).values();
+  return Linear(weight, std::move(b));
+}
+
+Matrix Linear::forward(const Matrix& x) const {
+  if (x.cols() != in())
+    throw ModelError("linear: input has " + std::to_string(x.cols()) + " features, expected " +
+                     std::to_string(in()));
+  Matrix y(x.rows(), out());
+  const std::int64_t rows_per_task =
+      std::max<std::int64_t>(1, 16384 / std::max<std::int64_t>(out(), 1));
+  parallel_for(x.rows(), rows_per_task, [&](std::int64_t b, std::int64_t e) {
+    y.middleRows(b, e - b).noalias() = x.middleRows(b, e - b) * transposed_;
+    if (bias_.size()) y.middleRows(b, e - b).rowwise() += bias_;
+  });
+  return y;
+}
+
+LayerNorm::LayerNorm(std::vector<float> gamma, std::vector<float> beta, float eps)
+    : gamma_(std::move(gamma)), beta_(std::move(beta)), eps_(eps) {}
+
+LayerNorm LayerNorm::load(WeightSource& w, const std::string& prefix, std::int64_t channels) {
+  return LayerNorm(w.take(prefix + ".weight", {channels}).values(),
+                   w.take(prefix + ".bias", {channels}).values());
+}
+
+void LayerNorm::apply_in_place(Matrix& x) const {
+  const std::int64_t c = x.cols();
+  if (c != static_cast<std::int64_t>(gamma_.size()))
+    throw ModelError("layer_norm: input has " + std::to_string(c) + " features, expected " +
+                     std::to_string(gamma_.size()));
+  parallel_for(x.rows(), 256, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t r = b; r < e; ++r) {
+      float* row = x.data() + r * c;
+      double mean = 0.0, var = 0.0;
+      for (std::int64_t i = 0; i < c; ++i) mean += row[i];
+      mean /= static_cast<double>(c);
+      for (std::int64_t i = 0; i < c; ++i) var += (row[i] - mean) * (row[i] - mean);
+      var /= static_cast<double>(c);
+      const double inv = 1.0 / std::sqrt(var + eps_);
+      for (std::int64_t i = 0; i < c; ++i)
+        row[i] = static_cast<float>((row[i] - mean) * inv) * gamma_[static_cast<std::size_t>(i)] +
+                 beta_[static_cast<std::size_t>(i)];
+    }
+  });
+}
+
+Matrix LayerNorm::forward(const Matrix& x) const {
+  Matrix y = x;
+  apply_in_place(y);
+  return y;
+}
+
+}  // namespace hdc::model

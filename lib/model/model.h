@@ -1,0 +1,53 @@
+// The CPU model runner: load a weights file (HDF5, format v1) of TDCNet, HDCNet or DFNet and
+// complete a depth map from RGB + raw depth.
+//
+//   hdc::model::Model m = hdc::model::Model::load("hdcnet.h5");
+//   m.set_threads(2);
+//   hdc::model::Tensor pred = m.forward(rgb, depth);  // (1, H, W) metres
+//
+// Every problem (unreadable file, unknown arch, missing/extra/mis-shaped tensor, missing config
+// field, unusable input) is a one-line hdc::model::ModelError.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "model/error.h"
+#include "model/tensor.h"
+
+namespace hdc::model {
+
+class Network;
+
+class Model {
+ public:
+  static Model load(const std::filesystem::path& weights);
+  ~Model();
+  Model(Model&&) noexcept;
+  Model& operator=(Model&&) noexcept;
+
+  const std::string& arch() const { return arch_; }  // "tdcnet" | "hdcnet" | "dfnet"
+  const nlohmann::json& config() const { return config_; }
+  const std::filesystem::path& path() const { return path_; }
+
+  // Threads used by forward(); <= 0 means all cores.
+  void set_threads(int threads) { threads_ = threads; }
+
+  // rgb: (1, 3, H, W) or (3, H, W), values in [0, 1]; depth: (1, H, W), (H, W) or (1, 1, H, W),
+  // metres, 0 or NaN = no depth (NaN/inf are treated as holes). Returns (1, H, W) metres.
+  // Any H, W works for which the network's smallest map is at least 4x4 (H, W >= 49 for
+  // TDCNet/HDCNet).
+  Tensor forward(const Tensor& rgb, const Tensor& depth) const;
+
+ private:
+  Model() = default;
+  std::filesystem::path path_;
+  std::string arch_;
+  nlohmann::json config_;
+  std::unique_ptr<Network> network_;
+  int threads_ = 0;
+};
+
+}  // namespace hdc::model

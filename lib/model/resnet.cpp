@@ -1,0 +1,65 @@
+#include "model/resnet.h"
+
+#include "model/activations.h"
+#include "model/layout.h"
+
+namespace hdc::model {
+namespace {
+
+Conv2d conv_bn(WeightSource& w, const std::string& conv, const std::string& bn, ConvSpec spec) {
+  Conv2d c = Conv2d::load(w, conv, spec);
+  c.fold(BatchNorm::load(w, bn, spec.out));
+  return c;
+}
+
+}  // namespace
+
+BasicBlock::BasicBlock(WeightSource& w, const std::string& p, std::int64_t in, std::int64_t out,
+                       std::int64_t stride) {
+  conv1_ = conv_bn(w, p + ".conv1", p + ".bn1", {in, out, 3, stride, 1, 1, PadMode::Zeros, false});
+  conv2_ = conv_bn(w, p + ".conv2", p + ".bn2", {out, out, 3, 1, 1, 1, PadMode::Zeros, false});
+  if (stride != 1 || in != out) {
+    has_downsample_ = true;
+    downsample_ = conv_bn(w, p + ".downsample.0", p + ".downsample.1",
+                          {in, out, 1, stride, 0, 1, PadMode::Zeros, false});
+  }
+}
+
+Tensor BasicBlock::forward(const Tensor& x) const {
+  Tensor h = conv1_.forward(x);
+  apply(Activation::ReLU, h);
+  h = conv2_.forward(h);
+  add_in_place(h, has_downsample_ ? downsample_.forward(x) : x);
+  apply(Activation::ReLU, h);
+  return h;
+}
+
+DepthResNet::DepthResNet(WeightSource& w, const std::string& p, const std::vector<int>& widths,
+                         const std::vector<int>& blocks) {
+  stem_ = conv_bn(w, p + ".conv1", p + ".bn1", {1, kStemWidth, 7, 2, 3, 1, PadMode::Zeros, false});
+  std::int64_t in = kStemWidth;
+  for (std::size_t i = 0; i < widths.size(); ++i) {
+    std::vector<BasicBlock> layer;
+    const std::string lp = p + ".layer" + std::to_string(i + 1);
+    for (int b = 0; b < blocks[i]; ++b) {
+      layer.emplace_back(w, lp + "." + std::to_string(b), b == 0 ? in : widths[i], widths[i],
+                         (b == 0 && i > 0) ? 2 : 1);
+    }
+    in = widths[i];
+    layers_.push_back(std::move(layer));
+  }
+  w.allow_unused(p + ".fc.");  // torchvision classifier, unused
+}
+
+std::vector<Tensor> DepthResNet::forward(const Tensor& depth) const {
+  Tensor x = stem_.forward(depth);
+  apply(Activation::ReLU, x);
+  std::vector<Tensor> out;
+  for (const auto& layer : layers_) {
+    for (const BasicBlock& b : layer) x = b.forward(x);
+    out.push_back(x);
+  }
+  return out;
+}
+
+}  // namespace hdc::model

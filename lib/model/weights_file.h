@@ -1,0 +1,31 @@
+// Reading the HDF5 weights file, format v1 (see the project's interfaces document): root
+// attributes hdc_format, hdc_format_version, arch, config_json; one float32 dataset per PyTorch
+// state_dict key under /tensors. Structure only: which tensors an architecture needs is checked
+// by WeightSource when the network is built.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "model/tensor.h"
+
+namespace hdc::model {
+
+struct WeightsFile {
+  std::filesystem::path path;
+  std::string arch;
+  nlohmann::json config;
+  std::map<std::string, Tensor> tensors;
+};
+
+// Throws ModelError naming the file (and attribute or dataset) when the file is not a readable
+// HDF5 file, is not format v1, or holds a dataset that is not floating point.
+WeightsFile read_weights_file(const std::filesystem::path& path);
+
+// Every dataset of one group (e.g. "/golden" of a test file), converted to float32.
+std::map<std::string, Tensor> read_tensor_group(const std::filesystem::path& path,
+                                                const std::string& group);
+
+}  // namespace hdc::model
