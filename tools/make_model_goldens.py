@@ -79,13 +79,27 @@ def randomise(model: HDCNet, gen: torch.Generator) -> None:
             m.D.copy_(1 + 0.2 * randn(*m.D.shape))
             dt = torch.exp(rand(m.inner) * (math.log(0.5) - math.log(0.01)) + math.log(0.01))
             m.dt_proj.bias.copy_(dt + torch.log(-torch.expm1(-dt)))  # inverse softplus
-    # The last conv feeds a ReLU: a positive bias keeps most of the output above zero.
-    model.final[3].bias.fill_(0.5)
+    # The last conv: upstream's init scale (std sqrt(2 / (k*k*out))) so the output varies over the
+    # image (its bias is set by centre_output_bias).
+    model.final[3].weight.copy_(randn(*model.final[3].weight.shape) * math.sqrt(2.0 / 9))
     for key, value in model.state_dict().items():
         if key.startswith(UNUSED_PREFIXES) and value.is_floating_point():
             value.zero_()  # unused by the forward pass; zeros keep the files small
         elif value.is_floating_point():
             value.copy_(short_mantissa(value))
+
+
+@torch.no_grad()
+def centre_output_bias(model: HDCNet, rgb: np.ndarray, depth: np.ndarray) -> None:
+    """Bias of the last conv such that about 85% of the output is above the final ReLU (a golden
+    that is mostly clipped to zero would test little)."""
+    last = model.final[3]
+    seen = []
+    handle = last.register_forward_hook(lambda m, i, o: seen.append(o - m.bias.view(1, -1, 1, 1)))
+    model(torch.from_numpy(rgb), torch.from_numpy(depth))
+    handle.remove()
+    q = torch.quantile(seen[0].flatten()[::7], 0.15)
+    last.bias.fill_(float(short_mantissa(torch.tensor(0.05 - float(q)))))
 
 
 def make_inputs(h: int, w: int, seed: int):
@@ -125,6 +139,7 @@ def main(argv=None) -> int:
         torch.manual_seed(seed)
         model = HDCNet(cfg).eval()
         randomise(model, torch.Generator().manual_seed(seed))
+        centre_output_bias(model, *make_inputs(*SIZES[0], seed))
         arch = "hdcnet" if (smfm or btmfm) else "tdcnet"
         for h, w in SIZES:
             rgb, depth = make_inputs(h, w, seed * 7 + h + w)
