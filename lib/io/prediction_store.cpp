@@ -37,6 +37,13 @@ class H5Handle {
   herr_t (*close_)(hid_t);
 };
 
+// "/" + id, built with append: GCC 12 warns falsely (-Wrestrict) on "/" + std::string.
+std::string slash(const std::string& id) {
+  std::string p(1, '/');
+  p.append(id);
+  return p;
+}
+
 void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
 void check_id(const std::string& id, const std::string& where) {
@@ -120,7 +127,7 @@ class Hdf5Source final : public PredictionSource {
   explicit Hdf5Source(std::filesystem::path file) : PredictionSource(std::move(file)) {
     std::lock_guard lock(hdf5_mutex());
     quiet_hdf5();
-    if (H5Fis_accessible(path().c_str(), H5P_DEFAULT) <= 0) {
+    if (H5Fis_hdf5(path().c_str()) <= 0) {
       throw IoError(path().string(), "not a readable HDF5 file");
     }
     file_ = H5Fopen(path().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -139,29 +146,31 @@ class Hdf5Source final : public PredictionSource {
     return is_dataset(id);
   }
 
-  std::string location(const std::string& id) const override { return path().string() + ":/" + id; }
+  std::string location(const std::string& id) const override {
+    return path().string() + ":" + slash(id);
+  }
 
   cv::Mat read(const std::string& id) const override {
     check_id(id, path().string());
     std::lock_guard lock(hdf5_mutex());
     quiet_hdf5();
-    if (!is_dataset(id)) throw IoError(path().string(), "no dataset /" + id, id);
-    H5Handle dset(H5Dopen2(file_, ("/" + id).c_str(), H5P_DEFAULT), H5Dclose);
-    if (!dset.ok()) throw IoError(path().string(), "cannot open dataset /" + id, id);
+    if (!is_dataset(id)) throw IoError(path().string(), "no dataset " + slash(id), id);
+    H5Handle dset(H5Dopen2(file_, slash(id).c_str(), H5P_DEFAULT), H5Dclose);
+    if (!dset.ok()) throw IoError(path().string(), "cannot open dataset " + slash(id), id);
     H5Handle type(H5Dget_type(dset.get()), H5Tclose);
     if (!type.ok() || H5Tget_class(type.get()) != H5T_FLOAT) {
-      throw IoError(path().string(), "dataset /" + id + " is not floating point", id);
+      throw IoError(path().string(), "dataset " + slash(id) + " is not floating point", id);
     }
     H5Handle space(H5Dget_space(dset.get()), H5Sclose);
     const int rank = space.ok() ? H5Sget_simple_extent_ndims(space.get()) : -1;
-    if (rank < 0 || rank > 8) throw IoError(path().string(), "bad dataspace of /" + id, id);
+    if (rank < 0 || rank > 8) throw IoError(path().string(), "bad dataspace of " + slash(id), id);
     std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
     H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
     const auto hw =
         image_shape(std::vector<std::int64_t>(dims.begin(), dims.end()), location(id), id);
     cv::Mat m(static_cast<int>(hw[0]), static_cast<int>(hw[1]), CV_32FC1);
     if (H5Dread(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0) {
-      throw IoError(path().string(), "cannot read dataset /" + id, id);
+      throw IoError(path().string(), "cannot read dataset " + slash(id), id);
     }
     return m;
   }
@@ -173,13 +182,13 @@ class Hdf5Source final : public PredictionSource {
     std::size_t pos = 0;
     while (true) {
       pos = id.find('/', pos);
-      const std::string prefix = "/" + id.substr(0, pos);
+      const std::string prefix = slash(id.substr(0, pos));
       if (H5Lexists(file_, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
       if (pos == std::string::npos) break;
       ++pos;
     }
-    H5O_info2_t info;
-    if (H5Oget_info_by_name3(file_, ("/" + id).c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
+    H5O_info_t info;
+    if (H5Oget_info_by_name2(file_, slash(id).c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
       return false;
     }
     return info.type == H5O_TYPE_DATASET;
@@ -252,12 +261,12 @@ void PredictionStoreWriter::write(const std::string& id, const cv::Mat& metres) 
   H5Pset_chunk(dcpl.get(), 2, dims.data());
   H5Pset_shuffle(dcpl.get());
   H5Pset_deflate(dcpl.get(), 1);
-  H5Handle dset(H5Dcreate2(impl_->file, ("/" + id).c_str(), H5T_IEEE_F32LE, space.get(), lcpl.get(),
+  H5Handle dset(H5Dcreate2(impl_->file, slash(id).c_str(), H5T_IEEE_F32LE, space.get(), lcpl.get(),
                            dcpl.get(), H5P_DEFAULT),
                 H5Dclose);
-  if (!dset.ok()) throw IoError(target_.string(), "cannot create dataset /" + id, id);
+  if (!dset.ok()) throw IoError(target_.string(), "cannot create dataset " + slash(id), id);
   if (H5Dwrite(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0) {
-    throw IoError(target_.string(), "cannot write dataset /" + id, id);
+    throw IoError(target_.string(), "cannot write dataset " + slash(id), id);
   }
 }
 

@@ -1,1 +1,17 @@
-# Targets of this module are defined here (see the module's headers for what it offers).
+# hdc_metrics: evaluation protocols, per-frame metrics, mergeable aggregation, the evaluation
+# loop over a dataset and the OUTDIR writers (see the headers for what each file offers).
+add_library(hdc_metrics STATIC
+  accumulator.cpp
+  evaluation.cpp
+  frame_metrics.cpp
+  nearest_resize.cpp
+  output_writer.cpp
+  predictor.cpp
+  protocol.cpp
+  provenance.cpp
+  scoring_reference.cpp
+)
+target_include_directories(hdc_metrics PUBLIC ${HDC_INCLUDE_DIRS})
+target_link_libraries(hdc_metrics
+  PUBLIC hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
+  PRIVATE opencv_photo TBB::tbb)

@@ -1,0 +1,130 @@
+#include "metrics/output_writer.h"
+
+#include <cstdio>
+
+#include "io/atomic_file.h"
+
+namespace hdc::metrics {
+namespace {
+
+nlohmann::json values_json(const std::optional<MetricValues>& v) {
+  if (!v) return nullptr;
+  return {{"rmse", v->rmse}, {"rel", v->rel},   {"mae", v->mae},
+          {"d105", v->d105}, {"d110", v->d110}, {"d125", v->d125}};
+}
+
+// CSV field quoting (RFC 4180) for ids that could hold a comma or quote.
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+void append_values(std::string& line, const std::optional<MetricValues>& v) {
+  if (!v) {
+    line += ",,,,,,";
+    return;
+  }
+  for (double x : {v->rmse, v->rel, v->mae, v->d105, v->d110, v->d125}) {
+    line += ',';
+    line += format_number(x);
+  }
+}
+
+}  // namespace
+
+std::string format_number(double value) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  return buffer;
+}
+
+nlohmann::json summary_json(const EvaluationResult& result, const Provenance& provenance) {
+  nlohmann::json methods = nlohmann::json::object();
+  for (const MethodResult& m : result.methods) {
+    const DatasetSummary& s = m.summary;
+    nlohmann::json bins = nlohmann::json::array();
+    for (const DepthBinSummary& b : s.depth_bins) {
+      nlohmann::json j = {{"lo", b.lo}, {"hi", b.hi}, {"pixels", b.pixels}};
+      const nlohmann::json v = values_json(b.metrics);
+      for (const char* key : {"rmse", "rel", "mae", "d105", "d110", "d125"}) {
+        j[key] = v.is_null() ? nlohmann::json(nullptr) : v[key];
+      }
+      bins.push_back(std::move(j));
+    }
+    nlohmann::json skipped = nlohmann::json::array();
+    for (const SkippedFrame& f : m.skipped_frames) {
+      skipped.push_back({{"frame_id", f.frame_id}, {"message", f.message}});
+    }
+    methods[m.name] = {{"kind", m.kind},
+                       {"source", m.source},
+                       {"frames", s.frames},
+                       {"skipped", m.skipped_frames.size()},
+                       {"empty_mask", s.empty_mask},
+                       {"pixels", s.pixels},
+                       {"invalid_predictions", s.invalid_predictions},
+                       {"metrics", values_json(s.metrics)},
+                       {"whole_image", values_json(s.whole_image)},
+                       {"whole_image_frames", s.whole_image_frames},
+                       {"whole_image_empty", s.whole_image_empty},
+                       {"pooled", values_json(s.pooled)},
+                       {"depth_bins", std::move(bins)},
+                       {"skipped_frames", std::move(skipped)}};
+  }
+  return {{"dataset", result.dataset},
+          {"protocol", to_json(result.protocol)},
+          {"frames_total", result.frames.size()},
+          {"excluded", result.excluded},
+          {"unknown_excludes", result.unknown_excludes},
+          {"methods", std::move(methods)},
+          {"provenance", to_json(provenance)}};
+}
+
+std::string per_frame_csv(const EvaluationResult& result) {
+  std::string out = "method,frame_id,pixels,rmse,rel,mae,d105,d110,d125\n";
+  for (const MethodResult& m : result.methods) {
+    for (std::size_t i = 0; i < m.frames.size(); ++i) {
+      const FrameOutcome& f = m.frames[i];
+      if (!f.scored) continue;
+      std::string line = csv_field(m.name) + ',' + csv_field(result.frames[i].id) + ',' +
+                         std::to_string(f.object.pixels);
+      append_values(line, metric_values(f.object));
+      out += line + '\n';
+    }
+  }
+  return out;
+}
+
+std::string summary_csv(const EvaluationResult& result) {
+  std::string out = "method,frames,rmse,rel,mae,d105,d110,d125\n";
+  for (const MethodResult& m : result.methods) {
+    std::string line = csv_field(m.name) + ',' + std::to_string(m.summary.frames);
+    append_values(line, m.summary.metrics);
+    out += line + '\n';
+  }
+  return out;
+}
+
+std::string frames_csv(const EvaluationResult& result) {
+  std::string out = "frame_id,camera,scene_type\n";
+  for (const EvaluatedFrame& f : result.frames) {
+    out += csv_field(f.id) + ',' + csv_field(f.camera) + ',' + csv_field(f.scene_type) + '\n';
+  }
+  return out;
+}
+
+void write_evaluation_outputs(const EvaluationResult& result, const Provenance& provenance,
+                              const std::filesystem::path& out_dir) {
+  io::write_file_atomically(out_dir / "per_frame.csv", per_frame_csv(result));
+  io::write_file_atomically(out_dir / "summary.csv", summary_csv(result));
+  io::write_file_atomically(out_dir / "frames.csv", frames_csv(result));
+  // summary.json last: its presence marks a complete OUTDIR.
+  io::write_file_atomically(out_dir / "summary.json",
+                            summary_json(result, provenance).dump(2) + "\n");
+}
+
+}  // namespace hdc::metrics

@@ -1,0 +1,38 @@
+// The evaluation output folder (OUTDIR) contract that reports and other tools read:
+// summary.json, per_frame.csv, summary.csv, frames.csv (see /work/brief/interfaces.md), every
+// file written atomically (temporary file in OUTDIR + rename).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "metrics/evaluation.h"
+#include "metrics/provenance.h"
+
+namespace hdc::metrics {
+
+// summary.json as a JSON value: dataset, protocol (every parameter), frames_total, excluded,
+// methods {name: {kind, source, frames, skipped, empty_mask, pixels, invalid_predictions,
+// metrics, whole_image, whole_image_frames, whole_image_empty, pooled, depth_bins,
+// skipped_frames: [{frame_id, message}]}}, provenance. A metric with no frame is null.
+nlohmann::json summary_json(const EvaluationResult& result, const Provenance& provenance);
+
+// per_frame.csv: `method,frame_id,pixels,rmse,rel,mae,d105,d110,d125`, one row per scored
+// (method, frame) in method then frame order; a frame with an empty object set has pixels 0 and
+// empty metric cells; skipped frames have no row (they are listed in summary.json).
+std::string per_frame_csv(const EvaluationResult& result);
+// summary.csv: `method,frames,rmse,rel,mae,d105,d110,d125` (headline mean of per-frame values).
+std::string summary_csv(const EvaluationResult& result);
+// frames.csv: `frame_id,camera,scene_type` for every evaluated frame.
+std::string frames_csv(const EvaluationResult& result);
+
+// Writes the four files into `out_dir` (created if needed). Throws io::IoError.
+void write_evaluation_outputs(const EvaluationResult& result, const Provenance& provenance,
+                              const std::filesystem::path& out_dir);
+
+// Formats a double with enough digits to round-trip (%.17g).
+std::string format_number(double value);
+
+}  // namespace hdc::metrics

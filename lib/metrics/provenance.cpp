@@ -1,0 +1,58 @@
+#include "metrics/provenance.h"
+
+#include <ctime>
+
+namespace hdc::metrics {
+
+std::string utc_timestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+std::string quoted_command_line(int argc, const char* const* argv) {
+  std::string out;
+  for (int i = 0; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (!out.empty()) out += ' ';
+    const bool plain = !arg.empty() && arg.find_first_not_of(
+                                           "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                           "0123456789-_./=:,+@%") == std::string::npos;
+    if (plain) {
+      out += arg;
+      continue;
+    }
+    out += '\'';
+    for (char c : arg) {
+      if (c == '\'') {
+        out += "'\\''";
+      } else {
+        out += c;
+      }
+    }
+    out += '\'';
+  }
+  return out;
+}
+
+nlohmann::json to_json(const Provenance& p) {
+  nlohmann::json weights = nlohmann::json::object();
+  for (const auto& [name, w] : p.weights) {
+    weights[name] = {{"file", w.file},
+                     {"sha256", w.sha256},
+                     {"arch", w.arch},
+                     {"smfm", w.smfm},
+                     {"btmfm", w.btmfm}};
+  }
+  return {{"hdc_eval_version", p.hdc_eval_version},
+          {"git_commit", p.git_commit},
+          {"dataset_root", p.dataset_root},
+          {"date", p.date},
+          {"command", p.command},
+          {"weights", weights}};
+}
+
+}  // namespace hdc::metrics

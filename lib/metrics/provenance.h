@@ -1,0 +1,35 @@
+// Where a set of results came from: recorded in summary.json so every number can be traced.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace hdc::metrics {
+
+struct WeightsProvenance {
+  std::string file;
+  std::string sha256;
+  std::string arch;
+  bool smfm = false;
+  bool btmfm = false;
+};
+
+struct Provenance {
+  std::string hdc_eval_version;
+  std::string git_commit;
+  std::string dataset_root;
+  std::string date;                                  // ISO 8601 UTC, see utc_timestamp()
+  std::string command;                               // the command line, shell-quoted
+  std::map<std::string, WeightsProvenance> weights;  // by method name (model methods only)
+};
+
+// Now, as "YYYY-MM-DDTHH:MM:SSZ".
+std::string utc_timestamp();
+// argv joined with single-quote shell quoting where needed, so it can be pasted back.
+std::string quoted_command_line(int argc, const char* const* argv);
+
+nlohmann::json to_json(const Provenance& provenance);
+
+}  // namespace hdc::metrics

@@ -1,0 +1,35 @@
+// A frame's reference data (GT, masks, sensor input) at scoring resolution, prepared by the
+// rules of a protocol.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "io/frame.h"
+#include "metrics/protocol.h"
+
+namespace hdc::metrics {
+
+struct ScoringReference {
+  cv::Mat gt;           // CV_32FC1 metres; 0 where there is no usable GT
+  cv::Mat mask;         // CV_8UC1, the frame's object mask resized (255 = object)
+  cv::Mat valid;        // CV_8UC1, 255 = the zero mask (valid GT): whole-image pixel set
+  cv::Mat object;       // CV_8UC1, 255 = object mask AND valid GT: the headline pixel set
+  cv::Mat input_depth;  // CV_32FC1 metres: the prepared sensor depth (see prepare_input_depth)
+};
+
+// Resizes GT, mask and raw depth to the scoring size (resize_nearest), then applies the
+// protocol: GT non-finite -> 0, outside [gt_min_depth, gt_max_depth] -> 0 (where set), valid =
+// GT >= / > valid_gt_min, object = valid AND mask > 0. Throws MetricsError naming the frame
+// when a part is missing or has the wrong type.
+ScoringReference prepare_reference(const io::Frame& frame, const Protocol& protocol);
+
+// Sensor depth as the protocol feeds it to a model (any resolution, pixel-wise): non-finite or
+// negative -> 0, below input_min_depth -> 0, above input_max_depth -> 0 or clamped.
+cv::Mat prepare_input_depth(const cv::Mat& raw_depth, const Protocol& protocol);
+
+// A prediction (CV_32FC1 metres, any size; CV_64FC1 accepted and converted) resized to the
+// scoring size. Values are not altered: invalid ones are handled by score_frame().
+cv::Mat prediction_at_scoring_size(const cv::Mat& prediction, const Protocol& protocol,
+                                   const std::string& frame_id);
+
+}  // namespace hdc::metrics

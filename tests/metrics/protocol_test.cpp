@@ -1,0 +1,127 @@
+// Protocol parameters, the nearest-resize rule, and scale invariance of `transcg` scoring.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "metrics/error.h"
+#include "metrics/frame_metrics.h"
+#include "metrics/nearest_resize.h"
+#include "metrics/protocol.h"
+#include "metrics/scoring_reference.h"
+
+namespace hdc::metrics {
+namespace {
+
+TEST(Protocol, NamedProtocolsHaveThePublishedParameters) {
+  const Protocol t = make_protocol("transcg");
+  EXPECT_EQ(t.score_width, 320);
+  EXPECT_EQ(t.score_height, 240);
+  EXPECT_DOUBLE_EQ(t.gt_min_depth, 0.3);
+  EXPECT_DOUBLE_EQ(t.gt_max_depth, 1.5);
+  EXPECT_DOUBLE_EQ(t.valid_gt_min, 0.01);
+  EXPECT_TRUE(t.valid_gt_min_inclusive);
+  const Protocol c = make_protocol("cleargrasp");
+  EXPECT_EQ(c.score_width, 256);
+  EXPECT_EQ(c.score_height, 144);
+  EXPECT_FALSE(c.valid_gt_min_inclusive);
+  EXPECT_EQ(c.input_above_max, "clamp");
+  EXPECT_EQ(make_protocol("cleargrasp-real-val").frame_set,
+            std::vector<std::string>{"real-val/d435"});
+  EXPECT_THROW(make_protocol("nyu"), MetricsError);
+  for (const auto& name : protocol_names()) EXPECT_NO_THROW(validate(make_protocol(name)));
+}
+
+TEST(Protocol, JsonRoundTripKeepsEveryParameter) {
+  Protocol p = make_protocol("transcg");
+  p.gt_max_depth = 1.0;
+  p.input_max_depth = 1.0;
+  p.compat_empty_mask = true;
+  const nlohmann::json j = to_json(p);
+  EXPECT_EQ(j.at("gt_max_depth").get<double>(), 1.0);
+  EXPECT_TRUE(j.at("compat_empty_mask").get<bool>());
+  const Protocol q = protocol_from_json(j);
+  EXPECT_EQ(to_json(q), j);
+}
+
+TEST(Protocol, InconsistentParametersAreRejected) {
+  Protocol p = make_protocol("transcg");
+  p.gt_min_depth = 2.0;
+  EXPECT_THROW(validate(p), MetricsError);
+  p = make_protocol("transcg");
+  p.depth_bin_edges = {1.0, 0.5};
+  EXPECT_THROW(validate(p), MetricsError);
+}
+
+TEST(NearestResize, FloorRuleMatchesOpenCVInterNearest) {
+  std::mt19937 rng(7);
+  cv::Mat src(720, 1280, CV_32FC1);
+  cv::randu(src, 0.0, 2.0);
+  for (const cv::Size size : {cv::Size(320, 240), cv::Size(256, 144), cv::Size(640, 360)}) {
+    const cv::Mat ours = resize_nearest(src, size.width, size.height);
+    cv::Mat theirs;
+    cv::resize(src, theirs, size, 0, 0, cv::INTER_NEAREST);
+    EXPECT_EQ(cv::norm(ours, theirs, cv::NORM_INF), 0.0) << size;
+  }
+  // The exact rule on a small case: 5 -> 3 columns takes floor(x * 5 / 3) = 0, 1, 3.
+  const cv::Mat row = (cv::Mat_<float>(1, 5) << 10, 11, 12, 13, 14);
+  const cv::Mat r = resize_nearest(row, 3, 1);
+  EXPECT_EQ(r.at<float>(0), 10);
+  EXPECT_EQ(r.at<float>(1), 11);
+  EXPECT_EQ(r.at<float>(2), 13);
+}
+
+// A 320x240 field embedded at a larger size: the pixels nearest resizing picks
+// (floor(X * W / 320), floor(Y * H / 240)) hold the field, every other pixel holds garbage. A
+// resize that used another rule (e.g. pixel centres) would pick garbage and change the score.
+cv::Mat embed(const cv::Mat& field, int width, int height, float garbage) {
+  cv::Mat big(height, width, CV_32FC1, cv::Scalar(garbage));
+  for (int y = 0; y < field.rows; ++y) {
+    for (int x = 0; x < field.cols; ++x) {
+      big.at<float>(y * height / field.rows, x * width / field.cols) = field.at<float>(y, x);
+    }
+  }
+  return big;
+}
+
+TEST(NearestResize, TransCGScoresTheSameFieldAtEveryResolution) {
+  cv::Mat gt(240, 320, CV_32FC1);
+  cv::Mat pred(240, 320, CV_32FC1);
+  cv::randu(gt, 0.25, 1.6);  // some pixels fall outside 0.3..1.5
+  cv::randu(pred, 0.2, 1.7);
+  cv::Mat mask(240, 320, CV_8UC1, cv::Scalar(0));
+  cv::rectangle(mask, cv::Rect(60, 50, 150, 120), cv::Scalar(255), cv::FILLED);
+
+  io::Frame frame;
+  frame.id = "scene1/0/d435";
+  // GT and mask at full TransCG resolution, built the same way.
+  frame.gt_depth = embed(gt, 1280, 720, 5.0f);
+  cv::Mat mask_f;
+  mask.convertTo(mask_f, CV_32F);
+  embed(mask_f, 1280, 720, 0.0f).convertTo(frame.mask, CV_8U);
+  const Protocol p = make_protocol("transcg");
+  const ScoringReference ref = prepare_reference(frame, p);
+
+  std::vector<FrameScore> scores;
+  for (const cv::Size size : {cv::Size(1280, 720), cv::Size(640, 360), cv::Size(320, 240)}) {
+    const cv::Mat at_size = embed(pred, size.width, size.height, 9.0f);
+    scores.push_back(score_frame(prediction_at_scoring_size(at_size, p, frame.id), ref, p));
+  }
+  ASSERT_GT(scores[0].object.pixels, 10000u);
+  for (std::size_t k = 1; k < scores.size(); ++k) {
+    EXPECT_EQ(scores[k].object.pixels, scores[0].object.pixels);
+    EXPECT_EQ(scores[k].object.sum_squared_error, scores[0].object.sum_squared_error);
+    EXPECT_EQ(scores[k].object.sum_relative_error, scores[0].object.sum_relative_error);
+    EXPECT_EQ(scores[k].object.within_threshold, scores[0].object.within_threshold);
+    EXPECT_EQ(scores[k].whole.sum_absolute_error, scores[0].whole.sum_absolute_error);
+  }
+  // And the score is that of the 320x240 field itself.
+  io::Frame small = frame;
+  small.gt_depth = gt;
+  small.mask = mask;
+  const FrameScore direct = score_frame(pred, prepare_reference(small, p), p);
+  EXPECT_EQ(direct.object.sum_absolute_error, scores[0].object.sum_absolute_error);
+}
+
+}  // namespace
+}  // namespace hdc::metrics
