@@ -8,7 +8,7 @@ For each SMFM/BTMFM variant (arch "tdcnet" when both are off) one seeded set of 
 (BatchNorm statistics and affine parameters, LayerNorms, position bias tables and the Mamba
 parameters randomised too) is written twice, with a 240x320 and a 250x333 input, as weights
 format v1 files with a /golden group (rgb (1,3,H,W), depth (1,H,W) with a hole and zero pixels,
-pred (1,H,W)). Weights and inputs are rounded to short mantissas so the gzip-compressed reduced
+pred (1,H,W)); likewise DFNet as dfnet-240x320.h5 and dfnet-250x333.h5. Weights and inputs are rounded to short mantissas so the gzip-compressed reduced
 files stay small; the output is the float32 reference computation on exactly those values.
 Deterministic: the same command on the same machine writes byte-identical files.
 """
@@ -23,7 +23,8 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 import torch.nn as nn  # noqa: E402
 
-from hdc_models.config import HDCNetConfig  # noqa: E402
+from hdc_models.config import DFNetConfig, HDCNetConfig  # noqa: E402
+from hdc_models.dfnet import DFNet  # noqa: E402
 from hdc_models.fusion import Mamba  # noqa: E402
 from hdc_models.hdcnet import HDCNet  # noqa: E402
 from hdc_models.swin import WindowAttention  # noqa: E402
@@ -45,7 +46,7 @@ def short_mantissa(t: torch.Tensor) -> torch.Tensor:
 
 
 @torch.no_grad()
-def randomise(model: HDCNet, gen: torch.Generator) -> None:
+def randomise(model: nn.Module, gen: torch.Generator, upstream_last_conv: bool = True, gain: float = 2.0) -> None:
     """Default init plus randomised statistics/affine parameters, so every parameter matters."""
 
     def randn(*shape):
@@ -57,7 +58,7 @@ def randomise(model: HDCNet, gen: torch.Generator) -> None:
     for name, m in model.named_modules():
         if isinstance(m, (nn.Conv1d, nn.Conv2d, nn.ConvTranspose2d, nn.Linear)):
             fan_in = m.weight[0].numel() if not isinstance(m, nn.ConvTranspose2d) else m.weight.shape[0] * 4
-            m.weight.copy_(randn(*m.weight.shape) * math.sqrt(2.0 / fan_in))
+            m.weight.copy_(randn(*m.weight.shape) * math.sqrt(gain / fan_in))
             if m.bias is not None:
                 m.bias.copy_(randn(*m.bias.shape) * 0.1)
         elif isinstance(m, nn.MultiheadAttention):
@@ -81,7 +82,8 @@ def randomise(model: HDCNet, gen: torch.Generator) -> None:
             m.dt_proj.bias.copy_(dt + torch.log(-torch.expm1(-dt)))  # inverse softplus
     # The last conv: upstream's init scale (std sqrt(2 / (k*k*out))) so the output varies over the
     # image (its bias is set by centre_output_bias).
-    model.final[3].weight.copy_(randn(*model.final[3].weight.shape) * math.sqrt(2.0 / 9))
+    if upstream_last_conv:
+        model.final[3].weight.copy_(randn(*model.final[3].weight.shape) * math.sqrt(2.0 / 9))
     for key, value in model.state_dict().items():
         if key.startswith(UNUSED_PREFIXES) and value.is_floating_point():
             value.zero_()  # unused by the forward pass; zeros keep the files small
@@ -142,17 +144,31 @@ def main(argv=None) -> int:
         centre_output_bias(model, *make_inputs(*SIZES[0], seed))
         arch = "hdcnet" if (smfm or btmfm) else "tdcnet"
         for h, w in SIZES:
-            rgb, depth = make_inputs(h, w, seed * 7 + h + w)
-            with torch.no_grad():
-                pred = model(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
-            if not np.isfinite(pred).all():
-                raise RuntimeError(f"non-finite reference output for {variant_name(smfm, btmfm, h, w)}")
-            path = os.path.join(args.out, variant_name(smfm, btmfm, h, w))
-            write_weights(path, arch, model.config_with_eps().to_dict(), model.state_dict(),
-                          golden={"rgb": rgb, "depth": depth, "pred": pred}, compress=not args.full_width)
-            print(f"wrote {os.path.normpath(path)} ({os.path.getsize(path) / 1e6:.2f} MB, "
-                  f"pred {pred.min():.4f}..{pred.max():.4f}, {100 * (pred > 0).mean():.0f}% > 0)")
+            write_golden(model, arch, os.path.join(args.out, variant_name(smfm, btmfm, h, w)), seed, h, w,
+                         not args.full_width)
+    # DFNet (TransCG baseline), one weight set at both sizes; no final ReLU, so no bias centring.
+    seed = 2000 + (100 if args.full_width else 0)
+    cfg = DFNetConfig() if args.full_width else DFNetConfig(hidden=16, L=3, k=6)
+    cfg.provenance = (f"tools/make_model_goldens.py: random {'full-width' if args.full_width else 'reduced-width'} "
+                      f"DFNet weights, torch seed {seed}, PyTorch reference output (not a trained model)")
+    torch.manual_seed(seed)
+    model = DFNet(cfg).eval()
+    randomise(model, torch.Generator().manual_seed(seed), upstream_last_conv=False, gain=1.0)
+    for h, w in SIZES:
+        write_golden(model, "dfnet", os.path.join(args.out, f"dfnet-{h}x{w}.h5"), seed, h, w, not args.full_width)
     return 0
+
+
+def write_golden(model, arch, path, seed, h, w, compress):
+    rgb, depth = make_inputs(h, w, seed * 7 + h + w)
+    with torch.no_grad():
+        pred = model(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
+    if not np.isfinite(pred).all():
+        raise RuntimeError(f"non-finite reference output for {path}")
+    write_weights(path, arch, model.config_with_eps().to_dict(), model.state_dict(),
+                  golden={"rgb": rgb, "depth": depth, "pred": pred}, compress=compress)
+    print(f"wrote {os.path.normpath(path)} ({os.path.getsize(path) / 1e6:.2f} MB, "
+          f"pred {pred.min():.4f}..{pred.max():.4f}, {100 * (pred > 0).mean():.0f}% > 0)")
 
 
 if __name__ == "__main__":

@@ -74,9 +74,13 @@ class DFNet(nn.Module):
         return getattr(self, f"{name}_conv2")(h)
 
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
-        """rgb (N,3,H,W), depth (N,H,W) -> (N,H,W). Depth is subsampled by nearest (every 2nd pixel)."""
+        """rgb (N,3,H,W), depth (N,H,W) -> (N,H,W). Depth is subsampled by nearest (every 2nd pixel).
+        Upstream only runs sizes divisible by 16 (skips join at 1/2..1/16); other sizes are padded
+        with zeros at the bottom/right to the next multiple of 16 and the output cropped back."""
         n, hh, ww = depth.shape
-        d0 = depth.view(n, 1, hh, ww)
+        pad = (0, (16 - ww % 16) % 16, 0, (16 - hh % 16) % 16)
+        rgb = F.pad(rgb, pad)
+        d0 = F.pad(depth.view(n, 1, hh, ww), pad)
         h = self.first(torch.cat([rgb, d0], dim=1))
         d1 = F.interpolate(d0, scale_factor=0.5, mode="nearest")
         s1 = self._stage("dense1s", h, d1)
@@ -93,4 +97,4 @@ class DFNet(nn.Module):
         h = self.updense2_duc(self.updense2(torch.cat([self.updense2_conv(torch.cat([h, s3], 1)), d3], 1)))
         h = self.updense3_duc(self.updense3(torch.cat([self.updense3_conv(torch.cat([h, s2], 1)), d2], 1)))
         h = self.updense4_duc(self.updense4(torch.cat([self.updense4_conv(torch.cat([h, s1], 1)), d1], 1)))
-        return self.final(h).view(n, hh, ww)
+        return self.final(h)[:, 0, :hh, :ww]

@@ -219,14 +219,18 @@ class CommittedGoldens(unittest.TestCase):
 
     def test_goldens_reproduce(self):
         names = sorted(n for n in os.listdir(GOLDEN_DIR) if n.endswith(".h5"))
-        self.assertEqual(len(names), 8, names)
+        self.assertEqual(len([n for n in names if n.startswith("hdcnet-")]), 8, names)
+        self.assertEqual(len([n for n in names if n.startswith("dfnet-")]), 2, names)
         for name in names:
             path = os.path.join(GOLDEN_DIR, name)
             self.assertLess(os.path.getsize(path), 2_000_000, name)
             model, wf = load_model(path)
             cfg = wf.config
-            self.assertIn(f"smfm{int(cfg['smfm'])}-btmfm{int(cfg['btmfm'])}", name)
-            self.assertEqual(wf.arch, "hdcnet" if (cfg["smfm"] or cfg["btmfm"]) else "tdcnet")
+            if name.startswith("dfnet-"):
+                self.assertEqual(wf.arch, "dfnet")
+            else:
+                self.assertIn(f"smfm{int(cfg['smfm'])}-btmfm{int(cfg['btmfm'])}", name)
+                self.assertEqual(wf.arch, "hdcnet" if (cfg["smfm"] or cfg["btmfm"]) else "tdcnet")
             g = wf.golden
             h, w = g["depth"].shape[1:]
             self.assertIn(f"{h}x{w}", name)
@@ -235,7 +239,9 @@ class CommittedGoldens(unittest.TestCase):
             with torch.no_grad():
                 out = model(torch.from_numpy(g["rgb"]), torch.from_numpy(g["depth"])).numpy()
             self.assertLessEqual(float(np.abs(out - g["pred"]).max()), 1e-5, name)
-            self.assertGreater(float((g["pred"] > 0).mean()), 0.2, name)
+            self.assertGreater(float(g["pred"].std()), 0.02, f"{name}: output nearly constant")
+            if wf.arch != "dfnet":
+                self.assertGreater(float((g["pred"] > 0).mean()), 0.5, f"{name}: output mostly clipped")
 
     def test_modules_change_the_output(self):
         """Each fusion module matters in the goldens (a golden that ignores it would test nothing)."""
@@ -264,6 +270,14 @@ class OddSizes(unittest.TestCase):
             self.assertTrue(torch.isfinite(out).all())
         with self.assertRaisesRegex(ValueError, "too small"):
             model(torch.rand(1, 3, 48, 100), torch.rand(1, 48, 100))
+
+    def test_dfnet_any_size_runs(self):
+        torch.manual_seed(0)
+        model = DFNet(DFNetConfig(hidden=8, L=2, k=4)).eval()
+        for h, w in ((240, 320), (250, 333), (17, 5)):
+            with torch.no_grad():
+                out = model(torch.rand(1, 3, h, w), torch.rand(1, h, w))
+            self.assertEqual(tuple(out.shape), (1, h, w))
 
 
 if __name__ == "__main__":
