@@ -93,14 +93,14 @@ std::string number(const json& v, int precision) {
 void print_text(const json& report, std::ostream& out) {
   out << "dataset " << report["dataset"].get<std::string>() << " at "
       << report["root"].get<std::string>() << "\n";
-  out << std::left << std::setw(44) << "id" << std::right << std::setw(6) << "w" << std::setw(6)
+  out << std::left << std::setw(52) << "id" << std::right << std::setw(6) << "w" << std::setw(6)
       << "h" << std::setw(9) << "fx" << std::setw(9) << "fy" << std::setw(9) << "cx" << std::setw(9)
       << "cy" << std::setw(9) << "raw_ok" << std::setw(9) << "gt_ok" << std::setw(8) << "gt_nan"
       << std::setw(8) << "mask" << std::setw(8) << "raw_min" << std::setw(8) << "raw_max"
       << std::setw(8) << "gt_min" << std::setw(8) << "gt_max"
       << "\n";
   for (const json& f : report["frames"]) {
-    out << std::left << std::setw(44) << f["id"].get<std::string>() << std::right << std::setw(6)
+    out << std::left << std::setw(52) << f["id"].get<std::string>() << std::right << std::setw(6)
         << number(f["width"], 0) << std::setw(6) << number(f["height"], 0) << std::setw(9)
         << number(f["fx"], 2) << std::setw(9) << number(f["fy"], 2) << std::setw(9)
         << number(f["cx"], 2) << std::setw(9) << number(f["cy"], 2) << std::setw(9)

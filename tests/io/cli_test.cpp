@@ -1,0 +1,137 @@
+// hdc-eval synth / info end to end, through the built binary.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "support/test_support.h"
+
+namespace {
+
+using hdc::test::run_command;
+using hdc::test::TempDir;
+using nlohmann::json;
+
+std::string exe() {
+  std::string quoted(1, '\'');  // appended piecewise: GCC 12 warns falsely on "'" + string
+  quoted.append(hdc::test::hdc_eval_exe()).append(1, '\'');
+  return quoted;
+}
+
+TEST(InfoCommand, ReportsGeneratedTransCg) {
+  TempDir dir;
+  const std::string root = (dir / "t").string();
+  std::string out;
+  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out '" + root +
+                            "' --seed 3 --scenes 3 --perspectives 2 --width 96 --height 54",
+                        &out),
+            0)
+      << out;
+  ASSERT_EQ(run_command(exe() + " info --dataset transcg --root '" + root +
+                            "' --split all --format json 2>/dev/null",
+                        &out),
+            0)
+      << out;
+  const json report = json::parse(out);
+  EXPECT_EQ(report["dataset"], "transcg");
+  ASSERT_EQ(report["frames"].size(), 11u);
+  EXPECT_EQ(report["summary"]["frames_indexed"], 11);
+  EXPECT_EQ(report["summary"]["skipped"], 0);
+  EXPECT_EQ(report["summary"]["by_camera"]["d435"], 6);
+  EXPECT_EQ(report["summary"]["by_camera"]["l515"], 5);
+  EXPECT_EQ(report["summary"]["by_split"]["train"], 7);
+  EXPECT_EQ(report["summary"]["by_split"]["test"], 4);
+  const json& f = report["frames"][0];
+  EXPECT_EQ(f["id"], "scene1/0/d435");
+  EXPECT_EQ(f["width"], 96);
+  EXPECT_EQ(f["height"], 54);
+  EXPECT_DOUBLE_EQ(f["fx"].get<double>(), 927.17 * 96 / 1280);
+  EXPECT_GT(f["raw_valid"].get<int>(), 0);
+  EXPECT_LE(f["raw_valid"].get<int>(), 96 * 54);
+  EXPECT_GT(f["mask_pixels"].get<int>(), 0);
+  EXPECT_GT(f["gt_min"].get<double>(), 0.2);
+  EXPECT_LT(f["gt_max"].get<double>(), 3.0);
+
+  ASSERT_EQ(run_command(exe() + " info --dataset transcg --root '" + root +
+                            "' --split test --camera l515 --format json 2>/dev/null",
+                        &out),
+            0);
+  EXPECT_EQ(json::parse(out)["frames"].size(), 2u);
+  // Text output works too.
+  ASSERT_EQ(
+      run_command(exe() + " info --dataset transcg --root '" + root + "' --format text", &out), 0);
+  EXPECT_NE(out.find("scene3/0/d435"), std::string::npos);
+}
+
+TEST(InfoCommand, ClearGraspSampleFrame80) {
+  const auto sample = hdc::test::shared_fixture("cleargrasp-sample");
+  if (!sample) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is not present";
+  std::string out;
+  ASSERT_EQ(run_command(exe() + " info --dataset cleargrasp --root '" + sample->string() +
+                            "' --subset real-val/d435 --format json 2>/dev/null",
+                        &out),
+            0)
+      << out;
+  const json report = json::parse(out);
+  ASSERT_EQ(report["frames"].size(), 4u);
+  const json& f = report["frames"][0];
+  EXPECT_EQ(f["id"], "real-val/d435/000000080");
+  EXPECT_EQ(f["gt_nan"], 81078);
+  EXPECT_EQ(f["gt_valid"], 840522);
+  EXPECT_EQ(f["raw_valid"], 796325);
+  EXPECT_EQ(f["mask_pixels"], 123112);
+  EXPECT_DOUBLE_EQ(f["fx"].get<double>(), 921);
+  EXPECT_DOUBLE_EQ(f["cy"].get<double>(), 359);
+}
+
+TEST(InfoCommand, BadInputFailsWithOneLineNamingTheFile) {
+  TempDir dir;
+  const std::string root = (dir / "c").string();
+  std::string out;
+  ASSERT_EQ(run_command(exe() + " synth --layout cleargrasp --out '" + root +
+                            "' --scenes 1 --perspectives 1 --width 64 --height 48",
+                        &out),
+            0)
+      << out;
+  const std::string broken = root + "/real-val/d435/000000000-opaque-depth-img.exr";
+  std::ofstream(broken, std::ios::trunc) << "not an exr";
+  // Only stderr is captured: ( ... 2>&1 >/dev/null ) inside run_command's own 2>&1.
+  std::string command(1, '(');
+  command.append(exe()).append(" info --dataset cleargrasp --root '").append(root);
+  command.append("' --format json 2>&1 >/dev/null)");
+  const int rc = run_command(command, &out);
+  EXPECT_NE(rc, 0);
+  ASSERT_FALSE(out.empty());
+  EXPECT_EQ(out.find('\n'), out.size() - 1) << "exactly one line: " << out;
+  EXPECT_EQ(out.rfind("hdc-eval: error: ", 0), 0u) << out;
+  EXPECT_NE(out.find(broken), std::string::npos) << out;
+
+  // --on-error skip: the frame is counted and reported, the others are read.
+  ASSERT_EQ(run_command(exe() + " info --dataset cleargrasp --root '" + root +
+                            "' --on-error skip --format json 2>/dev/null",
+                        &out),
+            0)
+      << out;
+  const json report = json::parse(out);
+  EXPECT_EQ(report["summary"]["skipped"], 1);
+  EXPECT_EQ(report["frames"].size(), 5u);
+  ASSERT_EQ(report["skipped"].size(), 1u);
+  EXPECT_EQ(report["skipped"][0]["id"], "real-val/d435/000000000");
+  EXPECT_NE(report["skipped"][0]["error"].get<std::string>().find(broken), std::string::npos);
+
+  // A missing root is one named line too.
+  EXPECT_NE(run_command(exe() + " info --dataset transcg --root '" + root + "/nowhere' 2>&1", &out),
+            0);
+  EXPECT_NE(out.find(root + "/nowhere/metadata.json"), std::string::npos) << out;
+}
+
+TEST(SynthCommand, RefusesANonEmptyFolder) {
+  TempDir dir;
+  std::ofstream(dir / "keep.txt") << "x";
+  std::string out;
+  EXPECT_NE(
+      run_command(exe() + " synth --layout transcg --out '" + dir.path().string() + "'", &out), 0);
+  EXPECT_NE(out.find("not empty"), std::string::npos) << out;
+}
+
+}  // namespace
