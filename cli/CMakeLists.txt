@@ -4,6 +4,7 @@ add_executable(hdc-eval
   synth_command.cpp
   run_model_command.cpp
   report_command.cpp
+  evaluate_command.cpp
 )
 target_include_directories(hdc-eval PRIVATE ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc-eval PRIVATE
@@ -12,3 +13,4 @@ target_link_libraries(hdc-eval PRIVATE hdc_io CLI11::CLI11 nlohmann_json::nlohma
 target_link_libraries(hdc-eval PRIVATE hdc_model)
 target_link_libraries(hdc-eval PRIVATE hdc_reports)
 target_link_libraries(hdc-eval PRIVATE TBB::tbb)
+target_link_libraries(hdc-eval PRIVATE hdc_metrics)

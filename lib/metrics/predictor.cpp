@@ -52,7 +52,8 @@ class InpaintPredictor final : public Predictor {
   const std::string& name() const override { return name_; }
   std::string kind() const override { return "inpaint"; }
   std::string source() const override {
-    return "cv::inpaint TELEA radius 5 px on prepared sensor depth at scoring size; holes = "
+    return "cv::inpaint NS (Navier-Stokes) radius 5 px on prepared sensor depth at scoring size; "
+           "holes = "
            "(depth == 0) OR object mask";
   }
   cv::Mat predict(const io::Frame& frame, const ScoringReference& reference) const override {
@@ -63,7 +64,7 @@ class InpaintPredictor final : public Predictor {
       return cv::Mat::zeros(depth.size(), CV_32FC1);
     }
     cv::Mat filled;
-    cv::inpaint(depth, holes, filled, kInpaintRadius, cv::INPAINT_TELEA);
+    cv::inpaint(depth, holes, filled, kInpaintRadius, cv::INPAINT_NS);
     return filled;
   }
 

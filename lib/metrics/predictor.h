@@ -39,8 +39,10 @@ std::unique_ptr<Predictor> make_raw_predictor(std::string name = "raw");
 // `inpaint`: a classical baseline. At the scoring size, take the prepared sensor depth D
 // (reference.input_depth); holes H = (D == 0) OR (resized object mask > 0) (sensor depth on
 // transparent objects is wrong, so it is discarded too); fill H with
-// cv::inpaint(D, H, radius = 5 px, cv::INPAINT_TELEA) on the CV_32F metres directly. Pixels
-// outside H keep D. A frame with no known pixel gives all zeros (every pixel a failure).
+// cv::inpaint(D, H, radius = 5 px, cv::INPAINT_NS) on the CV_32F metres directly. Pixels
+// outside H keep D. (Navier-Stokes, not Telea: OpenCV 4.6's Telea on float images overshoots,
+// e.g. it fills a hole in a constant 0.6 m field with values from -0.35 to 3.07 m.) A frame with no
+// known pixel gives all zeros (every pixel a failure).
 inline constexpr double kInpaintRadius = 5.0;
 std::unique_ptr<Predictor> make_inpaint_predictor(std::string name = "inpaint");
 
