@@ -110,8 +110,20 @@ herr_t collect_name(hid_t, const char* name, const H5L_info_t*, void* data) {
   return 0;
 }
 
+// Buffers the runner recomputes from the config (and BN's step counter); never read, whatever
+// their dtype.
+bool is_recomputed_buffer(const std::string& name) {
+  for (const char* suffix : {"relative_position_index", "attn_mask", "num_batches_tracked"}) {
+    const std::string s(suffix);
+    if (name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0)
+      return true;
+  }
+  return false;
+}
+
 std::map<std::string, Tensor> read_group_locked(hid_t file, const std::string& group,
-                                                const std::filesystem::path& path) {
+                                                const std::filesystem::path& path,
+                                                bool skip_buffers) {
   if (H5Lexists(file, group.c_str(), H5P_DEFAULT) <= 0)
     throw ModelError(prefix(path) + "group '" + group + "' is missing");
   Handle g(H5Gopen2(file, group.c_str(), H5P_DEFAULT), H5Gclose);
@@ -121,7 +133,8 @@ std::map<std::string, Tensor> read_group_locked(hid_t file, const std::string& g
     throw ModelError(prefix(path) + "cannot list group '" + group + "' (corrupt file?)");
   std::map<std::string, Tensor> out;
   for (const std::string& name : state.names)
-    out.emplace(name, read_dataset(g.get(), name, group + "/" + name, path));
+    if (!(skip_buffers && is_recomputed_buffer(name)))
+      out.emplace(name, read_dataset(g.get(), name, group + "/" + name, path));
   return out;
 }
 
@@ -157,7 +170,7 @@ WeightsFile read_weights_file(const std::filesystem::path& path) {
   }
   if (!out.config.is_object())
     throw ModelError(prefix(path) + "attribute 'config_json' is not a JSON object");
-  out.tensors = read_group_locked(file.get(), "/tensors", path);
+  out.tensors = read_group_locked(file.get(), "/tensors", path, true);
   return out;
 }
 
@@ -165,7 +178,7 @@ std::map<std::string, Tensor> read_tensor_group(const std::filesystem::path& pat
                                                 const std::string& group) {
   std::lock_guard lock(hdf5_mutex());
   Handle file(open_file(path), H5Fclose);
-  return read_group_locked(file.get(), group, path);
+  return read_group_locked(file.get(), group, path, false);
 }
 
 }  // namespace hdc::model

@@ -22,6 +22,7 @@ struct WeightsFile {
 
 // Throws ModelError naming the file (and attribute or dataset) when the file is not a readable
 // HDF5 file, is not format v1, or holds a dataset that is not floating point.
+// Recomputed buffers (relative_position_index, attn_mask, num_batches_tracked) are skipped.
 WeightsFile read_weights_file(const std::filesystem::path& path);
 
 // Every dataset of one group (e.g. "/golden" of a test file), converted to float32.

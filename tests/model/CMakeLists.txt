@@ -1,0 +1,12 @@
+# Layer-level checks against hand-computed values, loader errors, and HDCNet parity on the
+# committed reduced-width goldens (no python: these also run under the sanitizers).
+hdc_add_gtest(hdc_model_tests
+  SOURCES layers_test.cpp swin_window_test.cpp mamba_test.cpp weights_test.cpp golden_test.cpp
+  LIBS hdc_model hdf5::hdf5)
+
+# Parity with the upstream PyTorch code (converter + runner on the shared fixtures), the
+# full-width goldens made at test time, and the run-model command; these drive python/torch.
+hdc_add_gtest(hdc_model_python_tests
+  SOURCES upstream_parity_test.cpp
+  LIBS hdc_model hdc_io opencv_imgcodecs
+  LABELS python)
