@@ -34,7 +34,10 @@ OpenedImage open_image(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path.string(), "file not found");
   OpenedImage image;
-  image.input = OIIO::ImageInput::open(path.string());
+  // Keep stored values as they are: without this OpenImageIO premultiplies RGB by alpha.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  image.input = OIIO::ImageInput::open(path.string(), &config);
   if (!image.input) throw IoError(path.string(), "cannot decode image: " + oiio_error(nullptr));
   image.spec = image.input->spec();
   const auto& spec = image.spec;

@@ -55,9 +55,19 @@ std::vector<int> scene_list(const json& metadata, const std::string& key, const 
   if (!list.is_array()) throw IoError(file, "'" + key + "' is not a list of scene ids", "", key);
   std::vector<int> scenes;
   for (const json& v : list) {
-    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > 1000000)
+    // Integers, or strings of digits (the official loader formats either into "scene{}").
+    long long id = -1;
+    if (v.is_number_integer()) {
+      id = v.get<long long>();
+    } else if (v.is_string()) {
+      const std::string text = v.get<std::string>();
+      if (!text.empty() && text.size() <= 7 &&
+          text.find_first_not_of("0123456789") == std::string::npos)
+        id = std::stoll(text);
+    }
+    if (id < 0 || id > 1000000)
       throw IoError(file, "'" + key + "' holds a non-integer or out-of-range scene id", "", key);
-    scenes.push_back(v.get<int>());
+    scenes.push_back(static_cast<int>(id));
   }
   return scenes;
 }

@@ -79,7 +79,13 @@ TEST_F(TransCgBadInput, MissingOrMalformedRootMetadata) {
 TEST_F(TransCgBadInput, BadSceneIdsAndUnknownOptions) {
   const fs::path meta = dir / "metadata.json";
   json j = read_json_file(meta);
+  j["test"] = json::array({"3"});  // digit strings are accepted as scene ids
+  write_json_file(meta, j);
+  EXPECT_EQ(open("test")->size(), 2u);
   j["test"] = json::array({"three"});
+  write_json_file(meta, j);
+  expect_error([&] { open("test"); }, meta, "scene id");
+  j["test"] = json::array({-3});
   write_json_file(meta, j);
   expect_error([&] { open("test"); }, meta, "scene id");
   expect_error([&] { open("validation"); }, meta, "unknown split 'validation'");

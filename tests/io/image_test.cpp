@@ -82,6 +82,10 @@ TEST(Image, RgbAndMask) {
   // OpenCV's decoder returns B,G,R: the file holds R=10 first.
   const cv::Mat bgr = cv::imread((dir / "c.png").string());
   EXPECT_EQ(bgr.at<cv::Vec3b>(0, 0)[2], 10);
+  // RGBA: alpha is dropped, colours are not premultiplied by it.
+  cv::Mat bgra(20, 10, CV_8UC4, cv::Scalar(250, 120, 10, 40));
+  cv::imwrite((dir / "rgba.png").string(), bgra);
+  EXPECT_EQ(cv::norm(read_rgb(dir / "rgba.png"), rgb, cv::NORM_INF), 0.0);
   write_rgb(dir / "c.jpg", rgb);
   EXPECT_LE(cv::norm(read_rgb(dir / "c.jpg"), rgb, cv::NORM_INF), 3.0);
 
