@@ -1,1 +1,30 @@
-# Targets of this module are defined here (see the module's headers for what it offers).
+# hdc_reports: comparison/ablation tables, bootstrap statistics, error-map panels and the
+# self-contained report.html, all read from evaluation folders (OUTDIR contract).
+
+# The paper's published numbers live in data/paper_tables.json (the reviewed source of truth);
+# they are compiled into the library so an installed hdc-eval needs no data files.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_tables.json)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_tables.json HDC_PAPER_TABLES_JSON)
+configure_file(paper_tables_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/paper_tables_data.cpp @ONLY)
+
+add_library(hdc_reports STATIC
+  atomic_file.cpp
+  csv.cpp
+  error.cpp
+  error_map.cpp
+  eval_run.cpp
+  html_report.cpp
+  metric_set.cpp
+  paper_tables.cpp
+  report.cpp
+  statistics.cpp
+  table.cpp
+  text_encoding.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/paper_tables_data.cpp
+)
+# Only io/frame.h (header-only) is used from lib/io, so hdc_io is not linked.
+target_include_directories(hdc_reports PUBLIC ${HDC_INCLUDE_DIRS})
+target_link_libraries(hdc_reports
+  PUBLIC opencv_core opencv_imgproc nlohmann_json::nlohmann_json
+  PRIVATE opencv_imgcodecs)

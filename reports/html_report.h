@@ -1,0 +1,34 @@
+// report.html: one self-contained page (inline CSS and JavaScript, images as data URIs) that
+// opens from disk with no server.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "reports/eval_run.h"
+#include "reports/statistics.h"
+#include "reports/table.h"
+
+namespace hdc::reports {
+
+// Everything the page shows, computed by write_report().
+struct ReportData {
+  std::vector<EvalRun> runs;
+  std::vector<ComparisonTable> tables;  // main table, then the ablation table if any
+  std::vector<std::vector<MethodIntervals>> intervals;   // per run
+  std::vector<std::vector<PairedDifference>> paired;     // per run
+  std::vector<std::vector<GroupMetrics>> by_camera;      // per run
+  std::vector<std::vector<GroupMetrics>> by_scene_type;  // per run
+  BootstrapOptions bootstrap;
+  std::size_t max_gallery_images = 200;
+};
+
+// The page's HTML. Every table of summary.csv appears verbatim in a
+// <table class="summary-csv" data-run="<eval folder>">; the per-frame table
+// (class "per-frame sortable") sorts by any column on a header click.
+std::string render_report_html(const ReportData& data);
+
+// The label a run goes by in the report: its eval folder's name.
+std::string run_name(const EvalRun& run);
+
+}  // namespace hdc::reports

@@ -1,0 +1,4 @@
+hdc_add_gtest(reports_tables_test SOURCES tables_test.cpp LIBS hdc_reports nlohmann_json::nlohmann_json)
+hdc_add_gtest(reports_statistics_test SOURCES statistics_test.cpp LIBS hdc_reports)
+hdc_add_gtest(reports_error_map_test SOURCES error_map_test.cpp LIBS hdc_reports opencv_imgcodecs)
+hdc_add_gtest(reports_html_test SOURCES html_report_test.cpp LIBS hdc_reports opencv_imgcodecs)
