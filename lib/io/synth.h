@@ -135,7 +135,8 @@ struct SynthSummary {
 // camera_intrinsics/{1-camIntrinsics-D435,2-camIntrinsics-L515}.npy (float64 3x3 at 1280x720),
 // scene<N>/metadata.json, scene<N>/<p>/{rgb,depth,depth-gt,depth-gt-mask,depth-gt-sn}{1,2}.png
 // (D435 depth in mm, L515 in quarter mm; L515 masks store 1 and D435 masks 255, both "nonzero").
-// Scene 2 (if present) lacks L515 perspective 0 in its valid list, as real scenes lack some.
+// With two or more perspectives, scene 2 lacks L515 perspective 0 in its valid list (and has
+// no files for it), as real scenes lack some.
 SynthSummary write_transcg(const std::filesystem::path& out, const SynthOptions& options,
                            const FrameCallback& on_frame = {});
 
