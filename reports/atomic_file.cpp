@@ -20,9 +20,13 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view bytes
   }
   // A unique temp name per process and call: concurrent writers never share a temp file.
   static std::atomic<unsigned> counter{0};
-  const fs::path temp =
-      path.parent_path() / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()) +
-                            "." + std::to_string(counter++));
+  std::string name = ".";
+  name += path.filename().string();
+  name += ".tmp.";
+  name += std::to_string(::getpid());
+  name += '.';
+  name += std::to_string(counter++);
+  const fs::path temp = path.parent_path() / name;
   std::FILE* file = std::fopen(temp.c_str(), "wb");
   if (!file) throw ReportsError(temp.string(), "cannot open for writing");
   const bool written = std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();

@@ -179,8 +179,12 @@ cv::Mat render_error_panel(const io::Frame& frame, const cv::Mat& prediction_met
     put_text(panel, kTitles[i], {layout.tiles[i].x + 4, kHeader - 6});
   }
   if (!style.caption.empty()) put_text(panel, style.caption, {4, 13});
+  // Legend under the RGB tile: what grey means and that errors saturate.
+  put_text(panel, "grey: no depth / GT / pred", {4, layout.depth_bar.y + 9});
+  put_text(panel, "outline: object mask", {4, layout.depth_bar.y + 24});
   draw_colorbar(panel, layout.depth_bar, depth_lut, lo, hi, "depth [m]", 2);
-  draw_colorbar(panel, layout.error_bar, error_lut, 0.0, style.error_max_m, "|err| [m]", 2);
+  draw_colorbar(panel, layout.error_bar, error_lut, 0.0, style.error_max_m, "|err| [m], clamped",
+                2);
   return panel;
 }
 
