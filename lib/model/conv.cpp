@@ -99,14 +99,25 @@ Tensor Conv2d::forward(const Tensor& input) const {
           const float* plane = x.plane(g * g_in + c);
           for (std::int64_t ky = 0; ky < k; ++ky)
             for (std::int64_t kx = 0; kx < k; ++kx, row += m) {
-              std::int64_t oy = p0 / wo, ox = p0 % wo;
-              for (std::int64_t j = 0; j < m; ++j) {
-                const std::int64_t iy = oy * s - pad + ky, ix = ox * s - pad + kx;
-                row[j] = (iy >= 0 && iy < h && ix >= 0 && ix < w) ? plane[iy * w + ix] : 0.0f;
-                if (++ox == wo) {
-                  ox = 0;
-                  ++oy;
+              // Output columns whose input column ox * s - pad + kx lies inside the map.
+              const std::int64_t lo = std::clamp<std::int64_t>((pad - kx + s - 1) / s, 0, wo);
+              const std::int64_t last = w - 1 + pad - kx;  // floor(last / s) + 1 columns, if any
+              const std::int64_t hi = std::clamp<std::int64_t>(last < 0 ? 0 : last / s + 1, lo, wo);
+              std::int64_t j = 0;
+              for (std::int64_t p = p0; p < p0 + m;) {
+                const std::int64_t oy = p / wo, ox0 = p % wo;
+                const std::int64_t ox1 = std::min(wo, ox0 + (p0 + m - p));
+                const std::int64_t iy = oy * s - pad + ky;
+                float* dst = row + j;
+                if (iy < 0 || iy >= h) {
+                  std::fill(dst, dst + (ox1 - ox0), 0.0f);
+                } else {
+                  const std::int64_t base = iy * w - pad + kx;
+                  for (std::int64_t ox = ox0; ox < ox1; ++ox)
+                    dst[ox - ox0] = (ox >= lo && ox < hi) ? plane[base + ox * s] : 0.0f;
                 }
+                j += ox1 - ox0;
+                p += ox1 - ox0;
               }
             }
         }

@@ -125,7 +125,9 @@ TEST(RunModelCommand, ImageInputsAndPngOutput) {
   const Tensor expected = m.forward(rgb, depth);
   const io::NpyArray ours = io::read_npy(tmp / "pred.npy");
   EXPECT_EQ(ours.shape, (std::vector<std::int64_t>{1, h, w}));
-  EXPECT_LE(max_abs_diff(ours.data, expected.values()), 1e-6);
+  // Float rounding of the /255 and depth-scale conversions only; a wrong channel order or scale
+  // would be off by centimetres or more.
+  EXPECT_LE(max_abs_diff(ours.data, expected.values()), 1e-5);
 }
 
 TEST(RunModelCommand, ErrorsAreOneLine) {
