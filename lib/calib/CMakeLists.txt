@@ -1,1 +1,15 @@
-# Targets of this module are defined here (see the module's headers for what it offers).
+# hdc_calib: camera/depth alignment checks (Ceres); see calib/alignment.h for what it offers.
+add_library(hdc_calib STATIC
+  check_status.cpp
+  depth_alignment.cpp
+  edge_maps.cpp
+  edge_alignment.cpp
+  intrinsics_check.cpp
+  frame_alignment.cpp
+  alignment_overlay.cpp
+  alignment_report.cpp
+)
+target_include_directories(hdc_calib PUBLIC ${HDC_INCLUDE_DIRS})
+target_link_libraries(hdc_calib
+  PUBLIC hdc_io Ceres::ceres opencv_core opencv_imgproc
+  PRIVATE opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json)

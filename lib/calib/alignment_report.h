@@ -1,0 +1,47 @@
+// The output folder of `hdc-eval align`, every file written atomically:
+//   alignment.csv   frame_id,valid_pixels,rot_deg,trans_mm,scale,rms_before_mm,rms_after_mm,
+//                   inliers,rgb_dx_px,rgb_dy_px,mask_dx_px,mask_dy_px,status
+//                   (figures of a check that could not run are empty cells)
+//   alignment.json  summary, thresholds, options, intrinsics findings, per-frame reasons
+//   flagged.txt     ids of flagged frames, one per line (the main job's --exclude FILE)
+//   alignment.html  flagged frames with their overlays (PNGs in overlays/)
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include "calib/frame_alignment.h"
+#include "calib/intrinsics_check.h"
+
+namespace hdc::calib {
+
+inline constexpr const char* kAlignmentCsvHeader =
+    "frame_id,valid_pixels,rot_deg,trans_mm,scale,rms_before_mm,rms_after_mm,inliers,rgb_dx_px,"
+    "rgb_dy_px,mask_dx_px,mask_dy_px,status";
+
+struct AlignmentReport {
+  std::string dataset;
+  std::string root;
+  std::string command;
+  AlignmentOptions options;
+  std::vector<FrameAlignment> frames;          // dataset order
+  std::vector<IntrinsicsFinding> consistency;  // across-dataset intrinsics findings
+  std::map<std::string, std::vector<io::Intrinsics>> intrinsics_by_camera;
+  std::map<std::string, std::string> overlays;  // frame id -> PNG path relative to the folder
+};
+
+// Writes the four files into out_dir (created if needed). Throws CalibError / io::IoError.
+void write_alignment_report(const AlignmentReport& report, const std::filesystem::path& out_dir);
+
+// The CSV text alone (header + one row per frame).
+std::string alignment_csv(const std::vector<FrameAlignment>& frames);
+
+// Writes a BGR panel as out_dir/overlays/<id with '/' -> '__'>.png atomically; returns the path
+// relative to out_dir, for AlignmentReport::overlays.
+std::string write_overlay_png(const std::filesystem::path& out_dir, const std::string& frame_id,
+                              const cv::Mat& bgr);
+
+}  // namespace hdc::calib

@@ -1,0 +1,48 @@
+// Colour-to-depth check: the 2-D offset (and optional small scale about the image centre) between
+// the RGB edges and another edge map of the same frame (raw-depth discontinuities, or the object
+// mask boundary), solved with Ceres on a distance-field residual: the distance transform of the
+// RGB edges is sampled bicubically at the other map's edge pixels, shifted.
+//
+// Convention: content at pixel q of the depth/mask appears at q + (dx, dy) in the RGB image, so a
+// colour image shifted right by 3 px gives dx = +3.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "calib/check_status.h"
+#include "calib/edge_maps.h"
+
+namespace hdc::calib {
+
+struct EdgeAlignmentOptions {
+  bool estimate_scale = false;
+  int search_radius_px = 10;    // integer grid search over [-r, r]^2 seeds the solve
+  double truncation_px = 12.0;  // distances are capped here (an unmatched edge costs this much)
+  int max_points = 5000;        // edge pixels of the moving map used (evenly spread)
+  int min_points = 50;          // fewer edge pixels in either map -> insufficient
+  double huber_px = 1.5;
+  int solver_iterations = 50;
+};
+
+struct EdgeAlignment {
+  CheckStatus status = CheckStatus::insufficient;  // ok | insufficient | not_converged
+  std::string reason;
+  int reference_edges = 0;  // RGB edge points
+  int moving_edges = 0;     // depth / mask edge points (away from the border)
+  int points = 0;           // moving edge pixels used in the solve
+  double dx_px = 0.0;
+  double dy_px = 0.0;
+  double scale = 1.0;
+  double rms_before_px = 0.0;  // RMS truncated edge distance at zero offset
+  double rms_after_px = 0.0;   // at the solution
+  double matched_share = 0.0;  // moving edges within 1.5 px of an RGB edge at the solution
+};
+
+// reference (RGB) and moving (depth or mask) edge maps of one size (calib/edge_maps.h). The
+// distance field is built from the reference's sub-pixel edge points (distance to the short edge
+// segment through the nearest one), and sampled at the moving map's sub-pixel edge points.
+EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
+                              const EdgeAlignmentOptions& options = {});
+
+}  // namespace hdc::calib

@@ -1,0 +1,51 @@
+// All alignment checks on one frame, and the verdict against thresholds.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "calib/check_status.h"
+#include "calib/depth_alignment.h"
+#include "calib/edge_alignment.h"
+#include "calib/edge_maps.h"
+#include "calib/intrinsics_check.h"
+#include "io/frame.h"
+
+namespace hdc::calib {
+
+// A frame is flagged when any solved figure exceeds its threshold.
+struct AlignmentThresholds {
+  double rot_deg = 0.5;
+  double trans_mm = 5.0;
+  double scale = 0.01;  // |scale - 1|
+  double px = 2.0;      // |dx| or |dy| of either colour check
+};
+
+struct AlignmentOptions {
+  DepthAlignmentOptions depth;
+  EdgeMapOptions edge_maps;
+  EdgeAlignmentOptions edges;
+  IntrinsicsCheckOptions intrinsics;
+  AlignmentThresholds thresholds;
+};
+
+struct FrameAlignment {
+  std::string frame_id;
+  std::string camera;
+  // ok | flagged | insufficient (no depth figures, or no colour figure at all) | not_converged
+  CheckStatus status = CheckStatus::insufficient;
+  std::vector<std::string> reasons;  // every threshold exceeded / check that could not run
+  DepthAlignment depth;
+  EdgeAlignment rgb_to_depth;                 // RGB edges vs raw-depth discontinuities
+  EdgeAlignment rgb_to_mask;                  // RGB edges vs object-mask boundary
+  std::vector<IntrinsicsFinding> intrinsics;  // per-frame plausibility findings (flag the frame)
+};
+
+// Runs every check on the frame. Never throws for poor data (that is `insufficient`); throws
+// CalibError only for frames whose images disagree in size or type.
+FrameAlignment check_frame(const io::Frame& frame, const AlignmentOptions& options = {});
+
+// The verdict from the individual results (exposed so thresholds can be re-applied).
+void apply_thresholds(FrameAlignment& alignment, const AlignmentThresholds& thresholds);
+
+}  // namespace hdc::calib

@@ -1,0 +1,8 @@
+add_library(hdc_calib_test_frames STATIC tabletop_frames.cpp)
+target_include_directories(hdc_calib_test_frames PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hdc_calib_test_frames PUBLIC hdc_io Eigen3::Eigen)
+
+hdc_add_gtest(calib_depth_alignment_test SOURCES depth_alignment_test.cpp
+  LIBS hdc_calib hdc_calib_test_frames)
+hdc_add_gtest(calib_edge_alignment_test SOURCES edge_alignment_test.cpp
+  LIBS hdc_calib hdc_calib_test_frames opencv_imgproc)

@@ -1,0 +1,114 @@
+#include "calib/edge_alignment.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <opencv2/imgproc.hpp>
+
+#include "calib/edge_maps.h"
+#include "tabletop_frames.h"
+
+namespace hdc::calib {
+namespace {
+
+using testing::InjectedErrors;
+using testing::make_tabletop_frame;
+
+void print(const char* what, const EdgeAlignment& a) {
+  std::cout << what << ": status " << to_string(a.status) << " " << a.reason << " edges "
+            << a.reference_edges << "/" << a.moving_edges << " offset (" << a.dx_px << ", "
+            << a.dy_px << ") scale " << a.scale << " rms " << a.rms_before_px << " -> "
+            << a.rms_after_px << " px, matched " << a.matched_share << "\n";
+}
+
+TEST(EdgeAlignment, RecoversRgbShiftAgainstDepthAndMask) {
+  InjectedErrors e;
+  e.rgb_dx_px = 3.0;
+  e.rgb_dy_px = -2.0;
+  const io::Frame f = make_tabletop_frame(e);
+  const EdgeMap rgb = rgb_edges(f.rgb);
+  const EdgeAlignment depth = align_edge_maps(rgb, depth_edges(f.raw_depth));
+  print("rgb-to-depth", depth);
+  ASSERT_EQ(depth.status, CheckStatus::ok) << depth.reason;
+  EXPECT_NEAR(depth.dx_px, 3.0, 0.3);
+  EXPECT_NEAR(depth.dy_px, -2.0, 0.3);
+  EXPECT_LT(depth.rms_after_px, depth.rms_before_px);
+  const EdgeAlignment mask = align_edge_maps(rgb, mask_edges(f.mask));
+  print("rgb-to-mask", mask);
+  ASSERT_EQ(mask.status, CheckStatus::ok) << mask.reason;
+  EXPECT_NEAR(mask.dx_px, 3.0, 0.3);
+  EXPECT_NEAR(mask.dy_px, -2.0, 0.3);
+}
+
+TEST(EdgeAlignment, RecoversSubpixelShift) {
+  InjectedErrors e;
+  e.rgb_dx_px = -1.5;
+  e.rgb_dy_px = 0.5;
+  const io::Frame f = make_tabletop_frame(e);
+  const EdgeAlignment depth = align_edge_maps(rgb_edges(f.rgb), depth_edges(f.raw_depth));
+  print("rgb-to-depth", depth);
+  ASSERT_EQ(depth.status, CheckStatus::ok) << depth.reason;
+  EXPECT_NEAR(depth.dx_px, -1.5, 0.5);
+  EXPECT_NEAR(depth.dy_px, 0.5, 0.5);
+}
+
+TEST(EdgeAlignment, AlignedFrameHasNearZeroOffset) {
+  const io::Frame f = make_tabletop_frame();
+  const EdgeMap rgb = rgb_edges(f.rgb);
+  const EdgeAlignment depth = align_edge_maps(rgb, depth_edges(f.raw_depth));
+  print("rgb-to-depth", depth);
+  ASSERT_EQ(depth.status, CheckStatus::ok);
+  EXPECT_LT(std::abs(depth.dx_px), 0.3);
+  EXPECT_LT(std::abs(depth.dy_px), 0.3);
+  EXPECT_GT(depth.matched_share, 0.8);
+  const EdgeAlignment mask = align_edge_maps(rgb, mask_edges(f.mask));
+  print("rgb-to-mask", mask);
+  ASSERT_EQ(mask.status, CheckStatus::ok);
+  EXPECT_LT(std::abs(mask.dx_px), 0.3);
+  EXPECT_LT(std::abs(mask.dy_px), 0.3);
+}
+
+TEST(EdgeAlignment, EstimatesSmallScaleWhenAsked) {
+  const io::Frame f = make_tabletop_frame();
+  // Colour image magnified 2% about the image centre.
+  cv::Mat scaled;
+  const double s = 1.02;
+  const double cx = 0.5 * (f.rgb.cols - 1), cy = 0.5 * (f.rgb.rows - 1);
+  const cv::Mat m = (cv::Mat_<double>(2, 3) << s, 0, cx * (1 - s), 0, s, cy * (1 - s));
+  cv::warpAffine(f.rgb, scaled, m, f.rgb.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  EdgeAlignmentOptions options;
+  options.estimate_scale = true;
+  const EdgeAlignment a = align_edge_maps(rgb_edges(scaled), depth_edges(f.raw_depth), options);
+  print("scaled rgb-to-depth", a);
+  ASSERT_EQ(a.status, CheckStatus::ok);
+  EXPECT_NEAR(a.scale, 1.02, 0.005);
+  EXPECT_LT(std::abs(a.dx_px), 0.5);
+  EXPECT_LT(std::abs(a.dy_px), 0.5);
+}
+
+TEST(EdgeAlignment, FeaturelessImagesAreInsufficient) {
+  const io::Frame f = make_tabletop_frame();
+  const cv::Mat flat(f.rgb.size(), CV_8UC3, cv::Scalar(128, 128, 128));
+  const EdgeAlignment a = align_edge_maps(rgb_edges(flat), depth_edges(f.raw_depth));
+  EXPECT_EQ(a.status, CheckStatus::insufficient);
+  EXPECT_EQ(a.reference_edges, 0);
+  const cv::Mat zeros = cv::Mat::zeros(f.raw_depth.size(), CV_32FC1);
+  const EdgeAlignment b = align_edge_maps(rgb_edges(f.rgb), depth_edges(zeros));
+  EXPECT_EQ(b.status, CheckStatus::insufficient);
+  const EdgeAlignment c =
+      align_edge_maps(rgb_edges(f.rgb), mask_edges(cv::Mat::zeros(f.mask.size(), CV_8UC1)));
+  EXPECT_EQ(c.status, CheckStatus::insufficient);
+}
+
+TEST(EdgeAlignment, MismatchedMapsThrow) {
+  const EdgeMap a{cv::Mat::zeros(10, 10, CV_8UC1), cv::Mat::zeros(10, 10, CV_32FC1),
+                  cv::Mat::zeros(10, 10, CV_32FC1)};
+  const EdgeMap b{cv::Mat::zeros(10, 11, CV_8UC1), cv::Mat::zeros(10, 11, CV_32FC1),
+                  cv::Mat::zeros(10, 11, CV_32FC1)};
+  EXPECT_THROW(align_edge_maps(a, b), std::runtime_error);
+  EXPECT_THROW(rgb_edges(cv::Mat::zeros(10, 10, CV_8UC1)), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace hdc::calib
