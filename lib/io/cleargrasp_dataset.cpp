@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <regex>
 
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -34,7 +33,6 @@ std::vector<fs::path> sorted_subfolders(const fs::path& dir) {
 
 // Frame numbers NNNNNNNNN of the files in `dir` named NNNNNNNNN<suffix>, sorted.
 std::vector<std::string> frame_numbers(const fs::path& dir, const std::string& suffix) {
-  static const std::regex kNumber("^([0-9]+)$");
   std::vector<std::string> numbers;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
@@ -43,7 +41,7 @@ std::vector<std::string> frame_numbers(const fs::path& dir, const std::string& s
         name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
       continue;
     const std::string number = name.substr(0, name.size() - suffix.size());
-    if (std::regex_match(number, kNumber)) numbers.push_back(number);
+    if (number.find_first_not_of("0123456789") == std::string::npos) numbers.push_back(number);
   }
   if (ec) throw IoError(dir.string(), "cannot list folder: " + ec.message());
   std::sort(numbers.begin(), numbers.end());
