@@ -1,0 +1,55 @@
+// End to end: hdc-eval's main job against an independent numpy computation
+// (tests/metrics/reference_eval.py reads the dataset files itself with cv2 / numpy).
+#include <gtest/gtest.h>
+
+#include "cli_fixture.h"
+
+namespace hdc::test {
+namespace {
+
+int reference_check(const std::string& dataset, const std::filesystem::path& root,
+                    const std::filesystem::path& out, std::string* output) {
+  const auto script = source_dir() / "tests/metrics/reference_eval.py";
+  return run_command("OPENCV_IO_ENABLE_OPENEXR=1 " + python3() + " " + quote(script) +
+                         " --dataset " + dataset + " --root " + quote(root) + " --outdir " +
+                         quote(out),
+                     output);
+}
+
+using PythonParity = SynthTransCG;
+
+TEST_F(PythonParity, SyntheticTransCGRawAndInpaintMatchNumpy) {
+  const auto out = scratch("parity-transcg");
+  std::string log;
+  ASSERT_EQ(evaluate("--method raw --method inpaint --save-predictions --threads 2", out, &log), 0)
+      << log;
+  ASSERT_EQ(reference_check("transcg", root(), out, &log), 0) << log;
+  EXPECT_NE(log.find("OK:"), std::string::npos) << log;
+}
+
+TEST_F(PythonParity, TransCGWithOtherDepthRangeAndCompatMatchesNumpy) {
+  const auto out = scratch("parity-transcg-1m");
+  std::string log;
+  ASSERT_EQ(
+      evaluate("--camera l515 --max-depth 1.0 --min-depth 0.2 --compat --method raw", out, &log), 0)
+      << log;
+  ASSERT_EQ(reference_check("transcg", root(), out, &log), 0) << log;
+}
+
+TEST(PythonParityReal, ClearGraspRealFramesMatchNumpy) {
+  const auto root = shared_fixture("cleargrasp-sample");
+  if (!root) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample not present";
+  TempDir dir;
+  std::string log;
+  const int rc = run_command(hdc_eval_exe() + " --dataset cleargrasp --root " + quote(*root) +
+                                 " --protocol cleargrasp-real-val --method raw --method inpaint "
+                                 "--save-predictions --out " +
+                                 quote(dir / "out"),
+                             &log);
+  ASSERT_EQ(rc, 0) << log;
+  ASSERT_EQ(reference_check("cleargrasp", *root, dir / "out", &log), 0) << log;
+  EXPECT_NE(log.find("OK: 4 frames"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace hdc::test
