@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import pickle
 import re
+import types
 from typing import Dict, Optional
 
 import torch
@@ -38,15 +40,63 @@ def _is_tensor_dict(obj) -> bool:
     return isinstance(obj, dict) and len(obj) > 0 and all(isinstance(v, torch.Tensor) for v in obj.values())
 
 
-def read_state_dict(path: str, unsafe_pickle: bool = False) -> Dict[str, torch.Tensor]:
-    """The model tensors of FILE.pth: a bare state_dict or one nested under a usual training key,
-    with a DataParallel `module.` prefix removed."""
+class _RestrictedUnpickler(pickle.Unpickler):
+    """pickle.Unpickler that constructs only what torch's weights-only loader allows (tensors,
+    storages, dtypes, OrderedDict, ...). Unlike torch 1.13's own weights-only unpickler it knows
+    every opcode, so the plain floats of a training dict (optimizer hyper-parameters, config
+    values) load too."""
+
+    def find_class(self, module, name):
+        from torch._weights_only_unpickler import _get_allowed_globals
+
+        allowed = _get_allowed_globals()
+        full = f"{module}.{name}"
+        if full in allowed:
+            return allowed[full]
+        raise pickle.UnpicklingError(f"refusing to load the global {full} (not a tensor type)")
+
+
+_restricted_pickle = types.ModuleType("hdc_restricted_pickle")
+_restricted_pickle.Unpickler = _RestrictedUnpickler
+_restricted_pickle.load = lambda f, **kw: _RestrictedUnpickler(f, **kw).load()
+_restricted_pickle.__name__ = "hdc_restricted_pickle"
+
+
+def _restricted_torch_load(path: str):
+    """torch.load through _RestrictedUnpickler. torch 1.13's torch.load ignores pickle_module
+    unless weights_only is set (and then uses its own unpickler, which lacks the float opcode),
+    so its two loaders are called directly where they exist; elsewhere weights_only=True (torch
+    >= 2 reads floats)."""
+    from torch import serialization as ser
+
+    if not all(hasattr(ser, n) for n in ("_open_file_like", "_is_zipfile", "_open_zipfile_reader", "_load",
+                                         "_legacy_load")):
+        return torch.load(path, map_location="cpu", weights_only=True)
+    with ser._open_file_like(path, "rb") as f:
+        if ser._is_zipfile(f):
+            with ser._open_zipfile_reader(f) as z:
+                return ser._load(z, "cpu", _restricted_pickle, encoding="utf-8")
+        return ser._legacy_load(f, "cpu", _restricted_pickle, encoding="utf-8")
+
+
+def load_checkpoint_dict(path: str, unsafe_pickle: bool = False):
+    """torch.load of FILE.pth onto the CPU; unless unsafe_pickle, only tensors and plain values
+    (dict, list, tuple, str, int, float, bool, None) are constructed."""
     try:
-        obj = torch.load(path, map_location="cpu", weights_only=not unsafe_pickle)
+        if unsafe_pickle:
+            return torch.load(path, map_location="cpu")
+        return _restricted_torch_load(path)
     except Exception as e:  # noqa: BLE001 - torch raises many types here
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         hint = "" if unsafe_pickle else " (if it pickles custom objects and you trust it, pass --unsafe-pickle)"
         raise CheckpointError(f"{path}: cannot read as a PyTorch checkpoint: {first}{hint}") from e
+
+
+def read_checkpoint(path: str, unsafe_pickle: bool = False):
+    """(state_dict, metadata) of FILE.pth: the model tensors of a bare state_dict or of one nested
+    under a usual training key (DataParallel `module.` prefix removed), and the training dict's
+    `config` (dict) and `arch` (str) where present (tools/train.py writes both), else {}."""
+    obj = load_checkpoint_dict(path, unsafe_pickle)
     sd = None
     if _is_tensor_dict(obj):
         sd = obj
@@ -57,12 +107,26 @@ def read_state_dict(path: str, unsafe_pickle: bool = False) -> Dict[str, torch.T
                 break
     if sd is None:
         kind = type(obj).__name__
-        keys = ", ".join(list(obj)[:8]) if isinstance(obj, dict) else ""
+        keys = ", ".join(str(k) for k in list(obj)[:8]) if isinstance(obj, dict) else ""
         raise CheckpointError(f"{path}: no state_dict found ({kind}{' with keys ' + keys if keys else ''}; "
                               f"expected tensors at the top level or under one of {', '.join(WRAPPER_KEYS)})")
     if all(k.startswith("module.") for k in sd):
         sd = {k[len("module."):]: v for k, v in sd.items()}
-    return dict(sd)
+    meta = {}
+    if sd is not obj and isinstance(obj, dict):
+        if "config" in obj:
+            if not isinstance(obj["config"], dict):
+                raise CheckpointError(f"{path}: the checkpoint's 'config' entry is a {type(obj['config']).__name__}, "
+                                      "expected a dict of config fields")
+            meta["config"] = dict(obj["config"])
+        if isinstance(obj.get("arch"), str):
+            meta["arch"] = obj["arch"]
+    return dict(sd), meta
+
+
+def read_state_dict(path: str, unsafe_pickle: bool = False) -> Dict[str, torch.Tensor]:
+    """The model tensors of FILE.pth (see read_checkpoint)."""
+    return read_checkpoint(path, unsafe_pickle)[0]
 
 
 def _shape(sd, key):
@@ -180,8 +244,65 @@ def load_strict(model: torch.nn.Module, sd: Dict[str, torch.Tensor], what: str) 
     model.load_state_dict(full, strict=True)
 
 
-def model_from_state_dict(arch: str, sd: Dict[str, torch.Tensor], what: str, **opts):
-    """(model in eval mode, its config with bn_eps) for arch in tdcnet|hdcnet|dfnet."""
+# Fields a saved config may set that the tensor shapes do not determine.
+NOT_IN_SHAPES = {"hdcnet": ("btmfm_heads", "mamba_residual", "smfm_reduction", "train_width", "train_height"),
+                 "dfnet": ("train_width", "train_height")}
+
+
+def merge_saved_config(arch: str, saved: dict, opts: dict, what: str) -> dict:
+    """Options for model_from_state_dict given a checkpoint's saved `config`: the fields shapes do
+    not determine come from the saved config unless given explicitly (None = not given), and an
+    explicit value that contradicts the saved one is refused."""
+    family = "dfnet" if arch == "dfnet" else "hdcnet"
+    out = dict(opts)
+    for key in NOT_IN_SHAPES[family]:
+        if key not in saved:
+            continue
+        if out.get(key) is not None and out[key] != saved[key]:
+            raise CheckpointError(f"{what}: --{key.replace('_', '-')} {out[key]} contradicts the checkpoint's "
+                                  f"saved config ({key} = {saved[key]})")
+        out[key] = saved[key]
+    if out.get("provenance") is None and saved.get("provenance"):
+        out["provenance"] = saved["provenance"]
+    return out
+
+
+def check_saved_config(cfg, saved: dict, what: str):
+    """The config to write: the saved one (authoritative, bn_eps included), after checking that
+    every field the shapes determine agrees with it."""
+    inferred = cfg.to_dict()
+    cls = type(cfg)
+    try:
+        merged = cls.from_dict({**inferred, **{k: v for k, v in saved.items() if k != "provenance"},
+                                "provenance": inferred["provenance"]})
+    except (ConfigError, TypeError) as e:
+        raise CheckpointError(f"{what}: the checkpoint's saved config is invalid: {e}") from e
+    skip = {"bn_eps", "provenance"}
+    if isinstance(cfg, HDCNetConfig):
+        # Fields of a module the model does not have are not in any tensor shape.
+        if not cfg.btmfm:
+            skip |= {k for k in inferred if k.startswith(("btmfm_", "mamba_"))}
+        if not (cfg.smfm or cfg.btmfm):
+            skip |= {"smfm_reduction", "smfm_branches"}
+    bad = [f"{k} {saved[k]!r} vs {inferred[k]!r} from the tensors" for k in inferred
+           if k in saved and k not in skip and _norm(saved[k]) != _norm(inferred[k])]
+    if bad:
+        raise CheckpointError(f"{what}: the saved config contradicts the tensor shapes: " + "; ".join(bad[:3]))
+    return merged
+
+
+def _norm(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def model_from_state_dict(arch: str, sd: Dict[str, torch.Tensor], what: str, saved_config: Optional[dict] = None,
+                          **opts):
+    """(model in eval mode, its config with bn_eps) for arch in tdcnet|hdcnet|dfnet. With
+    saved_config (a training checkpoint's `config`), fields the shapes do not determine come from
+    it and its bn_eps are applied; it must agree with the shapes elsewhere."""
+    if saved_config is not None:
+        opts = merge_saved_config(arch, saved_config, opts, what)
+    opts = {k: v for k, v in opts.items() if v is not None or k in ("smfm", "btmfm", "smfm_reduction")}
     if arch == "dfnet":
         cfg = infer_dfnet_config(sd, **{k: v for k, v in opts.items() if k in ("train_width", "train_height",
                                                                                "provenance")})
@@ -200,5 +321,12 @@ def model_from_state_dict(arch: str, sd: Dict[str, torch.Tensor], what: str, **o
         model = HDCNet(cfg)
     else:
         raise CheckpointError(f"unknown arch '{arch}' (expected tdcnet, hdcnet or dfnet)")
+    if saved_config is not None:
+        cfg = check_saved_config(cfg, saved_config, what)
+        if cfg.bn_eps:
+            try:
+                model = type(model)(cfg)
+            except ConfigError as e:
+                raise CheckpointError(f"{what}: the saved config's bn_eps does not fit the model: {e}") from e
     load_strict(model, sd, what)
     return model.eval(), model.config_with_eps()

@@ -1,0 +1,1 @@
+"""Reference trainer of HDCNet/TDCNet (tools/train.py): data readers, loss, training loop."""
