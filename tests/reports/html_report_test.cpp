@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
-#include <regex>
 
 #include "reports/csv.h"
 #include "reports/error_map.h"
@@ -49,16 +48,35 @@ std::vector<std::vector<std::string>> dom_table(const std::string& dom, const st
   const std::size_t end = dom.find("</table>", start);
   const std::string table = dom.substr(start, end - start);
   std::vector<std::vector<std::string>> rows;
-  const std::regex row_re("<tr[^>]*>([\\s\\S]*?)</tr>");
-  const std::regex cell_re("<t[hd][^>]*>([\\s\\S]*?)</t[hd]>");
-  const std::regex tag_re("<[^>]+>");
-  for (auto r = std::sregex_iterator(table.begin(), table.end(), row_re);
-       r != std::sregex_iterator(); ++r) {
-    const std::string row_html = (*r)[1];
+  // Chromium serialises the DOM with lower-case tags and no stray '<' in text, so a plain scan
+  // over <tr>, <th>/<td> suffices.
+  auto strip_tags = [](const std::string& html) {
+    std::string text;
+    bool in_tag = false;
+    for (char c : html) {
+      if (c == '<')
+        in_tag = true;
+      else if (c == '>')
+        in_tag = false;
+      else if (!in_tag)
+        text += c;
+    }
+    return text;
+  };
+  for (std::size_t tr = table.find("<tr"); tr != std::string::npos;
+       tr = table.find("<tr", tr + 3)) {
+    const std::size_t tr_end = table.find("</tr>", tr);
+    const std::string row_html = table.substr(tr, tr_end - tr);
     std::vector<std::string> cells;
-    for (auto c = std::sregex_iterator(row_html.begin(), row_html.end(), cell_re);
-         c != std::sregex_iterator(); ++c)
-      cells.push_back(unescape(std::regex_replace(std::string((*c)[1]), tag_re, "")));
+    for (std::size_t c = 0; c < row_html.size();) {
+      const std::size_t th = row_html.find("<th", c), td = row_html.find("<td", c);
+      const std::size_t open = std::min(th, td);
+      if (open == std::string::npos) break;
+      const std::size_t content = row_html.find('>', open) + 1;
+      const std::size_t close = row_html.find(open == th ? "</th>" : "</td>", content);
+      cells.push_back(unescape(strip_tags(row_html.substr(content, close - content))));
+      c = close + 5;
+    }
     rows.push_back(cells);
   }
   return rows;
