@@ -13,3 +13,11 @@ hdc_add_gtest(metrics_cli_test
 hdc_add_gtest(metrics_python_parity_test
   SOURCES python_parity_test.cpp
   LABELS python)
+
+# Throughput benchmark (frames/s on synthetic TransCG data); compare with
+# tools/bench_metrics_python.py.
+if(HDC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(bench_metrics bench_metrics.cpp)
+  target_link_libraries(bench_metrics PRIVATE hdc_metrics hdc_io benchmark::benchmark)
+endif()
