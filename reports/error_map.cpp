@@ -257,4 +257,27 @@ std::string error_map_file_name(const std::string& method, const std::string& fr
   return clean(method, '-') + "__" + clean(frame_id, '_') + ".png";
 }
 
+std::vector<std::filesystem::path> write_error_gallery(const ErrorMapSelection& selection,
+                                                       const std::vector<PerFrameRow>& per_frame,
+                                                       const PanelLoader& load,
+                                                       const std::filesystem::path& dir,
+                                                       const ErrorMapStyle& style) {
+  std::map<std::pair<std::string, std::string>, double> rmse;
+  for (const auto& row : per_frame) rmse[{row.method, row.frame_id}] = row.values[0];
+  std::vector<std::filesystem::path> written;
+  for (const auto& [method, ids] : selection.by_method) {
+    for (const auto& id : ids) {
+      PanelInput input = load(method, id);
+      ErrorMapStyle captioned = style;
+      captioned.caption = method + "  " + id;
+      if (auto it = rmse.find({method, id}); it != rmse.end() && std::isfinite(it->second))
+        captioned.caption += "  masked RMSE " + fixed_text(it->second, 4) + " m";
+      const auto path = dir / error_map_file_name(method, id);
+      write_png(path, render_error_panel(input.frame, input.prediction, captioned));
+      written.push_back(path);
+    }
+  }
+  return written;
+}
+
 }  // namespace hdc::reports

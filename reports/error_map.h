@@ -6,6 +6,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>  // cv::COLORMAP_*
@@ -69,5 +70,23 @@ ErrorMapSelection select_error_map_frames(const std::vector<PerFrameRow>& per_fr
 // File name of a panel in OUTDIR/error_maps/: "<method>__<frame id with '/' -> '_'>.png", other
 // characters outside [A-Za-z0-9._-] replaced by '-'.
 std::string error_map_file_name(const std::string& method, const std::string& frame_id);
+
+// What the main job supplies for one (method, frame id): the frame at the scoring size and the
+// method's prediction at that size.
+struct PanelInput {
+  io::Frame frame;
+  cv::Mat prediction;
+};
+using PanelLoader =
+    std::function<PanelInput(const std::string& method, const std::string& frame_id)>;
+
+// Renders every selected (method, frame) to dir/error_map_file_name(method, id) (the folder
+// report.html embeds when dir is OUTDIR/error_maps), captioned with method, frame id and the
+// frame's masked RMSE from `per_frame`. Returns the written files in selection order.
+std::vector<std::filesystem::path> write_error_gallery(const ErrorMapSelection& selection,
+                                                       const std::vector<PerFrameRow>& per_frame,
+                                                       const PanelLoader& load,
+                                                       const std::filesystem::path& dir,
+                                                       const ErrorMapStyle& style = {});
 
 }  // namespace hdc::reports

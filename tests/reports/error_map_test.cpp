@@ -173,3 +173,40 @@ TEST(ReportsErrorMap, SelectsWorstFramesAndFixedFramesShared) {
   EXPECT_EQ(error_map_file_name("HDCNet", "scene1/0/d435"), "HDCNet__scene1_0_d435.png");
   EXPECT_EQ(error_map_file_name("a b/c", "x"), "a-b-c__x.png");
 }
+
+TEST(ReportsErrorMap, WritesTheSelectedGallery) {
+  hdc::test::TempDir temp;
+  std::vector<PerFrameRow> rows;
+  for (const char* method : {"HDCNet", "TDCNet"})
+    for (int i = 0; i < 4; ++i) {
+      PerFrameRow r;
+      r.method = method;
+      r.frame_id = "scene" + std::to_string(i) + "/0/d435";
+      r.pixels = 10;
+      r.values.fill(0.01 * (i + 1));
+      rows.push_back(r);
+    }
+  const ErrorMapSelection selection = select_error_map_frames(rows, 1, 2);
+  std::vector<std::string> loaded;
+  const auto files = write_error_gallery(
+      selection, rows,
+      [&](const std::string& method, const std::string& id) {
+        loaded.push_back(method + " " + id);
+        PanelInput input{synthetic_frame(), {}};
+        input.frame.id = id;
+        input.prediction = input.frame.gt_depth + 0.01f;
+        return input;
+      },
+      temp / "error_maps");
+  // Fixed frames: slice centres of 4 sorted ids -> scene1, scene3. Per method: the worst frame
+  // (scene3), then the fixed ones not yet listed (scene1).
+  EXPECT_EQ(selection.fixed, (std::vector<std::string>{"scene1/0/d435", "scene3/0/d435"}));
+  ASSERT_EQ(files.size(), 4u);
+  EXPECT_EQ(loaded.front(), "HDCNet scene3/0/d435");
+  EXPECT_EQ(files.front(), temp / "error_maps" / "HDCNet__scene3_0_d435.png");
+  for (const auto& f : files) {
+    const cv::Mat image = cv::imread(f.string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(image.empty()) << f;
+    EXPECT_EQ(image.size(), error_panel_layout({64, 48}).panel);
+  }
+}
