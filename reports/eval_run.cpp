@@ -79,6 +79,15 @@ void require_header(const CsvTable& table, const std::vector<std::string>& expec
 
 }  // namespace
 
+std::string EvalRun::name() const {
+  std::error_code ec;
+  fs::path full = fs::weakly_canonical(fs::absolute(dir, ec), ec);
+  if (ec || full.empty()) full = dir;
+  std::string label = full.filename().string();
+  if (label.empty()) label = full.parent_path().filename().string();
+  return label.empty() ? dir.string() : label;
+}
+
 std::string EvalRun::protocol_name() const {
   auto it = protocol.find("name");
   return it != protocol.end() && it->is_string() ? it->get<std::string>() : "unnamed";

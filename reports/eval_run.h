@@ -62,6 +62,9 @@ struct EvalRun {
   CsvTable summary_csv;                     // verbatim, for the report's read-back table
   std::map<std::string, FrameInfo> frames;  // frame_id -> camera / scene type (frames.csv)
 
+  // What the run goes by in tables and report.html: its folder's name ("eval_a" for
+  // "/x/eval_a/", the current folder's name for ".").
+  std::string name() const;
   std::string protocol_name() const;
   const MethodSummary* find_method(const std::string& name) const;
 };

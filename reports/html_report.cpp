@@ -101,7 +101,7 @@ std::string json_text(const nlohmann::json& j, const char* key) {
 
 std::string provenance_section(const EvalRun& run) {
   const auto& p = run.provenance;
-  std::string out = "<h3>Run " + e(run_name(run)) + "</h3>\n<table class=\"provenance\">\n";
+  std::string out = "<h3>Run " + e(run.name()) + "</h3>\n<table class=\"provenance\">\n";
   auto row = [&](const std::string& k, const std::string& v) {
     out += "<tr><th>" + e(k) + "</th><td>" + e(v) + "</td></tr>\n";
   };
@@ -136,9 +136,9 @@ std::string provenance_section(const EvalRun& run) {
 
 std::string summary_csv_section(const EvalRun& run) {
   if (run.summary_csv.header.empty())
-    return "<p>" + e(run_name(run)) + ": no summary.csv in the evaluation folder.</p>\n";
-  std::string out = "<table class=\"summary-csv\" data-run=\"" + e(run_name(run)) +
-                    "\">\n<caption>" + e(run_name(run)) + "/summary.csv</caption>\n<thead><tr>";
+    return "<p>" + e(run.name()) + ": no summary.csv in the evaluation folder.</p>\n";
+  std::string out = "<table class=\"summary-csv\" data-run=\"" + e(run.name()) + "\">\n<caption>" +
+                    e(run.name()) + "/summary.csv</caption>\n<thead><tr>";
   for (const auto& h : run.summary_csv.header) out += "<th>" + e(h) + "</th>";
   out += "</tr></thead>\n<tbody>\n";
   for (const auto& cells : run.summary_csv.rows) {
@@ -151,7 +151,7 @@ std::string summary_csv_section(const EvalRun& run) {
 
 std::string intervals_section(const EvalRun& run, const std::vector<MethodIntervals>& intervals,
                               const BootstrapOptions& b) {
-  std::string out = "<table class=\"intervals\"><caption>" + e(run_name(run)) + ": mean with " +
+  std::string out = "<table class=\"intervals\"><caption>" + e(run.name()) + ": mean with " +
                     with_decimals(100 * b.level, 0) +
                     "% bootstrap interval</caption><thead><tr><th>method</th><th>frames</th>" +
                     metric_header_cells() + "</tr></thead><tbody>\n";
@@ -167,7 +167,7 @@ std::string intervals_section(const EvalRun& run, const std::vector<MethodInterv
 
 std::string paired_section(const EvalRun& run, const std::vector<PairedDifference>& paired) {
   if (paired.empty()) return "";
-  std::string out = "<table class=\"paired\"><caption>" + e(run_name(run)) +
+  std::string out = "<table class=\"paired\"><caption>" + e(run.name()) +
                     ": paired difference A &minus; B on the frames both scored</caption><thead><tr>"
                     "<th>A</th><th>B</th><th>frames</th>" +
                     metric_header_cells() + "</tr></thead><tbody>\n";
@@ -187,7 +187,7 @@ std::string paired_section(const EvalRun& run, const std::vector<PairedDifferenc
 
 std::string group_section(const EvalRun& run, const std::vector<GroupMetrics>& groups,
                           const std::string& what) {
-  std::string out = "<table class=\"breakdown\"><caption>" + e(run_name(run)) + ": by " + e(what) +
+  std::string out = "<table class=\"breakdown\"><caption>" + e(run.name()) + ": by " + e(what) +
                     " (mean of per-frame values)</caption><thead><tr><th>method</th><th>" +
                     e(what) + "</th><th>frames</th>" + metric_header_cells() +
                     "</tr></thead><tbody>\n";
@@ -205,7 +205,7 @@ std::string depth_bin_section(const EvalRun& run) {
   bool any = false;
   for (const auto& m : run.methods) any = any || !m.depth_bins.empty();
   if (!any) return "";
-  std::string out = "<table class=\"depth-bins\"><caption>" + e(run_name(run)) +
+  std::string out = "<table class=\"depth-bins\"><caption>" + e(run.name()) +
                     ": by GT depth (pixel-pooled over the masked set)</caption><thead><tr>"
                     "<th>method</th><th>GT depth [m]</th><th>pixels</th>" +
                     metric_header_cells() + "</tr></thead><tbody>\n";
@@ -242,7 +242,7 @@ std::string gallery_section(const std::vector<EvalRun>& runs, std::size_t limit)
       bytes << in.rdbuf();
       out += "<figure><img alt=\"" + e(image.filename().string()) +
              "\" src=\"data:image/png;base64," + base64_encode(bytes.str()) + "\"><figcaption>" +
-             e(run_name(run) + "/error_maps/" + image.filename().string()) +
+             e(run.name() + "/error_maps/" + image.filename().string()) +
              "</figcaption></figure>\n";
       ++shown;
     }
@@ -256,8 +256,8 @@ std::string gallery_section(const std::vector<EvalRun>& runs, std::size_t limit)
 }
 
 std::string per_frame_section(const EvalRun& run) {
-  std::string out = "<table class=\"per-frame sortable\" data-run=\"" + e(run_name(run)) +
-                    "\"><caption>" + e(run_name(run)) +
+  std::string out = "<table class=\"per-frame sortable\" data-run=\"" + e(run.name()) +
+                    "\"><caption>" + e(run.name()) +
                     "/per_frame.csv (click a header to sort)</caption><thead><tr><th>method</th>"
                     "<th>frame_id</th><th>camera</th><th>scene_type</th><th>pixels</th>";
   for (const auto& info : metric_infos()) out += "<th>" + e(info.key) + "</th>";
@@ -276,12 +276,6 @@ std::string per_frame_section(const EvalRun& run) {
 
 }  // namespace
 
-std::string run_name(const EvalRun& run) {
-  std::string name = run.dir.filename().string();
-  if (name.empty()) name = run.dir.parent_path().filename().string();
-  return name;
-}
-
 std::string render_report_html(const ReportData& data) {
   std::string out =
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
@@ -289,7 +283,7 @@ std::string render_report_html(const ReportData& data) {
   out += kStyle;
   out += "</style>\n</head>\n<body>\n<h1>hdc-eval report</h1>\n";
   out += "<p>Evaluation folders:";
-  for (const auto& run : data.runs) out += " <code>" + e(run_name(run)) + "</code>";
+  for (const auto& run : data.runs) out += " <code>" + e(run.name()) + "</code>";
   out +=
       ". RMSE and MAE in metres, REL unitless, &delta; in percent; &darr; lower is better, "
       "&uarr; higher is better.</p>\n";

@@ -28,7 +28,4 @@ struct ReportData {
 // (class "per-frame sortable") sorts by any column on a header click.
 std::string render_report_html(const ReportData& data);
 
-// The label a run goes by in the report: its eval folder's name.
-std::string run_name(const EvalRun& run);
-
 }  // namespace hdc::reports

@@ -39,7 +39,7 @@ std::string breakdown_csv(const ReportData& data,
   std::string out = csv_row(metric_header({"run", "method", "group", "frames"}));
   for (std::size_t r = 0; r < data.runs.size(); ++r) {
     for (const auto& g : groups[r]) {
-      std::vector<std::string> cells = {run_name(data.runs[r]), g.method, g.group,
+      std::vector<std::string> cells = {data.runs[r].name(), g.method, g.group,
                                         std::to_string(g.frames)};
       for (double v : g.values) cells.push_back(number(v));
       out += csv_row(cells);
@@ -100,7 +100,7 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
   for (std::size_t r = 0; r < data.runs.size(); ++r)
     for (const auto& mi : data.intervals[r])
       for (std::size_t m = 0; m < kMetricCount; ++m)
-        intervals += csv_row({run_name(data.runs[r]), mi.method, metric_infos()[m].key,
+        intervals += csv_row({data.runs[r].name(), mi.method, metric_infos()[m].key,
                               std::to_string(mi.frames), number(mi.metrics[m].estimate),
                               number(mi.metrics[m].lo), number(mi.metrics[m].hi), level,
                               std::to_string(options.bootstrap.resamples),
@@ -112,7 +112,7 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
   for (std::size_t r = 0; r < data.runs.size(); ++r)
     for (const auto& p : data.paired[r])
       for (std::size_t m = 0; m < kMetricCount; ++m)
-        paired += csv_row({run_name(data.runs[r]), p.method_a, p.method_b, metric_infos()[m].key,
+        paired += csv_row({data.runs[r].name(), p.method_a, p.method_b, metric_infos()[m].key,
                            std::to_string(p.frames), number(p.difference[m].estimate),
                            number(p.difference[m].lo), number(p.difference[m].hi), level});
   write_file_atomic(out_dir / "paired_differences.csv", paired);
@@ -124,7 +124,7 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
   for (const auto& run : data.runs)
     for (const auto& m : run.methods)
       for (const auto& bin : m.depth_bins) {
-        std::vector<std::string> cells = {run_name(run), m.name, number(bin.lo), number(bin.hi),
+        std::vector<std::string> cells = {run.name(), m.name, number(bin.lo), number(bin.hi),
                                           std::to_string(bin.pixels)};
         for (double v : bin.values) cells.push_back(number(v));
         bins += csv_row(cells);

@@ -24,14 +24,8 @@ std::string origin_key(RowOrigin origin) {
   return origin == RowOrigin::Measured ? "measured" : "reported";
 }
 
-std::string run_label(const EvalRun& run) {
-  std::string name = run.dir.filename().string();
-  if (name.empty()) name = run.dir.parent_path().filename().string();
-  return name;
-}
-
 std::string measured_source(const EvalRun& run, const MethodSummary& m) {
-  std::string source = "measured by hdc-eval: eval folder " + run_label(run) + ", protocol " +
+  std::string source = "measured by hdc-eval: eval folder " + run.name() + ", protocol " +
                        run.protocol_name() + ", " + std::to_string(m.frames) + " frames";
   if (m.empty_mask > 0) source += " (" + std::to_string(m.empty_mask) + " empty-mask excluded)";
   if (m.weights && !m.weights->file.empty())
@@ -136,7 +130,7 @@ ComparisonTable build_comparison_table(const std::vector<EvalRun>& runs,
       for (const auto& m : run->methods) {
         section.rows.push_back(
             {m.name, measured_source(*run, m), std::nullopt, std::nullopt, m.metrics});
-        folders.push_back(run_label(*run));
+        folders.push_back(run->name());
       }
     }
     disambiguate(section.rows, folders);
@@ -178,7 +172,7 @@ ComparisonTable build_ablation_table(const std::vector<EvalRun>& runs, bool incl
         if (!is_fusion_variant(m)) continue;
         section.rows.push_back(
             {m.name, measured_source(*run, m), m.weights->smfm, m.weights->btmfm, m.metrics});
-        folders.push_back(run_label(*run));
+        folders.push_back(run->name());
       }
     }
     if (section.rows.empty()) continue;
