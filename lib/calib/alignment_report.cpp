@@ -114,6 +114,9 @@ std::string summary_json(const AlignmentReport& r) {
   for (const auto& f : r.frames) {
     for (const auto& finding : f.intrinsics) per_frame.push_back(finding_json(finding));
   }
+  json skipped = json::array();
+  for (const auto& [id, message] : r.skipped)
+    skipped.push_back({{"frame_id", id}, {"message", message}});
   json consistency = json::array();
   for (const auto& finding : r.consistency) consistency.push_back(finding_json(finding));
 
@@ -153,6 +156,7 @@ std::string summary_json(const AlignmentReport& r) {
         {"frame_findings", per_frame},
         {"consistency_findings", consistency}}},
       {"frames_not_ok", frames},
+      {"skipped", skipped},
   };
   return out.dump(2) + "\n";
 }

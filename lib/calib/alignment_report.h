@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -31,6 +32,7 @@ struct AlignmentReport {
   std::vector<IntrinsicsFinding> consistency;  // across-dataset intrinsics findings
   std::map<std::string, std::vector<io::Intrinsics>> intrinsics_by_camera;
   std::map<std::string, std::string> overlays;  // frame id -> PNG path relative to the folder
+  std::vector<std::pair<std::string, std::string>> skipped;  // unreadable frames: id, message
 };
 
 // Writes the four files into out_dir (created if needed). Throws CalibError / io::IoError.

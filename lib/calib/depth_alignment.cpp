@@ -309,6 +309,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt_in, co
   solver_options.parameter_tolerance = 1e-10;
 
   bool converged = false;
+  std::array<double, 3> last_change{0.0, 0.0, 0.0};
   bool last_solve_converged = false;
   double information = 1.0;
   for (int round = 0; round < options.outer_iterations && !converged; ++round) {
@@ -358,8 +359,10 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt_in, co
     const double change_s = std::abs(p.scale - before.scale) / std::max(before.scale, 1e-9);
     converged = last_solve_converged && change_rot < 1e-6 && change_t < 1e-6 && change_s < 1e-6;
     if (!converged && round + 1 == options.outer_iterations) {
-      // Out of rounds: accept tiny residual movement (correspondence flicker), not real drift.
-      converged = last_solve_converged && change_rot < 2e-5 && change_t < 2e-5 && change_s < 2e-5;
+      // Out of rounds: on real data the correspondence set flickers between rounds; accept
+      // movement far below any flagging threshold (0.006 deg, 0.1 mm, 1e-4 in scale).
+      converged = last_solve_converged && change_rot < 1e-4 && change_t < 1e-4 && change_s < 1e-4;
+      last_change = {change_rot, change_t, change_s};
     }
     if (converged) information = information_ratio(problem);
   }
@@ -382,8 +385,11 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt_in, co
 
   if (!converged) {
     result.status = CheckStatus::not_converged;
-    result.reason =
-        "parameters still moving after " + std::to_string(result.rounds) + " correspondence rounds";
+    result.reason = "parameters still moving after " + std::to_string(result.rounds) +
+                    " correspondence rounds (last change " +
+                    std::to_string(last_change[0] * 180.0 / kPi) + " deg, " +
+                    std::to_string(last_change[1] * 1000.0) + " mm, scale " +
+                    std::to_string(last_change[2]) + ")";
   } else if (information < options.min_information_ratio) {
     result.status = CheckStatus::insufficient;
     result.reason = "geometry outside the mask does not constrain every parameter (e.g. one plane)";

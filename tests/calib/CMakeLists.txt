@@ -6,3 +6,8 @@ hdc_add_gtest(calib_depth_alignment_test SOURCES depth_alignment_test.cpp
   LIBS hdc_calib hdc_calib_test_frames)
 hdc_add_gtest(calib_edge_alignment_test SOURCES edge_alignment_test.cpp
   LIBS hdc_calib hdc_calib_test_frames opencv_imgproc)
+hdc_add_gtest(calib_frame_alignment_test SOURCES frame_alignment_test.cpp
+  LIBS hdc_calib hdc_calib_test_frames)
+hdc_add_gtest(calib_real_frames_test SOURCES real_frames_test.cpp LIBS hdc_calib hdc_io)
+hdc_add_gtest(calib_align_command_test SOURCES align_command_test.cpp
+  LIBS hdc_calib hdc_io nlohmann_json::nlohmann_json)
