@@ -2,6 +2,7 @@ add_executable(hdc-eval
   main.cpp
   info_command.cpp
   synth_command.cpp
+  align_command.cpp
   run_model_command.cpp
   report_command.cpp
   evaluate_command.cpp
@@ -14,3 +15,4 @@ target_link_libraries(hdc-eval PRIVATE hdc_model)
 target_link_libraries(hdc-eval PRIVATE hdc_reports)
 target_link_libraries(hdc-eval PRIVATE TBB::tbb)
 target_link_libraries(hdc-eval PRIVATE hdc_metrics)
+target_link_libraries(hdc-eval PRIVATE hdc_calib)

@@ -12,6 +12,7 @@ void add_run_model_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 void add_info_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
+void add_align_command(CLI::App& app);
 // The main job's options and run (no subcommand, --dataset given), cli/evaluate_command.cpp.
 void add_evaluate_options(CLI::App& app);
 

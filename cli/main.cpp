@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   hdc::cli::add_report_command(app);
   hdc::cli::add_info_command(app);
   hdc::cli::add_synth_command(app);
+  hdc::cli::add_align_command(app);
   hdc::cli::add_evaluate_options(app);
 
   try {
