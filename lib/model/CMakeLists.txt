@@ -26,3 +26,11 @@ target_include_directories(hdc_model PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_model
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE hdf5::hdf5 TBB::tbb Threads::Threads)
+
+# Opt-in: compile the engine for the build machine's CPU. Eigen then uses AVX2/AVX-512 in the
+# matrix products (measured ~2.3x less CPU time for TDCNet at 240x320); the binary will not run on
+# CPUs without those instructions, hence off by default.
+option(HDC_MODEL_NATIVE "Compile hdc_model with -march=native" OFF)
+if(HDC_MODEL_NATIVE)
+  target_compile_options(hdc_model PRIVATE -march=native)
+endif()
