@@ -1,0 +1,7 @@
+// OpenImageIO 2.4's PNG reader leaks one error string when libpng longjmps out of a truncated
+// file (PNGInput::PngReadCallback calls geterror(), then the jump skips its destructor). That is
+// upstream code; the truncated-PNG tests must still run under LeakSanitizer, which reads this
+// hook from the executable. Other leaks are still reported.
+extern "C" __attribute__((used)) const char* __lsan_default_suppressions() {
+  return "leak:PngReadCallback\n";
+}
