@@ -311,7 +311,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt_in, co
   bool converged = false;
   std::array<double, 3> last_change{0.0, 0.0, 0.0};
   bool last_solve_converged = false;
-  double information = 1.0;
+  double information = 0.0;
   for (int round = 0; round < options.outer_iterations && !converged; ++round) {
     result.rounds = round + 1;
     std::vector<Correspondence> matches;
@@ -370,6 +370,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt_in, co
   result.angle_axis = {p.angle_axis[0], p.angle_axis[1], p.angle_axis[2]};
   result.translation_m = {p.translation[0], p.translation[1], p.translation[2]};
   result.scale = p.scale;
+  result.conditioning = information;
   result.rotation_deg =
       std::sqrt(p.angle_axis[0] * p.angle_axis[0] + p.angle_axis[1] * p.angle_axis[1] +
                 p.angle_axis[2] * p.angle_axis[2]) *

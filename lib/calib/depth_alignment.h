@@ -29,7 +29,7 @@ struct DepthAlignmentOptions {
   double inlier_m = 0.01;      // |residual| below this after the solve counts as inlier
   // Normalised Gauss-Newton information below this fraction of its largest eigenvalue means the
   // geometry does not constrain all parameters (e.g. a single plane): insufficient.
-  double min_information_ratio = 1e-6;
+  double min_information_ratio = 1e-4;
 };
 
 struct DepthAlignment {
@@ -47,6 +47,9 @@ struct DepthAlignment {
   double rms_after_mm = 0.0;    // at the solution
   double inlier_share = 0.0;    // of the sampled points, those within inlier_m after the solve
   int rounds = 0;               // correspondence rounds used
+  // Smallest/largest eigenvalue of the normalised Gauss-Newton matrix at the solution (1 = every
+  // parameter equally well observed, near 0 = some combination is not observed).
+  double conditioning = 0.0;
 };
 
 // raw, gt: CV_32FC1 metres (0 or NaN = no depth); mask: CV_8UC1 (nonzero = object) or empty;

@@ -11,3 +11,4 @@ hdc_add_gtest(calib_frame_alignment_test SOURCES frame_alignment_test.cpp
 hdc_add_gtest(calib_real_frames_test SOURCES real_frames_test.cpp LIBS hdc_calib hdc_io)
 hdc_add_gtest(calib_align_command_test SOURCES align_command_test.cpp
   LIBS hdc_calib hdc_io nlohmann_json::nlohmann_json)
+hdc_add_gtest(calib_synth_renderer_test SOURCES synth_renderer_test.cpp LIBS hdc_calib hdc_io)

@@ -24,7 +24,7 @@ DepthAlignment solve(const io::Frame& f, const DepthAlignmentOptions& options = 
             << a.translation_m[1] * 1000 << ", " << a.translation_m[2] * 1000 << "), scale "
             << a.scale << " (init " << a.initial_scale << "), rms " << a.rms_before_mm << " -> "
             << a.rms_after_mm << " mm, inliers " << a.inlier_share << ", rounds " << a.rounds
-            << "\n";
+            << ", conditioning " << a.conditioning << "\n";
   return a;
 }
 

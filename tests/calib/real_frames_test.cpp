@@ -28,12 +28,13 @@ void print(const FrameAlignment& a) {
             << to_string(a.depth.status) << " valid " << a.depth.valid_pixels << " rot "
             << a.depth.rotation_deg << " deg trans " << a.depth.translation_mm << " mm scale "
             << a.depth.scale << " rms " << a.depth.rms_before_mm << " -> " << a.depth.rms_after_mm
-            << " mm inliers " << a.depth.inlier_share << "\n  rgb-to-depth "
-            << to_string(a.rgb_to_depth.status) << " (" << a.rgb_to_depth.dx_px << ", "
-            << a.rgb_to_depth.dy_px << ") rms " << a.rgb_to_depth.rms_after_px << "\n  rgb-to-mask "
-            << to_string(a.rgb_to_mask.status) << " (" << a.rgb_to_mask.dx_px << ", "
-            << a.rgb_to_mask.dy_px << ") rms " << a.rgb_to_mask.rms_before_px << " -> "
-            << a.rgb_to_mask.rms_after_px << " matched " << a.rgb_to_mask.matched_share << "\n";
+            << " mm inliers " << a.depth.inlier_share << " conditioning " << a.depth.conditioning
+            << "\n  rgb-to-depth " << to_string(a.rgb_to_depth.status) << " ("
+            << a.rgb_to_depth.dx_px << ", " << a.rgb_to_depth.dy_px << ") rms "
+            << a.rgb_to_depth.rms_after_px << "\n  rgb-to-mask " << to_string(a.rgb_to_mask.status)
+            << " (" << a.rgb_to_mask.dx_px << ", " << a.rgb_to_mask.dy_px << ") rms "
+            << a.rgb_to_mask.rms_before_px << " -> " << a.rgb_to_mask.rms_after_px << " matched "
+            << a.rgb_to_mask.matched_share << "\n";
   for (const auto& r : a.reasons) std::cout << "  reason: " << r << "\n";
 }
 
