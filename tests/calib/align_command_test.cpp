@@ -40,7 +40,7 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
-TEST(AlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
+TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   hdc::test::TempDir tmp;
   const auto data = tmp / "transcg";
   std::string log;
@@ -113,7 +113,7 @@ TEST(AlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   }
 }
 
-TEST(AlignCommand, BadInputIsOneLineError) {
+TEST(CalibAlignCommand, BadInputIsOneLineError) {
   hdc::test::TempDir tmp;
   std::string log;
   EXPECT_EQ(hdc::test::run_command(hdc::test::hdc_eval_exe() + " align --dataset transcg --root " +

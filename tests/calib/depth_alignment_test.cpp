@@ -28,7 +28,7 @@ DepthAlignment solve(const io::Frame& f, const DepthAlignmentOptions& options = 
   return a;
 }
 
-TEST(DepthAlignment, RecoversRigidMotionOfTheRawCamera) {
+TEST(CalibDepthAlignment, RecoversRigidMotionOfTheRawCamera) {
   InjectedErrors e;
   e.rotation_axis = {0.3, -0.8, 0.5};
   e.rotation_deg = 1.5;
@@ -51,7 +51,7 @@ TEST(DepthAlignment, RecoversRigidMotionOfTheRawCamera) {
   EXPECT_GT(a.inlier_share, 0.8);
 }
 
-TEST(DepthAlignment, RecoversDepthScale) {
+TEST(CalibDepthAlignment, RecoversDepthScale) {
   InjectedErrors e;
   e.depth_scale = 1.02;
   const DepthAlignment a = solve(make_tabletop_frame(e));
@@ -61,7 +61,7 @@ TEST(DepthAlignment, RecoversDepthScale) {
   EXPECT_LT(a.translation_mm, 1.0);
 }
 
-TEST(DepthAlignment, RecoversLargeUnitErrors) {
+TEST(CalibDepthAlignment, RecoversLargeUnitErrors) {
   for (const double unit : {4.0, 0.25}) {
     InjectedErrors e;
     e.depth_scale = unit;
@@ -73,7 +73,7 @@ TEST(DepthAlignment, RecoversLargeUnitErrors) {
   }
 }
 
-TEST(DepthAlignment, AlignedFrameHasNearZeroMotion) {
+TEST(CalibDepthAlignment, AlignedFrameHasNearZeroMotion) {
   const DepthAlignment a = solve(make_tabletop_frame());
   ASSERT_EQ(a.status, CheckStatus::ok) << a.reason;
   EXPECT_LT(a.rotation_deg, 0.05);
@@ -82,7 +82,7 @@ TEST(DepthAlignment, AlignedFrameHasNearZeroMotion) {
   EXPECT_LT(a.rms_after_mm, 1.0);
 }
 
-TEST(DepthAlignment, FixedScaleLeavesScaleAtOne) {
+TEST(CalibDepthAlignment, FixedScaleLeavesScaleAtOne) {
   InjectedErrors e;
   e.translation_m = {0.0, 0.0, 0.01};
   DepthAlignmentOptions options;
@@ -93,7 +93,7 @@ TEST(DepthAlignment, FixedScaleLeavesScaleAtOne) {
   EXPECT_NEAR(a.translation_m[2], 0.01, 0.001);
 }
 
-TEST(DepthAlignment, DegenerateInputIsInsufficientNotAnError) {
+TEST(CalibDepthAlignment, DegenerateInputIsInsufficientNotAnError) {
   io::Frame f = make_tabletop_frame();
   const cv::Mat zeros = cv::Mat::zeros(f.gt_depth.size(), CV_32FC1);
   DepthAlignment a = align_depth_to_depth(zeros, f.gt_depth, f.mask, f.intrinsics);
@@ -116,7 +116,7 @@ TEST(DepthAlignment, DegenerateInputIsInsufficientNotAnError) {
   EXPECT_EQ(a.status, CheckStatus::insufficient) << a.reason;
 }
 
-TEST(DepthAlignment, MismatchedInputsThrow) {
+TEST(CalibDepthAlignment, MismatchedInputsThrow) {
   io::Frame f = make_tabletop_frame();
   EXPECT_THROW(align_depth_to_depth(f.raw_depth(cv::Rect(0, 0, 10, 10)).clone(), f.gt_depth, f.mask,
                                     f.intrinsics),

@@ -22,7 +22,7 @@ void print(const char* what, const EdgeAlignment& a) {
             << a.rms_after_px << " px, matched " << a.matched_share << "\n";
 }
 
-TEST(EdgeAlignment, RecoversRgbShiftAgainstDepthAndMask) {
+TEST(CalibEdgeAlignment, RecoversRgbShiftAgainstDepthAndMask) {
   InjectedErrors e;
   e.rgb_dx_px = 3.0;
   e.rgb_dy_px = -2.0;
@@ -41,7 +41,7 @@ TEST(EdgeAlignment, RecoversRgbShiftAgainstDepthAndMask) {
   EXPECT_NEAR(mask.dy_px, -2.0, 0.3);
 }
 
-TEST(EdgeAlignment, RecoversSubpixelShift) {
+TEST(CalibEdgeAlignment, RecoversSubpixelShift) {
   InjectedErrors e;
   e.rgb_dx_px = -1.5;
   e.rgb_dy_px = 0.5;
@@ -53,7 +53,7 @@ TEST(EdgeAlignment, RecoversSubpixelShift) {
   EXPECT_NEAR(depth.dy_px, 0.5, 0.5);
 }
 
-TEST(EdgeAlignment, AlignedFrameHasNearZeroOffset) {
+TEST(CalibEdgeAlignment, AlignedFrameHasNearZeroOffset) {
   const io::Frame f = make_tabletop_frame();
   const EdgeMap rgb = rgb_edges(f.rgb);
   const EdgeAlignment depth = align_edge_maps(rgb, depth_edges(f.raw_depth));
@@ -69,7 +69,7 @@ TEST(EdgeAlignment, AlignedFrameHasNearZeroOffset) {
   EXPECT_LT(std::abs(mask.dy_px), 0.3);
 }
 
-TEST(EdgeAlignment, EstimatesSmallScaleWhenAsked) {
+TEST(CalibEdgeAlignment, EstimatesSmallScaleWhenAsked) {
   const io::Frame f = make_tabletop_frame();
   // Colour image magnified 2% about the image centre.
   cv::Mat scaled;
@@ -87,7 +87,7 @@ TEST(EdgeAlignment, EstimatesSmallScaleWhenAsked) {
   EXPECT_LT(std::abs(a.dy_px), 0.5);
 }
 
-TEST(EdgeAlignment, FeaturelessImagesAreInsufficient) {
+TEST(CalibEdgeAlignment, FeaturelessImagesAreInsufficient) {
   const io::Frame f = make_tabletop_frame();
   const cv::Mat flat(f.rgb.size(), CV_8UC3, cv::Scalar(128, 128, 128));
   const EdgeAlignment a = align_edge_maps(rgb_edges(flat), depth_edges(f.raw_depth));
@@ -101,7 +101,7 @@ TEST(EdgeAlignment, FeaturelessImagesAreInsufficient) {
   EXPECT_EQ(c.status, CheckStatus::insufficient);
 }
 
-TEST(EdgeAlignment, MismatchedMapsThrow) {
+TEST(CalibEdgeAlignment, MismatchedMapsThrow) {
   const EdgeMap a{cv::Mat::zeros(10, 10, CV_8UC1), cv::Mat::zeros(10, 10, CV_32FC1),
                   cv::Mat::zeros(10, 10, CV_32FC1)};
   const EdgeMap b{cv::Mat::zeros(10, 11, CV_8UC1), cv::Mat::zeros(10, 11, CV_32FC1),

@@ -22,7 +22,7 @@ void print(const FrameAlignment& a) {
   for (const auto& r : a.reasons) std::cout << "  " << r << "\n";
 }
 
-TEST(FrameAlignment, AlignedFrameIsOk) {
+TEST(CalibFrameAlignment, AlignedFrameIsOk) {
   const FrameAlignment a = check_frame(make_tabletop_frame());
   print(a);
   EXPECT_EQ(a.status, CheckStatus::ok);
@@ -32,7 +32,7 @@ TEST(FrameAlignment, AlignedFrameIsOk) {
   EXPECT_NEAR(a.depth.scale, 1.0, 0.001);
 }
 
-TEST(FrameAlignment, UnitErrorsAreFlagged) {
+TEST(CalibFrameAlignment, UnitErrorsAreFlagged) {
   for (const double unit : {4.0, 0.25}) {
     InjectedErrors e;
     e.depth_scale = unit;
@@ -43,7 +43,7 @@ TEST(FrameAlignment, UnitErrorsAreFlagged) {
   }
 }
 
-TEST(FrameAlignment, CameraMotionAndRgbShiftAreFlagged) {
+TEST(CalibFrameAlignment, CameraMotionAndRgbShiftAreFlagged) {
   InjectedErrors motion;
   motion.rotation_deg = 1.5;
   motion.rotation_axis = {0.0, 1.0, 0.2};
@@ -67,7 +67,7 @@ TEST(FrameAlignment, CameraMotionAndRgbShiftAreFlagged) {
   EXPECT_EQ(a.status, CheckStatus::ok);
 }
 
-TEST(FrameAlignment, DegenerateFramesAreInsufficientNotErrors) {
+TEST(CalibFrameAlignment, DegenerateFramesAreInsufficientNotErrors) {
   const io::Frame good = make_tabletop_frame();
 
   io::Frame zero_raw = good;
@@ -103,20 +103,20 @@ TEST(FrameAlignment, DegenerateFramesAreInsufficientNotErrors) {
   EXPECT_EQ(check_frame(nothing).status, CheckStatus::insufficient);
 }
 
-TEST(FrameAlignment, MismatchedImageSizesThrow) {
+TEST(CalibFrameAlignment, MismatchedImageSizesThrow) {
   io::Frame f = make_tabletop_frame();
   f.mask = cv::Mat::zeros(10, 10, CV_8UC1);
   EXPECT_THROW(check_frame(f), std::runtime_error);
 }
 
-TEST(IntrinsicsCheck, PlausibleIntrinsicsHaveNoFindings) {
+TEST(CalibIntrinsicsCheck, PlausibleIntrinsicsHaveNoFindings) {
   const io::Intrinsics d435{927.17, 927.37, 651.32, 349.62, 1280, 720};
   EXPECT_TRUE(check_frame_intrinsics("a", "d435", d435, 1280, 720).empty());
   // The same camera at a resized frame, stated at that size, is fine too.
   EXPECT_TRUE(check_frame_intrinsics("a", "d435", d435.scaled_to(640, 360), 640, 360).empty());
 }
 
-TEST(IntrinsicsCheck, ImplausibleIntrinsicsAreReported) {
+TEST(CalibIntrinsicsCheck, ImplausibleIntrinsicsAreReported) {
   auto checks = [](const io::Intrinsics& k, int w, int h) {
     std::string out;
     for (const auto& f : check_frame_intrinsics("f", "cam", k, w, h)) out += f.check + " ";
@@ -132,7 +132,7 @@ TEST(IntrinsicsCheck, ImplausibleIntrinsicsAreReported) {
   EXPECT_EQ(checks({std::nan(""), 900, 640, 360, 1280, 720}, 1280, 720), "finite ");
 }
 
-TEST(IntrinsicsCheck, SameCameraMustKeepItsIntrinsics) {
+TEST(CalibIntrinsicsCheck, SameCameraMustKeepItsIntrinsics) {
   IntrinsicsConsistency c;
   const io::Intrinsics k{921, 921, 642, 359, 1280, 720};
   c.add("a", "d435", k);
@@ -146,7 +146,7 @@ TEST(IntrinsicsCheck, SameCameraMustKeepItsIntrinsics) {
   EXPECT_EQ(c.variants().at("d435").size(), 2u);
 }
 
-TEST(IntrinsicsCheck, FlagsTheFrame) {
+TEST(CalibIntrinsicsCheck, FlagsTheFrame) {
   io::Frame f = make_tabletop_frame();
   f.intrinsics.cx = 2.0 * f.width();
   const FrameAlignment a = check_frame(f);

@@ -65,7 +65,7 @@ void expect_plausible(const FrameAlignment& a) {
   EXPECT_EQ(a.rgb_to_mask.status, CheckStatus::ok) << a.frame_id << ": " << a.rgb_to_mask.reason;
 }
 
-TEST(RealClearGrasp, EveryCheckOnRealD435Frames) {
+TEST(CalibRealClearGrasp, EveryCheckOnRealD435Frames) {
   const auto dataset = open_sample("real-val/d435");
   if (!dataset) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is absent";
   ASSERT_EQ(dataset->size(), 4u);
@@ -83,7 +83,7 @@ TEST(RealClearGrasp, EveryCheckOnRealD435Frames) {
   EXPECT_GE(ok, 2);  // most captures are fine; the log says which are not and why
 }
 
-TEST(RealClearGrasp, SyntheticFramesAreExactlyAligned) {
+TEST(CalibRealClearGrasp, SyntheticFramesAreExactlyAligned) {
   const auto dataset = open_sample("synthetic-val");
   if (!dataset) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is absent";
   for (std::size_t i = 0; i < dataset->size(); ++i) {

@@ -52,7 +52,7 @@ SynthFrame render(std::uint64_t seed) {
   return f;
 }
 
-TEST(SynthRenderer, RecoversRawCameraMotion) {
+TEST(CalibSynthFrames, RecoversRawCameraMotion) {
   SynthFrame f = render(7);
   // Raw camera = GT camera moved by (R, t) in its own frame.
   const Eigen::Vector3d axis = Eigen::Vector3d(0.2, 0.9, -0.4).normalized();
@@ -77,7 +77,7 @@ TEST(SynthRenderer, RecoversRawCameraMotion) {
   EXPECT_NEAR(a.scale, 1.0, 0.002);
 }
 
-TEST(SynthRenderer, RecoversDepthScaleAndFlagsUnitErrors) {
+TEST(CalibSynthFrames, RecoversDepthScaleAndFlagsUnitErrors) {
   const SynthFrame f = render(11);
   for (const double scale : {1.02, 4.0, 0.25}) {
     io::Frame frame = f.view.frame;
@@ -92,7 +92,7 @@ TEST(SynthRenderer, RecoversDepthScaleAndFlagsUnitErrors) {
   }
 }
 
-TEST(SynthRenderer, RecoversRgbShift) {
+TEST(CalibSynthFrames, RecoversRgbShift) {
   SynthFrame f = render(5);
   io::synth::Camera shifted = f.camera;
   shifted.intrinsics.cx += 3.0;
@@ -110,7 +110,7 @@ TEST(SynthRenderer, RecoversRgbShift) {
   EXPECT_EQ(a.status, CheckStatus::flagged);
 }
 
-TEST(SynthRenderer, AlignedFrameIsOk) {
+TEST(CalibSynthFrames, AlignedFrameIsOk) {
   const SynthFrame f = render(3);
   const FrameAlignment a = check_frame(f.view.frame);
   std::cout << to_string(a.status) << ": conditioning " << a.depth.conditioning << " rot "
