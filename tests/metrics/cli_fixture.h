@@ -21,7 +21,12 @@ inline std::string read_text(const std::filesystem::path& p) {
   return s.str();
 }
 
-inline std::string quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+// Built with append: GCC 12 warns falsely (-Wrestrict) on "'" + std::string.
+inline std::string quote(const std::filesystem::path& p) {
+  std::string q(1, '\'');
+  q.append(p.string()).push_back('\'');
+  return q;
+}
 
 class SynthTransCG : public ::testing::Test {
  protected:
