@@ -18,6 +18,11 @@ option(HDC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(HDC_WERROR "Treat compiler warnings as errors" OFF)
 
 add_compile_options(-Wall -Wextra)
+# GCC 12 reports -Wrestrict false positives inside libstdc++'s char_traits for ordinary
+# std::string concatenation at -O2 (GCC bug 105329, fixed in GCC 13); it would fail -Werror.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(HDC_WERROR)
   add_compile_options(-Werror)
 endif()
