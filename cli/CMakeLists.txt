@@ -6,6 +6,7 @@ add_executable(hdc-eval
   run_model_command.cpp
   report_command.cpp
   evaluate_command.cpp
+  evaluation_report.cpp
 )
 target_include_directories(hdc-eval PRIVATE ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc-eval PRIVATE

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/evaluation_report.h"
 #include "io/dataset.h"
 #include "io/load_policy.h"
 #include "io/prediction_store.h"
@@ -39,6 +40,7 @@ struct EvaluateArgs {
   int threads = 0;
   std::filesystem::path out;
   bool save_predictions = false;
+  bool report = true;
 };
 
 // The command line as the kernel saw it (for provenance); argv is not reachable from a CLI11
@@ -178,6 +180,10 @@ void run_evaluate(const EvaluateArgs& args_in) {
   metrics::write_evaluation_outputs(result, provenance, args.out);
   print_summary(result, std::cout);
   std::cout << "wrote " << args.out.string() << "/summary.json\n";
+  if (args.report) {
+    write_evaluation_report(*dataset, methods, protocol, args.out);
+    std::cout << "wrote " << args.out.string() << "/report.html\n";
+  }
 }
 
 }  // namespace
@@ -244,6 +250,9 @@ void add_evaluate_options(CLI::App& app) {
   app.add_flag("--save-predictions", args->save_predictions,
                "Also write each method's predictions at scoring size to OUTDIR/predictions/"
                "<method>.h5")
+      ->group(group);
+  app.add_flag("!--no-report", args->report,
+               "Skip the report (tables, error maps, report.html) in OUTDIR")
       ->group(group);
   app.callback([&app, args] {
     if (!app.get_subcommands().empty()) return;

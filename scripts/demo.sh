@@ -17,3 +17,15 @@ sample=../shared/fixtures/cleargrasp-sample
 if [ -d "$sample" ]; then
   "$exe" info --dataset cleargrasp --root "$sample" --format text
 fi
+
+# The main job: score the built-in baselines on the synthetic TransCG data under the `transcg`
+# protocol, with tables, error maps and report.html in the output folder.
+"$exe" --dataset transcg --root "$demo/transcg-synth" --split all \
+  --method raw --method inpaint --out "$demo/eval-transcg"
+
+# One frame through the CPU runner with the demo HDCNet weights (trained on synthetic data only).
+weights=data/demo-weights/hdcnet-demo-smfm1-btmfm1.h5
+frame="$demo/transcg-synth/scene1/0"
+"$exe" run-model --weights "$weights" --rgb "$frame/rgb1.png" --depth "$frame/depth1.png" \
+  --depth-scale 0.001 --out "$demo/scene1-0-d435-pred.npy"
+echo "demo: report at $demo/eval-transcg/report.html"
