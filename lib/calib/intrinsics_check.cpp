@@ -77,7 +77,7 @@ void IntrinsicsConsistency::add(const std::string& frame_id, const std::string& 
     reference_frame_[camera] = frame_id;
     return;
   }
-  const io::Intrinsics& ref = seen.front();
+  const io::Intrinsics ref = seen.front();  // a copy: push_back below may reallocate
   auto matches = [&](const io::Intrinsics& a) {
     const io::Intrinsics b = (k.width > 0 && k.height > 0 && a.width > 0 && a.height > 0)
                                  ? k.scaled_to(a.width, a.height)
