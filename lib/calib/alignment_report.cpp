@@ -8,9 +8,14 @@
 
 #include "calib/error.h"
 #include "io/atomic_file.h"
+#include "reports/csv.h"
+#include "reports/text_encoding.h"
 
 namespace hdc::calib {
 namespace {
+
+using reports::csv_field;
+using reports::html_escape;
 
 std::string number(double value, int precision) {
   if (!std::isfinite(value)) return "";
@@ -18,39 +23,6 @@ std::string number(double value, int precision) {
   s.precision(precision);
   s << std::fixed << value;
   return s.str();
-}
-
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\n") == std::string::npos) return text;
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
-}
-
-std::string html_escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
 }
 
 bool solved(CheckStatus s) { return s == CheckStatus::ok || s == CheckStatus::not_converged; }
