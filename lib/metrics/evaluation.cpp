@@ -3,9 +3,13 @@
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include <atomic>
 #include <chrono>
+#include <exception>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <mutex>
 #include <optional>
 
 #include "io/error.h"
@@ -117,8 +121,24 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
 
+  // An exception must not leave a pipeline filter: oneTBB 2021.8 then leaks the items in flight.
+  // Filters catch instead; the earliest failing frame (in dataset order) stops the input and its
+  // error is rethrown once the pipeline has drained.
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+  std::size_t failure_position = std::numeric_limits<std::size_t>::max();
+  std::atomic<bool> failed{false};
+  auto record_failure = [&](std::size_t position) {
+    std::lock_guard<std::mutex> lock(failure_mutex);
+    if (position < failure_position) {
+      failure_position = position;
+      failure = std::current_exception();
+    }
+    failed = true;
+  };
+
   // Stage 2 (parallel): decode, prepare, predict, score one frame for every method.
-  auto process = [&](std::size_t position) {
+  auto process_frame = [&](std::size_t position) {
     auto work = std::make_shared<FrameWork>();
     work->position = position;
     work->methods.resize(n_methods);
@@ -158,8 +178,17 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     return work;
   };
 
+  auto process = [&](std::size_t position) -> std::shared_ptr<FrameWork> {
+    try {
+      return process_frame(position);
+    } catch (...) {
+      record_failure(position);
+      return nullptr;
+    }
+  };
+
   // Stage 3 (serial, in frame order): aggregate, so results do not depend on scheduling.
-  auto aggregate = [&](const std::shared_ptr<FrameWork>& work) {
+  auto aggregate_frame = [&](const std::shared_ptr<FrameWork>& work) {
     const std::size_t position = work->position;
     for (std::size_t k = 0; k < n_methods; ++k) {
       MethodResult& mr = result.methods[k];
@@ -185,6 +214,15 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     }
   };
 
+  auto aggregate = [&](const std::shared_ptr<FrameWork>& work) {
+    if (!work || failed) return;
+    try {
+      aggregate_frame(work);
+    } catch (...) {
+      record_failure(work->position);
+    }
+  };
+
   const int threads =
       options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
@@ -194,7 +232,7 @@ EvaluationResult evaluate(const io::Dataset& dataset,
         static_cast<std::size_t>(2 * threads),
         tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
                                             [&](tbb::flow_control& fc) -> std::size_t {
-                                              if (next == indices.size()) {
+                                              if (next == indices.size() || failed) {
                                                 fc.stop();
                                                 return 0;
                                               }
@@ -205,6 +243,8 @@ EvaluationResult evaluate(const io::Dataset& dataset,
             tbb::make_filter<std::shared_ptr<FrameWork>, void>(tbb::filter_mode::serial_in_order,
                                                                aggregate));
   });
+
+  if (failure) std::rethrow_exception(failure);
 
   for (auto& w : writers) {
     if (w) w->finish();
