@@ -125,7 +125,8 @@ class ClearGraspDataset final : public Dataset {
   std::size_t size() const override { return entries_.size(); }
   const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
 
-  Frame load(std::size_t index) const override {
+  using Dataset::load;
+  Frame load(std::size_t index, const LoadParts& parts) const override {
     const Entry& entry = entries_.at(index);
     Frame frame;
     frame.id = entry.record.id;
@@ -135,7 +136,7 @@ class ClearGraspDataset final : public Dataset {
     frame.sources = entry.record.sources;
     Intrinsics k = entry.intrinsics;
     try {
-      frame.rgb = read_rgb(frame.sources.rgb);
+      if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
       frame.gt_depth = read_depth(frame.sources.gt_depth, 1.0, &frame.gt_non_finite);
       frame.mask = read_mask(frame.sources.mask);
       if (entry.real) {
@@ -151,7 +152,7 @@ class ClearGraspDataset final : public Dataset {
     }
     check_frame_consistency(frame);
     if (!entry.real) frame.raw_depth.setTo(0.0f, frame.mask);
-    frame.intrinsics = k.scaled_to(frame.rgb.cols, frame.rgb.rows);
+    frame.intrinsics = k.scaled_to(frame.width(), frame.height());
     return frame;
   }
 

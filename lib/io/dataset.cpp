@@ -18,10 +18,10 @@ std::optional<std::size_t> Dataset::find(std::string_view id) const {
   return it->second;
 }
 
-Frame Dataset::load(std::string_view id) const {
+Frame Dataset::load(std::string_view id, const LoadParts& parts) const {
   const auto index = find(id);
   if (!index) throw IoError(name(), "no frame with this id in the dataset", std::string(id));
-  return load(*index);
+  return load(*index, parts);
 }
 
 std::unique_ptr<Dataset> open_dataset(const DatasetOptions& options) {
@@ -57,13 +57,17 @@ const nlohmann::json& require_key(const nlohmann::json& object, const std::strin
 }
 
 void check_frame_consistency(const Frame& frame) {
-  const cv::Size size = frame.rgb.size();
+  // Without RGB (LoadParts::rgb = false) the GT depth is the reference size.
+  const bool have_rgb = !frame.rgb.empty();
+  const cv::Size size = have_rgb ? frame.rgb.size() : frame.gt_depth.size();
+  const std::string reference = have_rgb ? "the RGB image (" + frame.sources.rgb + ")"
+                                         : "the GT depth (" + frame.sources.gt_depth + ")";
   auto check = [&](const cv::Mat& m, const std::string& file, const char* what) {
     if (m.size() != size)
       throw IoError(file,
                     std::string(what) + " is " + std::to_string(m.cols) + "x" +
-                        std::to_string(m.rows) + " but the RGB image (" + frame.sources.rgb +
-                        ") is " + std::to_string(size.width) + "x" + std::to_string(size.height),
+                        std::to_string(m.rows) + " but " + reference + " is " +
+                        std::to_string(size.width) + "x" + std::to_string(size.height),
                     frame.id);
   };
   check(frame.raw_depth,

@@ -27,6 +27,12 @@ struct DatasetOptions {
                                      // empty = every subset present under root
 };
 
+// Which parts of a frame to decode. rgb = false leaves Frame::rgb empty (scoring-only runs do
+// not need it); sizes and intrinsics then come from the depth maps.
+struct LoadParts {
+  bool rgb = true;
+};
+
 // Everything known about a frame without decoding its pixels.
 struct FrameRecord {
   std::string id;
@@ -44,15 +50,20 @@ class Dataset {
   virtual std::string name() const = 0;  // "transcg" | "cleargrasp"
   virtual std::size_t size() const = 0;
   virtual const FrameRecord& record(std::size_t index) const = 0;
-  // Decodes one frame. Thread-safe: frames may be loaded concurrently. Throws IoError.
-  virtual Frame load(std::size_t index) const = 0;
+  // Decodes the selected parts of one frame. Thread-safe: frames may be loaded concurrently.
+  // Throws IoError.
+  virtual Frame load(std::size_t index, const LoadParts& parts) const = 0;
+  // Decodes the whole frame.
+  Frame load(std::size_t index) const { return load(index, LoadParts{}); }
 
   // Index of the frame with this id, if the dataset has it (a hash lookup; thread-safe).
   std::optional<std::size_t> find(std::string_view id) const;
   // Loads the frame with this id; throws IoError if the dataset has no such frame.
-  Frame load(std::string_view id) const;
+  Frame load(std::string_view id, const LoadParts& parts = {}) const;
   // Disambiguates string literals: load("scene1/0/d435") is a lookup by id.
-  Frame load(const char* id) const { return load(std::string_view(id)); }
+  Frame load(const char* id, const LoadParts& parts = {}) const {
+    return load(std::string_view(id), parts);
+  }
 
  private:
   mutable std::once_flag ids_once_;

@@ -25,7 +25,8 @@ struct FrameSources {
 //   raw_depth  CV_32FC1, metres; 0 or NaN means "no depth" (never a sentinel such as 65535)
 //   gt_depth   CV_32FC1, metres; same convention
 //   mask       CV_8UC1, 255 = object (transparent / reflective) pixel, 0 = background
-// All four have the same size, and `intrinsics` is expressed at that size.
+// All four have the same size, and `intrinsics` is expressed at that size. A frame loaded
+// without RGB (io::LoadParts::rgb = false) has an empty `rgb`; its size is the depth maps'.
 struct Frame {
   std::string id;          // e.g. "scene12/3/d435", "real-val/d435/000000080"
   std::string dataset;     // "transcg" | "cleargrasp"
@@ -41,8 +42,12 @@ struct Frame {
   std::size_t raw_non_finite = 0;
   std::size_t gt_non_finite = 0;
 
-  int width() const { return rgb.cols; }
-  int height() const { return rgb.rows; }
+  int width() const { return size().width; }
+  int height() const { return size().height; }
+  cv::Size size() const {
+    if (!rgb.empty()) return rgb.size();
+    return !gt_depth.empty() ? gt_depth.size() : raw_depth.size();
+  }
 };
 
 }  // namespace hdc::io

@@ -36,10 +36,10 @@ std::vector<SkipLog::Entry> SkipLog::entries() const {
 }
 
 std::optional<Frame> load_frame(const Dataset& dataset, std::size_t index, OnError policy,
-                                SkipLog* log) {
-  if (policy == OnError::kFail) return dataset.load(index);
+                                SkipLog* log, const LoadParts& parts) {
+  if (policy == OnError::kFail) return dataset.load(index, parts);
   try {
-    return dataset.load(index);
+    return dataset.load(index, parts);
   } catch (const IoError& e) {
     if (log) log->add(dataset.record(index).id, e.what());
     return std::nullopt;

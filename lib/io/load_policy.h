@@ -38,6 +38,6 @@ class SkipLog {
 // Loads frame `index`. With OnError::kFail an IoError propagates; with kSkip it is recorded in
 // `log` (if given) and nullopt is returned. Errors other than IoError always propagate.
 std::optional<Frame> load_frame(const Dataset& dataset, std::size_t index, OnError policy,
-                                SkipLog* log = nullptr);
+                                SkipLog* log = nullptr, const LoadParts& parts = {});
 
 }  // namespace hdc::io

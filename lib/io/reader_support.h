@@ -19,8 +19,8 @@ nlohmann::json parse_json(const std::string& text, const std::string& name);
 const nlohmann::json& require_key(const nlohmann::json& object, const std::string& key,
                                   const std::string& file);
 
-// Every image of the frame has the RGB's size, and the mask/depths are the documented types;
-// IoError naming the first file that disagrees.
+// Every image of the frame has the RGB's size (the GT depth's when RGB was not loaded), and the
+// mask/depths are the documented types; IoError naming the first file that disagrees.
 void check_frame_consistency(const Frame& frame);
 
 // Intrinsics must be finite with positive focal lengths and a known resolution.

@@ -105,7 +105,8 @@ class TransCgDataset final : public Dataset {
   std::size_t size() const override { return entries_.size(); }
   const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
 
-  Frame load(std::size_t index) const override {
+  using Dataset::load;
+  Frame load(std::size_t index, const LoadParts& parts) const override {
     const Entry& entry = entries_.at(index);
     Frame frame;
     frame.id = entry.record.id;
@@ -114,7 +115,7 @@ class TransCgDataset final : public Dataset {
     frame.scene_type = entry.record.scene_type;
     frame.sources = entry.record.sources;
     try {
-      frame.rgb = read_rgb(frame.sources.rgb);
+      if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
       frame.raw_depth =
           read_depth(frame.sources.raw_depth, entry.camera->metres_per_unit, &frame.raw_non_finite);
       frame.gt_depth =
@@ -125,7 +126,7 @@ class TransCgDataset final : public Dataset {
     }
     check_frame_consistency(frame);
     frame.intrinsics =
-        intrinsics_[entry.camera->index - 1].scaled_to(frame.rgb.cols, frame.rgb.rows);
+        intrinsics_[entry.camera->index - 1].scaled_to(frame.width(), frame.height());
     return frame;
   }
 

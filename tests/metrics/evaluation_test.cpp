@@ -36,7 +36,7 @@ class MemoryDataset final : public io::Dataset {
   std::string name() const override { return "transcg"; }
   std::size_t size() const override { return records_.size(); }
   const io::FrameRecord& record(std::size_t i) const override { return records_.at(i); }
-  io::Frame load(std::size_t i) const override {
+  io::Frame load(std::size_t i, const io::LoadParts&) const override {
     const io::FrameRecord& r = records_.at(i);
     if (static_cast<int>(i) == unreadable_) {
       throw io::IoError(r.sources.gt_depth, "truncated PNG", r.id);
