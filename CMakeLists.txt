@@ -42,6 +42,7 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)  # SHA-256 of weights files (provenance)
 # Debian's python3 (with python3-torch, python3-numpy, python3-h5py) runs tools/ and the parity
 # tests; prefer it over any other python3 on PATH.
 find_program(HDC_PYTHON3 NAMES python3 HINTS /usr/bin NO_DEFAULT_PATH)

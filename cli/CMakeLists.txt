@@ -7,6 +7,12 @@ add_executable(hdc-eval
   report_command.cpp
   evaluate_command.cpp
   evaluation_report.cpp
+  evaluation_run.cpp
+  model_predictor.cpp
+  progress_meter.cpp
+  merge_command.cpp
+  ablate_command.cpp
+  compare_command.cpp
 )
 target_include_directories(hdc-eval PRIVATE ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc-eval PRIVATE
@@ -17,3 +23,4 @@ target_link_libraries(hdc-eval PRIVATE hdc_reports)
 target_link_libraries(hdc-eval PRIVATE TBB::tbb)
 target_link_libraries(hdc-eval PRIVATE hdc_metrics)
 target_link_libraries(hdc-eval PRIVATE hdc_calib)
+target_link_libraries(hdc-eval PRIVATE OpenSSL::Crypto)

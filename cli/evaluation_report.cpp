@@ -1,7 +1,13 @@
 #include "cli/evaluation_report.h"
 
+#include <algorithm>
+#include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
+
+#include "io/prediction_store.h"
+#include "metrics/predictor.h"
 
 #include "metrics/nearest_resize.h"
 #include "metrics/scoring_reference.h"
@@ -11,10 +17,37 @@
 
 namespace hdc::cli {
 
-void write_evaluation_report(const io::Dataset& dataset,
-                             const std::vector<std::unique_ptr<metrics::Predictor>>& methods,
-                             const metrics::Protocol& protocol, const std::filesystem::path& out) {
+namespace {
+
+// The predictor that reproduces a method's scored prediction for a panel.
+std::unique_ptr<metrics::Predictor> panel_predictor(const nlohmann::json& method,
+                                                    const std::vector<std::string>& kept,
+                                                    const std::filesystem::path& out) {
+  const std::string name = method.at("name").get<std::string>();
+  const std::string kind = method.at("kind").get<std::string>();
+  if (std::find(kept.begin(), kept.end(), name) != kept.end()) {
+    return metrics::make_store_predictor(
+        name, io::PredictionSource::open(out / "predictions.h5", name));
+  }
+  if (kind == "raw") return metrics::make_raw_predictor(name);
+  if (kind == "inpaint") return metrics::make_inpaint_predictor(name);
+  if (kind == "store") {
+    return metrics::make_store_predictor(
+        name, io::PredictionSource::open(method.at("file").get<std::string>(), name));
+  }
+  throw std::runtime_error("error map: no predictions kept for method " + name + " (" + kind +
+                           ")");
+}
+
+}  // namespace
+
+void write_evaluation_report(const io::Dataset& dataset, const nlohmann::json& run_json,
+                             const metrics::Protocol& protocol, const std::filesystem::path& out,
+                             const reports::ReportOptions& options) {
   const reports::EvalRun run = reports::load_eval_run(out);
+  const auto kept = run_json.at("kept_predictions").get<std::vector<std::string>>();
+  std::vector<std::unique_ptr<metrics::Predictor>> methods;
+  for (const auto& m : run_json.at("methods")) methods.push_back(panel_predictor(m, kept, out));
 
   // A panel shows the frame as it was scored: everything at the scoring size, the sensor depth
   // as the protocol prepared it, the GT after the protocol's range rules.
@@ -39,7 +72,7 @@ void write_evaluation_report(const io::Dataset& dataset,
   };
   reports::write_error_gallery(reports::select_error_map_frames(run.per_frame), run.per_frame, load,
                                out / "error_maps");
-  reports::write_report({out}, reports::ReportOptions{}, out);
+  reports::write_report({out}, options, out);
 }
 
 }  // namespace hdc::cli

@@ -3,20 +3,23 @@
 #pragma once
 
 #include <filesystem>
-#include <memory>
-#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "io/dataset.h"
-#include "metrics/predictor.h"
 #include "metrics/protocol.h"
+#include "reports/report.h"
 
 namespace hdc::cli {
 
 // Reads OUTDIR's metrics outputs back (so the report shows exactly what was written), renders
 // each method's worst frames plus a few fixed frames to OUTDIR/error_maps/, and writes the
-// report files (reports/report.h) into OUTDIR.
-void write_evaluation_report(const io::Dataset& dataset,
-                             const std::vector<std::unique_ptr<metrics::Predictor>>& methods,
-                             const metrics::Protocol& protocol, const std::filesystem::path& out);
+// report files (reports/report.h) into OUTDIR. `run` is the run's fingerprint (run.json's
+// "fingerprint": its methods and kept_predictions): kept predictions are read back from
+// OUTDIR/predictions.h5 (models are not run again), the built-in methods are recomputed for the
+// panels and stored predictions re-read.
+void write_evaluation_report(const io::Dataset& dataset, const nlohmann::json& run,
+                             const metrics::Protocol& protocol, const std::filesystem::path& out,
+                             const reports::ReportOptions& options);
 
 }  // namespace hdc::cli

@@ -2,8 +2,13 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <array>
+#include <cstring>
+#include <optional>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -122,9 +127,37 @@ class FolderSource final : public PredictionSource {
   }
 };
 
+constexpr const char* kMethodsAttribute = "hdc_methods";
+
+// The root attribute listing a multi-method store's methods (nullopt: a single-method store).
+// Caller holds the lock.
+std::optional<std::vector<std::string>> read_methods_attribute(hid_t file,
+                                                               const std::string& where) {
+  if (H5Aexists(file, kMethodsAttribute) <= 0) return std::nullopt;
+  H5Handle attr(H5Aopen(file, kMethodsAttribute, H5P_DEFAULT), H5Aclose);
+  H5Handle type(attr.ok() ? H5Aget_type(attr.get()) : -1, H5Tclose);
+  if (!type.ok() || H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0)
+    throw IoError(where, std::string("attribute ") + kMethodsAttribute +
+                             " is not a fixed-length string");
+  std::string text(H5Tget_size(type.get()), '\0');
+  if (H5Aread(attr.get(), type.get(), text.data()) < 0)
+    throw IoError(where, std::string("cannot read attribute ") + kMethodsAttribute);
+  text.resize(std::strlen(text.c_str()));
+  std::vector<std::string> methods;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    for (const auto& m : j) methods.push_back(m.get<std::string>());
+  } catch (const nlohmann::json::exception&) {
+    throw IoError(where, std::string("attribute ") + kMethodsAttribute +
+                             " is not a JSON array of method names");
+  }
+  return methods;
+}
+
 class Hdf5Source final : public PredictionSource {
  public:
-  explicit Hdf5Source(std::filesystem::path file) : PredictionSource(std::move(file)) {
+  Hdf5Source(std::filesystem::path file, const std::string& method)
+      : PredictionSource(std::move(file)) {
     std::lock_guard lock(hdf5_mutex());
     quiet_hdf5();
     if (H5Fis_hdf5(path().c_str()) <= 0) {
@@ -132,6 +165,26 @@ class Hdf5Source final : public PredictionSource {
     }
     file_ = H5Fopen(path().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file_ < 0) throw IoError(path().string(), "cannot open HDF5 file");
+    try {
+      if (const auto methods = read_methods_attribute(file_, path().string())) {
+        std::string chosen;
+        if (std::find(methods->begin(), methods->end(), method) != methods->end()) {
+          chosen = method;
+        } else if (methods->size() == 1) {
+          chosen = methods->front();
+        } else {
+          std::string list;
+          for (const auto& m : *methods) list += (list.empty() ? "" : ", ") + m;
+          throw IoError(path().string(), "holds the predictions of " + list + (method.empty()
+                                             ? std::string("; name one (NAME=FILE)")
+                                             : "; not of '" + method + "'"));
+        }
+        prefix_ = chosen + "/";
+      }
+    } catch (...) {
+      H5Fclose(file_);
+      throw;
+    }
   }
   ~Hdf5Source() override {
     std::lock_guard lock(hdf5_mutex());
@@ -143,39 +196,43 @@ class Hdf5Source final : public PredictionSource {
   bool contains(const std::string& id) const override {
     std::lock_guard lock(hdf5_mutex());
     quiet_hdf5();
-    return is_dataset(id);
+    return is_dataset(prefix_ + id);
   }
 
   std::string location(const std::string& id) const override {
-    return path().string() + ":" + slash(id);
+    return path().string() + ":" + slash(prefix_ + id);
   }
 
-  cv::Mat read(const std::string& id) const override {
-    check_id(id, path().string());
+  cv::Mat read(const std::string& frame_id) const override {
+    check_id(frame_id, path().string());
+    return read_dataset(prefix_ + frame_id, frame_id);
+  }
+
+ private:
+  cv::Mat read_dataset(const std::string& id, const std::string& frame_id) const {
     std::lock_guard lock(hdf5_mutex());
     quiet_hdf5();
-    if (!is_dataset(id)) throw IoError(path().string(), "no dataset " + slash(id), id);
+    if (!is_dataset(id)) throw IoError(path().string(), "no dataset " + slash(id), frame_id);
     H5Handle dset(H5Dopen2(file_, slash(id).c_str(), H5P_DEFAULT), H5Dclose);
-    if (!dset.ok()) throw IoError(path().string(), "cannot open dataset " + slash(id), id);
+    if (!dset.ok()) throw IoError(path().string(), "cannot open dataset " + slash(id), frame_id);
     H5Handle type(H5Dget_type(dset.get()), H5Tclose);
     if (!type.ok() || H5Tget_class(type.get()) != H5T_FLOAT) {
-      throw IoError(path().string(), "dataset " + slash(id) + " is not floating point", id);
+      throw IoError(path().string(), "dataset " + slash(id) + " is not floating point", frame_id);
     }
     H5Handle space(H5Dget_space(dset.get()), H5Sclose);
     const int rank = space.ok() ? H5Sget_simple_extent_ndims(space.get()) : -1;
-    if (rank < 0 || rank > 8) throw IoError(path().string(), "bad dataspace of " + slash(id), id);
+    if (rank < 0 || rank > 8) throw IoError(path().string(), "bad dataspace of " + slash(id), frame_id);
     std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
     H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
     const auto hw =
-        image_shape(std::vector<std::int64_t>(dims.begin(), dims.end()), location(id), id);
+        image_shape(std::vector<std::int64_t>(dims.begin(), dims.end()), location(id), frame_id);
     cv::Mat m(static_cast<int>(hw[0]), static_cast<int>(hw[1]), CV_32FC1);
     if (H5Dread(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0) {
-      throw IoError(path().string(), "cannot read dataset " + slash(id), id);
+      throw IoError(path().string(), "cannot read dataset " + slash(id), frame_id);
     }
     return m;
   }
 
- private:
   // True if every link along /a/b/c exists and the last is a dataset (caller holds the lock).
   bool is_dataset(const std::string& id) const {
     if (id.empty() || id.front() == '/') return false;
@@ -195,18 +252,20 @@ class Hdf5Source final : public PredictionSource {
   }
 
   hid_t file_ = -1;
+  std::string prefix_;  // "<method>/" in a multi-method store
 };
 
 }  // namespace
 
-std::unique_ptr<PredictionSource> PredictionSource::open(const std::filesystem::path& path) {
+std::unique_ptr<PredictionSource> PredictionSource::open(const std::filesystem::path& path,
+                                                        const std::string& method) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return std::make_unique<FolderSource>(path);
   if (std::filesystem::is_regular_file(path, ec)) {
     if (!is_hdf5_name(path)) {
       throw IoError(path.string(), "a prediction store is a folder or an .h5/.hdf5 file");
     }
-    return std::make_unique<Hdf5Source>(path);
+    return std::make_unique<Hdf5Source>(path, method);
   }
   throw IoError(path.string(), "prediction store not found");
 }
@@ -270,11 +329,29 @@ void PredictionStoreWriter::write(const std::string& id, const cv::Mat& metres) 
   }
 }
 
+void PredictionStoreWriter::set_methods(std::vector<std::string> methods) {
+  std::lock_guard lock(mutex_);
+  for (const auto& m : methods) check_id(m, target_.string());
+  methods_ = std::move(methods);
+  multi_method_ = true;
+}
+
 void PredictionStoreWriter::finish() {
   std::lock_guard lock(mutex_);
   if (!impl_ || impl_->file < 0) throw IoError(target_.string(), "writer already finished");
   {
     std::lock_guard h5lock(hdf5_mutex());
+    if (multi_method_) {
+      const std::string text = nlohmann::json(methods_).dump();
+      H5Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+      H5Tset_size(type.get(), text.size() + 1);
+      H5Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+      H5Handle attr(H5Acreate2(impl_->file, kMethodsAttribute, type.get(), space.get(),
+                               H5P_DEFAULT, H5P_DEFAULT),
+                    H5Aclose);
+      if (!attr.ok() || H5Awrite(attr.get(), type.get(), text.c_str()) < 0)
+        throw IoError(target_.string(), std::string("cannot write attribute ") + kMethodsAttribute);
+    }
     const herr_t status = H5Fclose(impl_->file);
     impl_->file = -1;
     if (status < 0) throw IoError(target_.string(), "cannot close HDF5 file");

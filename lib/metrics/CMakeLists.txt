@@ -4,11 +4,13 @@ add_library(hdc_metrics STATIC
   accumulator.cpp
   evaluation.cpp
   frame_metrics.cpp
+  frame_results.cpp
   nearest_resize.cpp
   output_writer.cpp
   predictor.cpp
   protocol.cpp
   provenance.cpp
+  run_journal.cpp
   scoring_reference.cpp
 )
 target_include_directories(hdc_metrics PUBLIC ${HDC_INCLUDE_DIRS})

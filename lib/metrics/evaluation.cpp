@@ -3,6 +3,7 @@
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <exception>
@@ -13,7 +14,6 @@
 #include <optional>
 
 #include "io/error.h"
-#include "io/prediction_store.h"
 #include "metrics/error.h"
 
 namespace hdc::metrics {
@@ -21,12 +21,9 @@ namespace {
 
 // Everything the parallel stage produces for one frame, handed to the ordered stage.
 struct FrameWork {
-  std::size_t position = 0;  // index into EvaluationResult::frames
-  struct PerMethod {
-    std::optional<FrameScore> score;  // nullopt: skipped
-    std::string error;
-  };
-  std::vector<PerMethod> methods;
+  FrameResults results;
+  std::vector<cv::Mat> kept;  // per method; empty unless kept
+  bool previous = false;      // taken from EvaluationOptions::previous, not computed
 };
 
 void check_method_names(const std::vector<std::unique_ptr<Predictor>>& methods) {
@@ -71,17 +68,71 @@ std::set<std::string> read_frame_list(const std::filesystem::path& path) {
   return ids;
 }
 
+void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames) {
+  std::sort(frames.begin(), frames.end(),
+            [](const FrameResults& a, const FrameResults& b) { return a.position < b.position; });
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (i > 0 && frames[i].position == frames[i - 1].position) {
+      throw MetricsError("frame position " + std::to_string(frames[i].position) +
+                         " appears twice (" + frames[i - 1].frame_id + ", " + frames[i].frame_id +
+                         ")");
+    }
+    if (!ids.insert(frames[i].frame_id).second)
+      throw MetricsError("frame " + frames[i].frame_id + " appears twice");
+    if (frames[i].methods.size() != result.methods.size()) {
+      throw MetricsError("frame " + frames[i].frame_id + " has results for " +
+                         std::to_string(frames[i].methods.size()) + " method(s), expected " +
+                         std::to_string(result.methods.size()));
+    }
+  }
+  result.frames.clear();
+  for (MethodResult& mr : result.methods) {
+    mr.frames.assign(frames.size(), FrameOutcome{});
+    mr.skipped_frames.clear();
+    mr.accumulator = DatasetAccumulator(result.protocol);
+  }
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    FrameResults& f = frames[i];
+    result.frames.push_back({f.position, f.frame_id, f.camera, f.scene_type});
+    for (std::size_t k = 0; k < result.methods.size(); ++k) {
+      MethodResult& mr = result.methods[k];
+      MethodFrameResult& m = f.methods[k];
+      if (!m.score) {
+        mr.skipped_frames.push_back({f.frame_id, std::move(m.error)});
+        continue;
+      }
+      FrameOutcome& fo = mr.frames[i];
+      fo.scored = true;
+      fo.object = m.score->object;
+      fo.whole = m.score->whole;
+      mr.accumulator.add(*m.score);
+    }
+  }
+  for (MethodResult& mr : result.methods) mr.summary = mr.accumulator.summary();
+}
+
 EvaluationResult evaluate(const io::Dataset& dataset,
                           const std::vector<std::unique_ptr<Predictor>>& methods,
                           const EvaluationOptions& options) {
   const Protocol& protocol = options.protocol;
   validate(protocol);
   check_method_names(methods);
+  if (options.shard_count < 1 || options.shard_index >= options.shard_count) {
+    throw MetricsError("shard " + std::to_string(options.shard_index + 1) + "/" +
+                       std::to_string(options.shard_count) + " does not exist");
+  }
 
   EvaluationResult result;
   result.dataset = dataset.name();
   result.protocol = protocol;
-  std::vector<std::size_t> indices;
+  result.shard_index = options.shard_index;
+  result.shard_count = options.shard_count;
+  struct Selected {
+    std::size_t index;     // in the dataset
+    std::size_t position;  // in the selection
+  };
+  std::vector<Selected> selected;
   std::set<std::string> matched;
   for (std::size_t i = 0; i < dataset.size(); ++i) {
     const io::FrameRecord& r = dataset.record(i);
@@ -90,29 +141,30 @@ EvaluationResult evaluate(const io::Dataset& dataset,
       matched.insert(r.id);
       continue;
     }
-    indices.push_back(i);
-    result.frames.push_back({r.id, r.camera, r.scene_type});
+    const std::size_t position = result.selected++;
+    if (position % options.shard_count == options.shard_index) selected.push_back({i, position});
   }
   result.unknown_excludes = options.exclude.size() - matched.size();
-  if (indices.empty()) {
+  if (selected.empty()) {
     throw MetricsError("no frame left to evaluate (dataset has " + std::to_string(dataset.size()) +
-                       " frames, " + std::to_string(result.excluded) + " excluded)");
+                       " frames, " + std::to_string(result.excluded) + " excluded" +
+                       (options.shard_count > 1 ? ", shard " + std::to_string(options.shard_index + 1) +
+                                                      "/" + std::to_string(options.shard_count)
+                                                : std::string()) +
+                       ")");
   }
 
   const std::size_t n_methods = methods.size();
-  for (const auto& m : methods) {
-    MethodResult mr{m->name(), m->kind(), m->source(), {}, {}, DatasetAccumulator(protocol), {}};
-    mr.frames.resize(indices.size());
-    result.methods.push_back(std::move(mr));
+  bool need_rgb = false;
+  std::vector<bool> keep(n_methods, false);
+  for (std::size_t k = 0; k < n_methods; ++k) {
+    const auto& m = methods[k];
+    need_rgb = need_rgb || m->needs_rgb();
+    keep[k] = options.keep_predictions.count(m->name()) > 0;
+    result.methods.push_back(
+        {m->name(), m->kind(), m->source(), {}, {}, DatasetAccumulator(protocol), {}});
   }
-
-  std::vector<std::unique_ptr<io::PredictionStoreWriter>> writers(n_methods);
-  if (!options.save_predictions_dir.empty()) {
-    for (std::size_t k = 0; k < n_methods; ++k) {
-      writers[k] = std::make_unique<io::PredictionStoreWriter>(options.save_predictions_dir /
-                                                               (methods[k]->name() + ".h5"));
-    }
-  }
+  const io::LoadParts parts{need_rgb};
 
   const bool skip = options.on_error == io::OnError::kSkip;
   const auto start = std::chrono::steady_clock::now();
@@ -126,28 +178,47 @@ EvaluationResult evaluate(const io::Dataset& dataset,
   // error is rethrown once the pipeline has drained.
   std::mutex failure_mutex;
   std::exception_ptr failure;
-  std::size_t failure_position = std::numeric_limits<std::size_t>::max();
+  std::size_t failure_order = std::numeric_limits<std::size_t>::max();
   std::atomic<bool> failed{false};
-  auto record_failure = [&](std::size_t position) {
+  auto record_failure = [&](std::size_t order) {
     std::lock_guard<std::mutex> lock(failure_mutex);
-    if (position < failure_position) {
-      failure_position = position;
+    if (order < failure_order) {
+      failure_order = order;
       failure = std::current_exception();
     }
     failed = true;
   };
 
   // Stage 2 (parallel): decode, prepare, predict, score one frame for every method.
-  auto process_frame = [&](std::size_t position) {
+  auto process_frame = [&](std::size_t order) {
     auto work = std::make_shared<FrameWork>();
-    work->position = position;
-    work->methods.resize(n_methods);
-    const std::size_t index = indices[position];
+    const Selected& sel = selected[order];
+    const io::FrameRecord& record = dataset.record(sel.index);
+    FrameResults& fr = work->results;
+    fr.position = sel.position;
+    fr.frame_id = record.id;
+    fr.camera = record.camera;
+    fr.scene_type = record.scene_type;
+    if (options.previous) {
+      if (auto it = options.previous->find(record.id); it != options.previous->end()) {
+        if (it->second.position != sel.position || it->second.methods.size() != n_methods) {
+          throw MetricsError("frame " + record.id +
+                             ": the earlier results do not belong to this selection (position " +
+                             std::to_string(it->second.position) + ", now " +
+                             std::to_string(sel.position) + ")");
+        }
+        fr.methods = it->second.methods;
+        work->previous = true;
+        return work;
+      }
+    }
+    fr.methods.resize(n_methods);
+    work->kept.resize(n_methods);
     std::optional<io::Frame> frame;
     std::optional<ScoringReference> reference;
     std::string frame_error;
     try {
-      frame = dataset.load(index);
+      frame = dataset.load(sel.index, parts);
       reference = prepare_reference(*frame, protocol);
     } catch (const io::IoError& e) {
       if (!skip) throw;
@@ -157,16 +228,17 @@ EvaluationResult evaluate(const io::Dataset& dataset,
       frame_error = e.what();
     }
     for (std::size_t k = 0; k < n_methods; ++k) {
-      FrameWork::PerMethod& out = work->methods[k];
+      MethodFrameResult& out = fr.methods[k];
       if (!reference) {
         out.error = frame_error;
         continue;
       }
       try {
-        const cv::Mat prediction = prediction_at_scoring_size(
-            methods[k]->predict(*frame, *reference), protocol, frame->id);
+        cv::Mat raw_prediction = methods[k]->predict(*frame, *reference);
+        const cv::Mat prediction =
+            prediction_at_scoring_size(raw_prediction, protocol, frame->id);
         out.score = score_frame(prediction, *reference, protocol);
-        if (writers[k]) writers[k]->write(frame->id, prediction);
+        if (keep[k]) work->kept[k] = std::move(raw_prediction);
       } catch (const io::IoError& e) {
         if (!skip) throw;
         out.error = std::string("method ") + methods[k]->name() + ": " + e.what();
@@ -178,48 +250,38 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     return work;
   };
 
-  auto process = [&](std::size_t position) -> std::shared_ptr<FrameWork> {
+  auto process = [&](std::size_t order) -> std::shared_ptr<FrameWork> {
     try {
-      return process_frame(position);
+      return process_frame(order);
     } catch (...) {
-      record_failure(position);
+      record_failure(order);
       return nullptr;
     }
   };
 
-  // Stage 3 (serial, in frame order): aggregate, so results do not depend on scheduling.
-  auto aggregate_frame = [&](const std::shared_ptr<FrameWork>& work) {
-    const std::size_t position = work->position;
-    for (std::size_t k = 0; k < n_methods; ++k) {
-      MethodResult& mr = result.methods[k];
-      FrameWork::PerMethod& pm = work->methods[k];
-      FrameOutcome& fo = mr.frames[position];
-      if (!pm.score) {
-        mr.skipped_frames.push_back({result.frames[position].id, pm.error});
-        continue;
-      }
-      fo.scored = true;
-      fo.object = pm.score->object;
-      fo.whole = pm.score->whole;
-      mr.accumulator.add(*pm.score);
-    }
-    if (options.progress) {
-      const auto now = std::chrono::steady_clock::now();
-      const bool last = position + 1 == indices.size();
-      if (last || std::chrono::duration<double>(now - last_report).count() >=
-                      options.progress_interval_seconds) {
-        last_report = now;
-        options.progress({position + 1, indices.size(), elapsed()});
-      }
-    }
-  };
-
-  auto aggregate = [&](const std::shared_ptr<FrameWork>& work) {
+  // Stage 3 (serial, in frame order): hand new frames to on_frame and collect, so results do
+  // not depend on scheduling.
+  std::vector<FrameResults> collected;
+  collected.reserve(selected.size());
+  std::size_t order_done = 0, reused = 0;
+  auto collect = [&](const std::shared_ptr<FrameWork>& work) {
     if (!work || failed) return;
     try {
-      aggregate_frame(work);
+      if (!work->previous && options.on_frame) options.on_frame(work->results, work->kept);
+      collected.push_back(std::move(work->results));
+      ++order_done;
+      if (work->previous) ++reused;
+      if (options.progress) {
+        const auto now = std::chrono::steady_clock::now();
+        const bool last = order_done == selected.size();
+        if (last || std::chrono::duration<double>(now - last_report).count() >=
+                        options.progress_interval_seconds) {
+          last_report = now;
+          options.progress({order_done, reused, selected.size(), elapsed()});
+        }
+      }
     } catch (...) {
-      record_failure(work->position);
+      record_failure(order_done);
     }
   };
 
@@ -232,7 +294,7 @@ EvaluationResult evaluate(const io::Dataset& dataset,
         static_cast<std::size_t>(2 * threads),
         tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
                                             [&](tbb::flow_control& fc) -> std::size_t {
-                                              if (next == indices.size() || failed) {
+                                              if (next == selected.size() || failed) {
                                                 fc.stop();
                                                 return 0;
                                               }
@@ -241,15 +303,11 @@ EvaluationResult evaluate(const io::Dataset& dataset,
             tbb::make_filter<std::size_t, std::shared_ptr<FrameWork>>(tbb::filter_mode::parallel,
                                                                       process) &
             tbb::make_filter<std::shared_ptr<FrameWork>, void>(tbb::filter_mode::serial_in_order,
-                                                               aggregate));
+                                                               collect));
   });
 
   if (failure) std::rethrow_exception(failure);
-
-  for (auto& w : writers) {
-    if (w) w->finish();
-  }
-  for (auto& mr : result.methods) mr.summary = mr.accumulator.summary();
+  aggregate_frames(result, std::move(collected));
   return result;
 }
 

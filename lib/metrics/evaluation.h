@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -16,14 +17,16 @@
 #include "io/load_policy.h"
 #include "metrics/accumulator.h"
 #include "metrics/frame_metrics.h"
+#include "metrics/frame_results.h"
 #include "metrics/predictor.h"
 #include "metrics/protocol.h"
 
 namespace hdc::metrics {
 
 struct EvaluationProgress {
-  std::size_t done = 0;   // frames finished (all methods)
-  std::size_t total = 0;  // frames to evaluate
+  std::size_t done = 0;    // frames finished (all methods), reused ones included
+  std::size_t reused = 0;  // of which taken from EvaluationOptions::previous
+  std::size_t total = 0;   // frames to evaluate
   double elapsed_seconds = 0.0;
 };
 
@@ -34,9 +37,21 @@ struct EvaluationOptions {
   io::OnError on_error = io::OnError::kFail;
   int threads = 0;                // 0 = every available core
   std::set<std::string> exclude;  // frame ids left out (see read_frame_list)
-  // When set, each method's predictions at scoring size are written to <dir>/<method>.h5
-  // (a PredictionStoreWriter store), so they can be re-scored or inspected.
-  std::filesystem::path save_predictions_dir;
+  // Sharding: of the selection (dataset order, excluded frames removed), evaluate only the
+  // frames whose position p has p % shard_count == shard_index. Shards of one selection are
+  // disjoint and together cover it; merge_results() recombines them.
+  std::size_t shard_index = 0;
+  std::size_t shard_count = 1;
+  // Frames already evaluated (by an interrupted run of the same command), by frame id: their
+  // results are aggregated as they are, not recomputed. They must come from the same
+  // selection, protocol and methods (their position and method count are checked).
+  const std::map<std::string, FrameResults>* previous = nullptr;
+  // Methods (by name) whose predictions are handed to on_frame, as predict() returned them.
+  std::set<std::string> keep_predictions;
+  // Called serially, in frame order, for every frame computed by this call (not for `previous`
+  // ones), before it is aggregated: its results and one prediction per method (empty where the
+  // method is not in keep_predictions or was skipped). An exception thrown here stops the run.
+  std::function<void(const FrameResults&, const std::vector<cv::Mat>&)> on_frame;
   // Called (serially, from the aggregation stage) at most every progress_interval_seconds and
   // once at the end.
   std::function<void(const EvaluationProgress&)> progress;
@@ -44,6 +59,7 @@ struct EvaluationOptions {
 };
 
 struct EvaluatedFrame {
+  std::size_t position = 0;  // in the whole selection (all shards)
   std::string id;
   std::string camera;
   std::string scene_type;
@@ -74,7 +90,10 @@ struct MethodResult {
 struct EvaluationResult {
   std::string dataset;
   Protocol protocol;
-  std::vector<EvaluatedFrame> frames;  // dataset order, excluded frames removed
+  std::vector<EvaluatedFrame> frames;  // dataset order, excluded frames (and other shards) removed
+  std::size_t selected = 0;            // frames in the selection, all shards together
+  std::size_t shard_index = 0;         // as in EvaluationOptions (0 of 1: not sharded)
+  std::size_t shard_count = 1;
   std::size_t excluded = 0;            // frames of the dataset left out by `exclude`
   std::size_t unknown_excludes = 0;    // ids in `exclude` that the dataset does not have
   std::vector<MethodResult> methods;   // in the order given
@@ -86,6 +105,13 @@ struct EvaluationResult {
 EvaluationResult evaluate(const io::Dataset& dataset,
                           const std::vector<std::unique_ptr<Predictor>>& methods,
                           const EvaluationOptions& options);
+
+// Aggregates per-frame results into `result`, whose header (dataset, protocol, selection
+// counts, methods' name/kind/source) is filled in and whose frames and method results are empty:
+// frames are sorted by position and must have distinct positions and ids. This is how
+// evaluate() aggregates, so merging shards' frame results reproduces the single run exactly.
+// Throws MetricsError for duplicate frames or a method count that does not match.
+void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames);
 
 // A text file of frame ids, one per line; blank lines and '#' comments (whole-line or trailing)
 // are ignored, surrounding whitespace trimmed. Throws io::IoError naming the file.

@@ -78,6 +78,8 @@ nlohmann::json summary_json(const EvaluationResult& result, const Provenance& pr
   return {{"dataset", result.dataset},
           {"protocol", to_json(result.protocol)},
           {"frames_total", result.frames.size()},
+          {"frames_selected", result.selected},
+          {"shard", {{"index", result.shard_index + 1}, {"count", result.shard_count}}},
           {"excluded", result.excluded},
           {"unknown_excludes", result.unknown_excludes},
           {"methods", std::move(methods)},

@@ -13,7 +13,9 @@
 
 namespace hdc::metrics {
 
-// summary.json as a JSON value: dataset, protocol (every parameter), frames_total, excluded,
+// summary.json as a JSON value: dataset, protocol (every parameter), frames_total (frames of
+// this run), frames_selected (of the whole selection; more than frames_total in a shard), shard
+// {index (1-based), count}, excluded,
 // methods {name: {kind, source, frames, skipped, empty_mask, pixels, invalid_predictions,
 // metrics, whole_image, whole_image_frames, whole_image_empty, pooled, depth_bins,
 // skipped_frames: [{frame_id, message}]}}, provenance. A metric with no frame is null.

@@ -20,6 +20,8 @@ class Predictor {
   virtual const std::string& name() const = 0;       // the method name in every output
   virtual std::string kind() const = 0;              // "store" | "raw" | "inpaint" | ...
   virtual std::string source() const { return {}; }  // e.g. the store path, for provenance
+  // Whether predict() reads frame.rgb (the loop decodes RGB only when some method does).
+  virtual bool needs_rgb() const { return false; }
 
   // The prediction for `frame` (native resolution) as CV_32FC1 metres at any resolution; the
   // loop resizes it to the scoring size. `reference` is the frame prepared by the protocol.

@@ -38,15 +38,27 @@ std::string quoted_command_line(int argc, const char* const* argv) {
   return out;
 }
 
+nlohmann::json to_json(const WeightsProvenance& w) {
+  return {{"file", w.file},
+          {"sha256", w.sha256},
+          {"arch", w.arch},
+          {"smfm", w.smfm},
+          {"btmfm", w.btmfm}};
+}
+
+WeightsProvenance weights_provenance_from_json(const nlohmann::json& j) {
+  WeightsProvenance w;
+  w.file = j.at("file").get<std::string>();
+  w.sha256 = j.at("sha256").get<std::string>();
+  w.arch = j.at("arch").get<std::string>();
+  w.smfm = j.at("smfm").get<bool>();
+  w.btmfm = j.at("btmfm").get<bool>();
+  return w;
+}
+
 nlohmann::json to_json(const Provenance& p) {
   nlohmann::json weights = nlohmann::json::object();
-  for (const auto& [name, w] : p.weights) {
-    weights[name] = {{"file", w.file},
-                     {"sha256", w.sha256},
-                     {"arch", w.arch},
-                     {"smfm", w.smfm},
-                     {"btmfm", w.btmfm}};
-  }
+  for (const auto& [name, w] : p.weights) weights[name] = to_json(w);
   return {{"hdc_eval_version", p.hdc_eval_version},
           {"git_commit", p.git_commit},
           {"dataset_root", p.dataset_root},

@@ -31,5 +31,8 @@ std::string utc_timestamp();
 std::string quoted_command_line(int argc, const char* const* argv);
 
 nlohmann::json to_json(const Provenance& provenance);
+nlohmann::json to_json(const WeightsProvenance& weights);
+// Inverse of to_json(WeightsProvenance); throws nlohmann::json::exception on a missing field.
+WeightsProvenance weights_provenance_from_json(const nlohmann::json& json);
 
 }  // namespace hdc::metrics

@@ -70,7 +70,7 @@ TEST_F(MainJob, StoredPredictionsAreScoredAndMissingOnesNamed) {
   std::string log;
   const auto base = scratch("store-base");
   ASSERT_EQ(evaluate("--method raw --save-predictions", base, &log), 0) << log;
-  const auto h5 = base / "predictions/raw.h5";
+  const auto h5 = base / "predictions.h5";
   const auto again = scratch("store-h5");
   ASSERT_EQ(evaluate("--pred again=" + quote(h5), again, &log), 0) << log;
   EXPECT_EQ(summary_of(again).at("methods").at("again").at("metrics"),
@@ -79,7 +79,7 @@ TEST_F(MainJob, StoredPredictionsAreScoredAndMissingOnesNamed) {
   // The same predictions as a folder of .npy files, one frame missing.
   const auto ids = frame_ids(base);
   ASSERT_GE(ids.size(), 3u);
-  const auto source = io::PredictionSource::open(h5);
+  const auto source = io::PredictionSource::open(h5, "raw");
   const auto folder = scratch("npy-preds");
   for (std::size_t i = 1; i < ids.size(); ++i) {
     const cv::Mat m = source->read(ids[i]);

@@ -4,9 +4,9 @@
 Reads the dataset files itself with cv2 / numpy (not through hdc-eval's readers), applies the
 protocol written in OUTDIR/summary.json, and checks:
   * method `raw`: every per-frame row of per_frame.csv and the dataset values in summary.json
-    (metrics, whole_image, pooled, depth_bins), to 1e-6 relative; and, when OUTDIR/predictions/
-    raw.h5 exists, that the saved raw predictions equal numpy's prepared input exactly;
-  * method `inpaint` (when present, needs OUTDIR/predictions/inpaint.h5): cv2.inpaint with the
+    (metrics, whole_image, pooled, depth_bins), to 1e-6 relative; and, when OUTDIR/predictions.h5
+    holds them, that the saved raw predictions equal numpy's prepared input exactly;
+  * method `inpaint` (when present, needs its group in OUTDIR/predictions.h5): cv2.inpaint with the
     documented procedure (holes = depth == 0 OR mask, Navier-Stokes, radius 5) reproduces the
     saved predictions, and scoring the saved predictions with numpy reproduces summary.json.
 Prints one line per failed check and exits 1 if any failed.
@@ -223,14 +223,13 @@ def main():
         raw_pred[fid] = refs[fid][4]
 
     saved = {}
-    pred_dir = os.path.join(a.outdir, "predictions")
-    if os.path.isdir(pred_dir):
+    store = os.path.join(a.outdir, "predictions.h5")
+    if os.path.exists(store):
         import h5py
-        for name in ("raw", "inpaint"):
-            path = os.path.join(pred_dir, name + ".h5")
-            if os.path.exists(path):
-                with h5py.File(path, "r") as h:
-                    saved[name] = {fid: h[fid][()] for fid in frames}
+        with h5py.File(store, "r") as h:
+            for name in ("raw", "inpaint"):
+                if name in h:
+                    saved[name] = {fid: h[name][fid][()] for fid in frames}
 
     if "raw" in summary["methods"]:
         score_method("raw", raw_pred, frames, refs, p, summary, per_frame)
@@ -240,7 +239,7 @@ def main():
                     failures.append(f"raw {fid}: saved prediction differs from numpy's input")
     if "inpaint" in summary["methods"]:
         if "inpaint" not in saved:
-            failures.append("inpaint: OUTDIR/predictions/inpaint.h5 missing (use --save-predictions)")
+            failures.append("inpaint: OUTDIR/predictions.h5 has no inpaint group (use --save-predictions)")
         else:
             for fid in frames:
                 _, _, _, mask, d = refs[fid]

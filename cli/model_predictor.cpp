@@ -1,0 +1,120 @@
+#include "cli/model_predictor.h"
+
+#include <openssl/evp.h>
+#include <tbb/task_arena.h>
+
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+#include <vector>
+
+#include "io/error.h"
+#include "metrics/error.h"
+#include "metrics/nearest_resize.h"
+#include "metrics/scoring_reference.h"
+#include "model/model.h"
+
+namespace hdc::cli {
+namespace {
+
+class ModelPredictor final : public metrics::Predictor {
+ public:
+  ModelPredictor(std::string name, model::Model model, const metrics::Protocol& protocol,
+                 int threads)
+      : name_(std::move(name)), model_(std::move(model)), protocol_(protocol) {
+    // Never 0 inside the pipeline: the runner would then run in the pipeline's own arena and
+    // could pick up another frame's work while waiting (see predict()).
+    const int cores = static_cast<int>(std::thread::hardware_concurrency());
+    model_.set_threads(threads > 0 ? threads : (cores > 0 ? cores : 1));
+  }
+
+  const std::string& name() const override { return name_; }
+  std::string kind() const override { return "model"; }
+  std::string source() const override {
+    return std::filesystem::absolute(model_.path()).lexically_normal().string();
+  }
+  bool needs_rgb() const override { return true; }
+
+  cv::Mat predict(const io::Frame& frame, const metrics::ScoringReference&) const override {
+    const int w = protocol_.model_input_width, h = protocol_.model_input_height;
+    if (frame.rgb.empty() || frame.rgb.type() != CV_8UC3)
+      throw metrics::MetricsError("frame " + frame.id + ": model input needs 8-bit RGB");
+    cv::Mat rgb;
+    cv::resize(frame.rgb, rgb, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+    const cv::Mat depth =
+        metrics::prepare_input_depth(metrics::resize_nearest(frame.raw_depth, w, h), protocol_);
+
+    model::Tensor rgb_t = model::Tensor::map(3, h, w);
+    model::Tensor depth_t({1, h, w});
+    for (int y = 0; y < h; ++y) {
+      const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(y);
+      const float* d = depth.ptr<float>(y);
+      for (int x = 0; x < w; ++x) {
+        for (int c = 0; c < 3; ++c) rgb_t.at(c, y, x) = static_cast<float>(p[x][c]) / 255.0f;
+        depth_t[static_cast<std::int64_t>(y) * w + x] = d[x];
+      }
+    }
+    model::Tensor out;
+    {
+      // One frame at a time: the runner uses every thread it was given. isolate() keeps this
+      // thread from taking another pipeline task (which would wait on the same mutex) while
+      // the forward pass waits for its workers.
+      std::lock_guard<std::mutex> lock(mutex_);
+      tbb::this_task_arena::isolate([&] { out = model_.forward(rgb_t, depth_t); });
+    }
+    const int oh = static_cast<int>(out.dim(out.rank() - 2)), ow = static_cast<int>(out.dim(out.rank() - 1));
+    cv::Mat prediction(oh, ow, CV_32FC1);
+    std::copy(out.data(), out.data() + static_cast<std::ptrdiff_t>(oh) * ow,
+              prediction.ptr<float>());
+    return prediction;
+  }
+
+ private:
+  std::string name_;
+  model::Model model_;
+  metrics::Protocol protocol_;
+  mutable std::mutex mutex_;
+};
+
+}  // namespace
+
+std::string file_sha256(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw io::IoError(file.string(), "cannot open");
+  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1)
+    throw io::IoError(file.string(), "cannot start SHA-256");
+  std::vector<char> buffer(1 << 16);
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    if (in.gcount() > 0) EVP_DigestUpdate(ctx.get(), buffer.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) throw io::IoError(file.string(), "read failed");
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_DigestFinal_ex(ctx.get(), digest, &length);
+  std::string hex;
+  char byte[3];
+  for (unsigned int i = 0; i < length; ++i) {
+    std::snprintf(byte, sizeof byte, "%02x", digest[i]);
+    hex += byte;
+  }
+  return hex;
+}
+
+ModelMethod make_model_method(const std::string& name, const std::filesystem::path& weights,
+                              const metrics::Protocol& protocol, int threads) {
+  model::Model m = model::Model::load(weights);
+  ModelMethod method;
+  method.provenance.file = std::filesystem::absolute(weights).lexically_normal().string();
+  method.provenance.sha256 = file_sha256(weights);
+  method.provenance.arch = m.arch();
+  method.provenance.smfm = m.config().value("smfm", false);
+  method.provenance.btmfm = m.config().value("btmfm", false);
+  method.predictor = std::make_unique<ModelPredictor>(name, std::move(m), protocol, threads);
+  return method;
+}
+
+}  // namespace hdc::cli

@@ -1,0 +1,31 @@
+// Model inference as an evaluation method: a weights file run by the CPU runner (lib/model) on
+// every frame, preprocessed the way the TransCG-family networks were trained.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "metrics/predictor.h"
+#include "metrics/provenance.h"
+
+namespace hdc::cli {
+
+struct ModelMethod {
+  std::unique_ptr<metrics::Predictor> predictor;
+  metrics::WeightsProvenance provenance;  // file, sha256, arch, SMFM / BTMFM flags
+};
+
+// Loads `weights` (throws model::ModelError / io::IoError naming the file). Per frame: RGB
+// resized bilinearly (cv::INTER_LINEAR) to the protocol's model input size and divided by 255;
+// sensor depth resized with the floor nearest rule and prepared by the protocol
+// (prepare_input_depth); one forward pass with `threads` threads; the (H, W) output in metres
+// is the prediction (the loop resizes it to the scoring size). Inference runs one frame at a
+// time (the runner parallelises inside a frame) while other frames decode and score.
+ModelMethod make_model_method(const std::string& name, const std::filesystem::path& weights,
+                              const metrics::Protocol& protocol, int threads);
+
+// Hex SHA-256 of a file (throws io::IoError naming it).
+std::string file_sha256(const std::filesystem::path& file);
+
+}  // namespace hdc::cli

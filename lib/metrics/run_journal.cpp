@@ -1,0 +1,289 @@
+#include "metrics/run_journal.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/prediction_store.h"
+#include "metrics/error.h"
+
+namespace hdc::metrics {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kJournal = "frame_scores.jsonl";
+
+fs::path batch_path(const fs::path& partial, std::size_t batch) {
+  char name[40];
+  std::snprintf(name, sizeof name, "predictions-%06zu.h5", batch);
+  return partial / name;
+}
+
+// The batch number of a file named predictions-NNNNNN.h5 (0 if it is not one).
+std::size_t batch_number(const fs::path& file) {
+  const std::string name = file.filename().string();
+  unsigned long n = 0;
+  char tail[8] = {0};
+  if (std::sscanf(name.c_str(), "predictions-%6lu.%3s", &n, tail) == 2 &&
+      std::string(tail) == "h5" && name.size() == std::strlen("predictions-000000.h5"))
+    return n;
+  return 0;
+}
+
+std::string differing_keys(const nlohmann::json& a, const nlohmann::json& b) {
+  std::string keys;
+  if (a.is_object() && b.is_object()) {
+    for (const auto& [k, v] : a.items()) {
+      if (!b.contains(k) || b[k] != v) keys += (keys.empty() ? "" : ", ") + k;
+    }
+    for (const auto& [k, v] : b.items()) {
+      if (!a.contains(k)) keys += (keys.empty() ? "" : ", ") + k;
+    }
+  }
+  return keys.empty() ? "the run description" : keys;
+}
+
+// Appends `text` to `path` and makes it durable (fsync) before returning.
+void append_durably(const fs::path& path, const std::string& text) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) throw io::IoError(path.string(), std::string("cannot open: ") + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      throw io::IoError(path.string(), std::string("write failed: ") + std::strerror(err));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0)
+    throw io::IoError(path.string(), std::string("cannot flush: ") + std::strerror(errno));
+}
+
+}  // namespace
+
+std::vector<FrameResults> read_frame_scores(const fs::path& path, std::size_t methods,
+                                            std::size_t bins) {
+  const std::string text = io::read_file(path);
+  std::vector<FrameResults> frames;
+  std::size_t line_no = 0, begin = 0;
+  while (begin < text.size()) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    ++line_no;
+    const std::string where = path.string() + ":" + std::to_string(line_no);
+    const std::string line = text.substr(begin, end - begin);
+    begin = end + 1;
+    if (line.empty()) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception& e) {
+      throw MetricsError(where + ": not a JSON object (" + e.what() + ")");
+    }
+    frames.push_back(frame_results_from_json(j, methods, bins, where));
+  }
+  return frames;
+}
+
+RunJournal::RunJournal(fs::path out_dir, nlohmann::json fingerprint, RunJournalOptions options)
+    : out_dir_(std::move(out_dir)),
+      partial_(out_dir_ / ".hdc-partial"),
+      fingerprint_(std::move(fingerprint)),
+      options_(std::move(options)),
+      last_batch_(std::chrono::steady_clock::now()) {
+  if (options_.method_names.size() != options_.methods)
+    throw MetricsError("run journal: method names do not match the method count");
+  for (const std::string& name : options_.method_names) {
+    kept_.push_back(std::find(options_.kept_methods.begin(), options_.kept_methods.end(), name) !=
+                    options_.kept_methods.end());
+  }
+  const fs::path run_file = partial_ / "run.json";
+  std::error_code ec;
+  if (fs::exists(run_file, ec)) {
+    nlohmann::json earlier;
+    try {
+      earlier = nlohmann::json::parse(io::read_file(run_file));
+    } catch (const nlohmann::json::exception& e) {
+      throw MetricsError(run_file.string() + ": not JSON (" + e.what() +
+                         "); remove " + partial_.string() + " to start over");
+    }
+    if (earlier != fingerprint_) {
+      throw MetricsError(partial_.string() +
+                         " holds an unfinished run of a different command (it differs in: " +
+                         differing_keys(earlier, fingerprint_) +
+                         "); run that command again to resume it, or remove the folder to start "
+                         "over");
+    }
+    load_previous();
+  } else {
+    fs::create_directories(partial_, ec);
+    if (ec) throw io::IoError(partial_.string(), "cannot create folder: " + ec.message());
+    // A half-written journal of a run that never wrote run.json is not ours to resume.
+    fs::remove(partial_ / kJournal, ec);
+    io::write_file_atomically(run_file, fingerprint_.dump(1) + "\n");
+  }
+}
+
+RunJournal::~RunJournal() = default;
+
+void RunJournal::load_previous() {
+  const fs::path journal = partial_ / kJournal;
+  std::error_code ec;
+  std::size_t max_batch = 0;
+  if (fs::exists(journal, ec)) {
+    std::string text = io::read_file(journal);
+    // A run killed while appending leaves a torn last line: drop it (and cut it off the file, so
+    // the next append starts on a fresh line).
+    const std::size_t last_newline = text.rfind('\n');
+    const std::size_t keep = last_newline == std::string::npos ? 0 : last_newline + 1;
+    if (keep != text.size()) {
+      text.resize(keep);
+      fs::resize_file(journal, keep, ec);
+      if (ec) throw io::IoError(journal.string(), "cannot truncate: " + ec.message());
+    }
+    std::size_t begin = 0, line_no = 0;
+    while (begin < text.size()) {
+      const std::size_t end = text.find('\n', begin);
+      ++line_no;
+      const std::string line = text.substr(begin, end - begin);
+      begin = end + 1;
+      if (line.empty()) continue;
+      const std::string where = journal.string() + ":" + std::to_string(line_no);
+      nlohmann::json j;
+      try {
+        j = nlohmann::json::parse(line);
+      } catch (const nlohmann::json::exception& e) {
+        throw MetricsError(where + ": not a JSON object (" + e.what() + "); remove " +
+                           partial_.string() + " to start over");
+      }
+      Entry entry;
+      try {
+        entry.batch = j.at("batch").get<std::size_t>();
+        entry.predictions = j.at("predictions").get<std::vector<std::size_t>>();
+      } catch (const nlohmann::json::exception& e) {
+        throw MetricsError(where + ": bad batch fields (" + e.what() + ")");
+      }
+      entry.frame = frame_results_from_json(j.contains("frame") ? j["frame"] : nlohmann::json(),
+                                            options_.methods, options_.bins, where);
+      for (std::size_t k : entry.predictions) {
+        if (k >= options_.methods || !kept_[k])
+          throw MetricsError(where + ": prediction of method index " + std::to_string(k) +
+                             " is not one this run keeps");
+      }
+      if (entry.batch > 0 && !fs::exists(batch_path(partial_, entry.batch), ec))
+        throw MetricsError(where + ": its predictions file " +
+                           batch_path(partial_, entry.batch).string() + " is missing");
+      if (previous_.count(entry.frame.frame_id))
+        throw MetricsError(where + ": frame " + entry.frame.frame_id + " is listed twice");
+      max_batch = std::max(max_batch, entry.batch);
+      previous_.emplace(entry.frame.frame_id, entry.frame);
+      entries_.push_back(std::move(entry));
+    }
+  }
+  // Batches written after the last journal line (killed in between) are not referenced: drop.
+  for (const auto& file : fs::directory_iterator(partial_, ec)) {
+    const std::size_t n = batch_number(file.path());
+    if (n > max_batch) fs::remove(file.path(), ec);
+  }
+  next_batch_ = max_batch + 1;
+}
+
+void RunJournal::add(const FrameResults& frame, const std::vector<cv::Mat>& predictions) {
+  const std::size_t index = entries_.size();
+  entries_.push_back({frame, 0, {}});
+  pending_.push_back(index);
+  for (std::size_t k = 0; k < options_.methods && k < predictions.size(); ++k) {
+    if (kept_[k] && !predictions[k].empty()) {
+      pending_predictions_[index * options_.methods + k] = predictions[k];
+      entries_[index].predictions.push_back(k);
+    }
+  }
+  const double since =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - last_batch_).count();
+  if (pending_.size() >= options_.batch_frames || since >= options_.batch_seconds) write_batch();
+}
+
+void RunJournal::write_batch() {
+  last_batch_ = std::chrono::steady_clock::now();
+  if (pending_.empty()) return;
+  if (!pending_predictions_.empty()) {
+    const std::size_t batch = next_batch_++;
+    io::PredictionStoreWriter writer(batch_path(partial_, batch));
+    writer.set_methods(options_.kept_methods);
+    for (std::size_t index : pending_) {
+      Entry& e = entries_[index];
+      e.batch = batch;
+      for (std::size_t k : e.predictions) {
+        writer.write(options_.method_names[k] + "/" + e.frame.frame_id,
+                     pending_predictions_.at(index * options_.methods + k));
+      }
+    }
+    writer.finish();
+  }
+  std::string lines;
+  for (std::size_t index : pending_) {
+    const Entry& e = entries_[index];
+    lines += nlohmann::json{{"batch", e.batch},
+                            {"predictions", e.predictions},
+                            {"frame", to_json(e.frame)}}
+                 .dump();
+    lines += '\n';
+  }
+  append_durably(partial_ / kJournal, lines);
+  pending_.clear();
+  pending_predictions_.clear();
+}
+
+void RunJournal::finish(const nlohmann::json& extra) {
+  write_batch();
+  std::vector<const Entry*> order;
+  for (const Entry& e : entries_) order.push_back(&e);
+  std::sort(order.begin(), order.end(),
+            [](const Entry* a, const Entry* b) { return a->frame.position < b->frame.position; });
+
+  if (!options_.kept_methods.empty()) {
+    io::PredictionStoreWriter writer(out_dir_ / "predictions.h5");
+    writer.set_methods(options_.kept_methods);
+    std::map<std::pair<std::size_t, std::size_t>, std::unique_ptr<io::PredictionSource>> sources;
+    for (const Entry* e : order) {
+      for (std::size_t k : e->predictions) {
+        auto& source = sources[{e->batch, k}];
+        if (!source) {
+          source = io::PredictionSource::open(batch_path(partial_, e->batch),
+                                              options_.method_names[k]);
+        }
+        writer.write(options_.method_names[k] + "/" + e->frame.frame_id,
+                     source->read(e->frame.frame_id));
+      }
+    }
+    writer.finish();
+  }
+
+  std::string lines;
+  for (const Entry* e : order) {
+    lines += to_json(e->frame).dump();
+    lines += '\n';
+  }
+  io::write_file_atomically(out_dir_ / kJournal, lines);
+  nlohmann::json run = extra;
+  run["fingerprint"] = fingerprint_;
+  io::write_file_atomically(out_dir_ / "run.json", run.dump(1) + "\n");
+}
+
+void RunJournal::close() {
+  std::error_code ec;
+  fs::remove_all(partial_, ec);
+  if (ec) throw io::IoError(partial_.string(), "cannot remove: " + ec.message());
+}
+
+}  // namespace hdc::metrics
