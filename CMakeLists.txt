@@ -43,6 +43,14 @@ find_package(yaml-cpp REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of weights files (provenance)
+# oneDNN (libdnnl-dev): the model runner's convolution/matmul kernels. Found by hand: Debian's
+# dnnl-config.cmake insists on OpenCL development files the CPU engine does not need.
+find_path(HDC_DNNL_INCLUDE_DIR dnnl.hpp REQUIRED)
+find_library(HDC_DNNL_LIBRARY NAMES dnnl REQUIRED)
+add_library(hdc_dnnl INTERFACE)
+target_include_directories(hdc_dnnl SYSTEM INTERFACE ${HDC_DNNL_INCLUDE_DIR})
+target_link_libraries(hdc_dnnl INTERFACE ${HDC_DNNL_LIBRARY})
+find_package(OpenMP REQUIRED)  # oneDNN's threading runtime in Debian's build
 # Debian's python3 (with python3-torch, python3-numpy, python3-h5py) runs tools/ and the parity
 # tests; prefer it over any other python3 on PATH.
 find_program(HDC_PYTHON3 NAMES python3 HINTS /usr/bin NO_DEFAULT_PATH)

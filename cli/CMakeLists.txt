@@ -3,6 +3,7 @@ add_executable(hdc-eval
   info_command.cpp
   synth_command.cpp
   align_command.cpp
+  bench_command.cpp
   run_model_command.cpp
   report_command.cpp
   evaluate_command.cpp

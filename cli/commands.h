@@ -13,6 +13,7 @@ void add_report_command(CLI::App& app);
 void add_info_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
 void add_align_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 void add_merge_command(CLI::App& app);
 void add_ablate_command(CLI::App& app);
 void add_compare_command(CLI::App& app);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   hdc::cli::add_info_command(app);
   hdc::cli::add_synth_command(app);
   hdc::cli::add_align_command(app);
+  hdc::cli::add_bench_command(app);
   hdc::cli::add_merge_command(app);
   hdc::cli::add_ablate_command(app);
   hdc::cli::add_compare_command(app);

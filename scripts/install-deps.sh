@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libopencv-dev libopenimageio-dev openimageio-tools libopenexr-dev libhdf5-dev libeigen3-dev
   libceres-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev libtbb-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev
   libssl-dev
   python3 python3-numpy python3-torch python3-h5py python3-opencv
   chromium

@@ -1,20 +1,28 @@
 #!/usr/bin/env python3
 """Time the PyTorch reference on given weights: the baseline for the C++ runner's speed.
 
-  python3 tools/bench_torch.py --weights FILE.h5|FILE.pth [--arch tdcnet|hdcnet|dfnet]
-      [--height 240 --width 320] [--threads 2] [--repeat 10] [--warmup 2]
+  /usr/bin/python3 tools/bench_torch.py --weights FILE.h5|FILE.pth [--arch tdcnet|hdcnet|dfnet]
+      [--height 240 --width 320] [--threads 2] [--repeat 10] [--warmup 2] [--profile]
+      [--compare HDC_EVAL_EXE [--rounds 3]]
 
-FILE.h5 is a weights format v1 file; FILE.pth a PyTorch checkpoint (needs --arch, converted in
-memory as convert_checkpoint.py would). Prints one JSON object: median_s, min_s (per frame,
-batch 1, eval mode, no grad), gflop (PyTorch profiler FLOP count plus the transposed convolutions,
-which the profiler does not count), gflop_profiler, gflops_per_s (gflop / median_s),
-peak_rss_mb (peak resident memory of this process), and what was measured.
+FILE.h5 is a weights format v1 file (built into the reference model through tools/hdc_models,
+as the C++ runner reads it); FILE.pth a PyTorch checkpoint (needs --arch, converted in memory as
+convert_checkpoint.py would). The input is the synthetic RGB-D pattern `hdc-eval bench` uses.
+Prints one JSON object: median_s, min_s (per frame, batch 1, eval mode, no grad), cpu_s, gflop
+(PyTorch profiler FLOP count plus the transposed convolutions, which the profiler does not
+count), gflop_profiler, gflops_per_s (gflop / median_s), peak_rss_mb (peak resident memory of
+this process), and what was measured; --profile adds the time per operator (top 12).
+
+--compare runs `HDC_EVAL_EXE bench` on the same weights, size and thread count in alternating
+rounds with this process's timed runs (the machine's load then hits both sides alike) and prints
+{"torch": {...}, "hdc": {...}, "ratio_median": hdc/torch, "ratio_min": ...}.
 """
 import argparse
 import json
 import os
 import resource
 import statistics
+import subprocess
 import sys
 import time
 
@@ -64,8 +72,45 @@ def profiler_flop(model: nn.Module, rgb, depth) -> float:
     return float(sum(e.flops for e in prof.key_averages() if e.flops))
 
 
+def bench_input(h: int, w: int):
+    """rgb = 0.5 + 0.5 sin(0.05 x + 0.07 y + c); depth = 0.5 + 0.3 y/H + 0.1 cos(0.03 x) with a
+    zero hole over [H/3, H/2) x [W/3, W/2): the same arrays as `hdc-eval bench`."""
+    y, x = np.meshgrid(np.arange(h, dtype=np.float64), np.arange(w, dtype=np.float64), indexing="ij")
+    rgb = np.stack([0.5 + 0.5 * np.sin(0.05 * x + 0.07 * y + c) for c in range(3)])[None]
+    depth = 0.5 + 0.3 * y / h + 0.1 * np.cos(0.03 * x)
+    depth[h // 3:h // 2, w // 3:w // 2] = 0.0
+    return (torch.from_numpy(rgb.astype(np.float32)),
+            torch.from_numpy(depth.astype(np.float32)[None]))
+
+
+def cpu_seconds() -> float:
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    return u.ru_utime + u.ru_stime
+
+
+def timed_runs(model, rgb, depth, n: int):
+    wall, cpu = [], []
+    with torch.no_grad():
+        for _ in range(max(1, n)):
+            c0 = cpu_seconds()
+            t0 = time.perf_counter()
+            model(rgb, depth)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(cpu_seconds() - c0)
+    return wall, cpu
+
+
+def operator_profile(model, rgb, depth, top: int = 12) -> dict:
+    from torch.profiler import ProfilerActivity, profile
+
+    with torch.no_grad(), profile(activities=[ProfilerActivity.CPU]) as prof:
+        model(rgb, depth)
+    rows = sorted(prof.key_averages(), key=lambda e: e.self_cpu_time_total, reverse=True)[:top]
+    return {e.key: {"self_s": e.self_cpu_time_total / 1e6, "calls": e.count} for e in rows}
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument("--weights", required=True)
     ap.add_argument("--arch", default=None, help="for .pth checkpoints")
     ap.add_argument("--height", type=int, default=240)
@@ -73,28 +118,36 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=2)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--profile", action="store_true", help="time per operator (one extra run)")
+    ap.add_argument("--compare", metavar="HDC_EVAL_EXE", default=None,
+                    help="alternate with `HDC_EVAL_EXE bench` on the same weights and input")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating rounds for --compare")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     model, arch = load(args)
     model.eval()
-    g = np.random.default_rng(args.seed)
-    rgb = torch.from_numpy(g.random((1, 3, args.height, args.width), dtype=np.float32))
-    depth = torch.from_numpy((0.5 + g.random((1, args.height, args.width), dtype=np.float32)))
+    rgb, depth = bench_input(args.height, args.width)
     with torch.no_grad():
         for _ in range(args.warmup):
             model(rgb, depth)
-        times = []
-        for _ in range(max(1, args.repeat)):
-            t0 = time.perf_counter()
-            model(rgb, depth)
-            times.append(time.perf_counter() - t0)
+    times, cpus, hdc_runs = [], [], []
+    for _ in range(max(1, args.rounds if args.compare else 1)):
+        wall, cpu = timed_runs(model, rgb, depth, args.repeat)
+        times += wall
+        cpus += cpu
+        if args.compare:
+            cmd = [args.compare, "bench", "--weights", args.weights, "--width", str(args.width),
+                   "--height", str(args.height), "--threads", str(args.threads), "--iters",
+                   str(args.repeat), "--warmup", str(args.warmup), "--format", "json"]
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            hdc_runs.append(json.loads(out))
     flop_prof = profiler_flop(model, rgb, depth)
     flop = flop_prof + conv_transpose_flop(model, rgb, depth)
     median = statistics.median(times)
     result = {
         "median_s": median,
         "min_s": min(times),
+        "cpu_s": statistics.median(cpus),
         "gflop": flop / 1e9,
         "gflop_profiler": flop_prof / 1e9,
         "gflops_per_s": flop / 1e9 / median,
@@ -107,7 +160,23 @@ def main(argv=None) -> int:
         "repeat": len(times),
         "torch": torch.__version__,
     }
-    print(json.dumps(result))
+    if args.profile:
+        result["profile"] = operator_profile(model, rgb, depth)
+    if not args.compare:
+        print(json.dumps(result))
+        return 0
+    hdc_times = [t for r in hdc_runs for t in r["times_s"]]
+    hdc = dict(hdc_runs[-1])
+    hdc.update({"median_s": statistics.median(hdc_times), "min_s": min(hdc_times),
+                "cpu_s": statistics.median([r["cpu_s"] for r in hdc_runs]),
+                "peak_rss_mb": max(r["peak_rss_mb"] for r in hdc_runs)})
+    hdc["gflops_per_s"] = hdc["gflop"] / hdc["median_s"]
+    hdc["iters"] = len(hdc_times)
+    del hdc["times_s"]
+    print(json.dumps({"torch": result, "hdc": hdc,
+                      "ratio_median": hdc["median_s"] / result["median_s"],
+                      "ratio_min": hdc["min_s"] / result["min_s"],
+                      "ratio_cpu": hdc["cpu_s"] / result["cpu_s"]}))
     return 0
 
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "model/forward_stats.h"
+
 namespace hdc::model {
 
 float activate(Activation a, float x) {
@@ -26,6 +28,7 @@ float activate(Activation a, float x) {
 
 void apply(Activation a, float* data, std::int64_t n) {
   if (a == Activation::None) return;
+  const LayerTimer timer("activation", 0.0);
   for (std::int64_t i = 0; i < n; ++i) data[i] = activate(a, data[i]);
 }
 

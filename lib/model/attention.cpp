@@ -3,39 +3,33 @@
 #include <cmath>
 
 #include "model/error.h"
-#include "model/parallel.h"
+#include "model/forward_stats.h"
+#include "model/onednn.h"
 
 namespace hdc::model {
 
 Matrix attend(const Matrix& qkv, std::int64_t heads, std::int64_t group,
               const std::vector<float>& bias, const std::vector<float>& mask) {
-  const std::int64_t rows = qkv.rows(), c = qkv.cols() / 3, d = c / heads;
-  if (qkv.cols() != 3 * c || c % heads || rows % group)
+  const std::int64_t rows = qkv.rows(), c = qkv.cols() / 3;
+  if (heads < 1 || group < 1 || qkv.cols() != 3 * c || c % heads || rows % group)
     throw ModelError("attention: qkv " + std::to_string(rows) + "x" + std::to_string(qkv.cols()) +
                      " does not split into " + std::to_string(heads) + " heads of groups of " +
                      std::to_string(group));
-  const std::int64_t groups = rows / group;
-  const float scale = 1.0f / std::sqrt(static_cast<float>(d));
+  const std::int64_t groups = rows / group, d = c / heads;
+  if (!bias.empty() && static_cast<std::int64_t>(bias.size()) != heads * group * group)
+    throw ModelError("attention: relative position bias has " + std::to_string(bias.size()) +
+                     " values, expected " + std::to_string(heads * group * group));
+  if (!mask.empty() && static_cast<std::int64_t>(mask.size()) != groups * group * group)
+    throw ModelError("attention: mask has " + std::to_string(mask.size()) + " values, expected " +
+                     std::to_string(groups * group * group));
+  const LayerTimer timer("attention", 4.0 * static_cast<double>(rows) * group * c);
   Matrix out(rows, c);
-  parallel_for(groups * heads, 1, [&](std::int64_t begin, std::int64_t end) {
-    Matrix scores(group, group);
-    for (std::int64_t task = begin; task < end; ++task) {
-      const std::int64_t g = task / heads, h = task % heads, r0 = g * group;
-      auto q = qkv.block(r0, h * d, group, d);
-      auto k = qkv.block(r0, c + h * d, group, d);
-      auto v = qkv.block(r0, 2 * c + h * d, group, d);
-      scores.noalias() = (q * scale) * k.transpose();
-      if (!bias.empty()) scores += ConstMatrixMap(bias.data() + h * group * group, group, group);
-      if (!mask.empty()) scores += ConstMatrixMap(mask.data() + g * group * group, group, group);
-      for (std::int64_t i = 0; i < group; ++i) {
-        auto row = scores.row(i);
-        const float m = row.maxCoeff();
-        row = (row.array() - m).exp();
-        row /= row.sum();
-      }
-      out.block(r0, h * d, group, d).noalias() = scores * v;
-    }
-  });
+  if (rows == 0) return out;
+  // One kernel for every call: it keeps a compiled plan per shape (thread-safe).
+  static const onednn::Attention kernel;
+  kernel.run(qkv.data(), rows, c, heads, group, 1.0f / std::sqrt(static_cast<float>(d)),
+             bias.empty() ? nullptr : bias.data(), mask.empty() ? nullptr : mask.data(),
+             out.data());
   return out;
 }
 

@@ -1,11 +1,14 @@
 // 2-D convolution (any kernel, stride, zero or reflect padding, groups incl. depthwise) and the
-// 2x2-stride-2 style transposed convolution, computed as im2col + Eigen matrix products.
+// 2x2-stride-2 style transposed convolution, computed by oneDNN kernels (model/onednn.h) with
+// the bias, an activation and a residual add fused into the same pass.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "model/activations.h"
 #include "model/batch_norm.h"
+#include "model/onednn.h"
 #include "model/tensor.h"
 #include "model/weight_source.h"
 
@@ -29,13 +32,18 @@ class Conv2d {
 
   // y = bn(conv(x)) becomes one convolution.
   void fold(const BatchNorm& bn);
-  Tensor forward(const Tensor& x) const;
+  // act(conv(x) + bias [+ residual]), or act(conv(x) + bias) + residual when
+  // residual_after_act; residual has the output's shape.
+  Tensor forward(const Tensor& x, Activation act = Activation::None,
+                 const Tensor* residual = nullptr, bool residual_after_act = false) const;
   const ConvSpec& spec() const { return spec_; }
 
  private:
+  void build_kernel();
   ConvSpec spec_;
   Tensor weight_;
   std::vector<float> bias_;
+  onednn::Conv kernel_;
 };
 
 // ConvTranspose2d with kernel == stride (no overlap), padding 0, as in TDCNet's decoder.
@@ -47,12 +55,13 @@ class ConvTranspose2d {
   static ConvTranspose2d load(WeightSource& w, const std::string& prefix, std::int64_t in,
                               std::int64_t out, std::int64_t kernel);
   void fold(const BatchNorm& bn);
-  Tensor forward(const Tensor& x) const;
+  Tensor forward(const Tensor& x, Activation act = Activation::None) const;
 
  private:
   std::int64_t kernel_ = 2, in_ = 0, out_ = 0;
-  Tensor rows_;  // (out * k * k, in): one row per output channel and kernel tap
+  Tensor weight_;  // (in, out, k, k) as in PyTorch
   std::vector<float> bias_;
+  onednn::Deconv deconv_;
 };
 
 }  // namespace hdc::model

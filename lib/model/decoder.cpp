@@ -24,15 +24,12 @@ Tensor Mffm::forward(const Tensor& x, const Tensor& y) const {
   const Tensor spatial = sa_.forward(concat_channels({&mean, &max}));
   std::vector<float> pooled = global_avg_pool(s);
   Tensor gap({1, c, 1, 1}, pooled);
-  Tensor hidden = ca1_.forward(gap);
-  apply(Activation::ReLU, hidden);
-  const Tensor channel = ca2_.forward(hidden);
+  const Tensor channel = ca2_.forward(ca1_.forward(gap, Activation::ReLU));
   Tensor a = Tensor::map(c, s.height(), s.width());
   for (std::int64_t ch = 0; ch < c; ++ch)
     for (std::int64_t i = 0; i < hw; ++i) a.plane(ch)[i] = spatial[i] + channel[ch];
-  Tensor weight = pa_.forward(interleave_channels(s, a));
-  apply(Activation::Sigmoid, weight);
-  apply(Activation::Sigmoid, weight);
+  Tensor weight = pa_.forward(interleave_channels(s, a), Activation::Sigmoid);
+  apply(Activation::Sigmoid, weight);  // upstream applies the sigmoid twice
   Tensor mixed = s;
   for (std::int64_t i = 0; i < mixed.size(); ++i)
     mixed[i] += weight[i] * x[i] + (1.0f - weight[i]) * y[i];
@@ -65,14 +62,8 @@ UpSampleBn::UpSampleBn(WeightSource& w, const std::string& p, std::int64_t in, s
 }
 
 Tensor UpSampleBn::forward(const Tensor& x) const {
-  Tensor h = conv1_.forward(x);
-  apply(Activation::LeakyReLU, h);
-  h = conv2_.forward(h);
-  apply(Activation::LeakyReLU, h);
-  add_in_place(h, x);
-  Tensor up = up_.forward(h);
-  apply(Activation::ReLU, up);
-  return up;
+  const Tensor h = conv1_.forward(x, Activation::LeakyReLU);
+  return up_.forward(conv2_.forward(h, Activation::LeakyReLU, &x, true), Activation::ReLU);
 }
 
 TdcDecoder::TdcDecoder(WeightSource& w, const std::vector<std::int64_t>& dims, std::int64_t width,
@@ -99,11 +90,7 @@ Tensor TdcDecoder::forward(const std::vector<Tensor>& f, std::int64_t out_h,
   d = crop(up_[1].forward(concat_channels({&d, &f3})), f2.height(), f2.width());
   d = crop(up_[2].forward(concat_channels({&d, &f2})), f[0].height(), f[0].width());
   d = crop(up_[3].forward(concat_channels({&d, &f[0]})), out_h, out_w);
-  Tensor h = final1_.forward(d);
-  apply(Activation::ReLU, h);
-  h = final2_.forward(h);
-  apply(Activation::ReLU, h);
-  return h;
+  return final2_.forward(final1_.forward(d, Activation::ReLU), Activation::ReLU);
 }
 
 }  // namespace hdc::model

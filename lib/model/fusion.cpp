@@ -70,9 +70,7 @@ Tensor Btmfm::forward(const Tensor& rgb, const Tensor& depth) const {
   Matrix m = mamba_.forward(f);
   if (config_.mamba_residual) m += f;
   f = std::move(m);
-  Matrix hidden = fc1_.forward(f);
-  apply(Activation::GELU, hidden);
-  f += fc2_.forward(hidden);
+  f += fc2_.forward(fc1_.forward(f, Activation::GELU));
   norm2_.apply_in_place(f);
   return from_tokens(f, fused.height(), fused.width());
 }

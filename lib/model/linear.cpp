@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "model/error.h"
+#include "model/forward_stats.h"
 #include "model/parallel.h"
 
 namespace hdc::model {
@@ -10,13 +11,11 @@ namespace hdc::model {
 Linear::Linear(const Tensor& weight, std::vector<float> bias) {
   if (weight.rank() != 2)
     throw ModelError("linear: weight " + shape_string(weight.shape()) + " is not 2-D");
-  transposed_ = ConstMatrixMap(weight.data(), weight.dim(0), weight.dim(1)).transpose();
-  if (!bias.empty()) {
-    if (static_cast<std::int64_t>(bias.size()) != weight.dim(0))
-      throw ModelError("linear: bias has " + std::to_string(bias.size()) + " values");
-    bias_ =
-        Eigen::Map<const Eigen::RowVectorXf>(bias.data(), static_cast<Eigen::Index>(bias.size()));
-  }
+  out_ = weight.dim(0);
+  in_ = weight.dim(1);
+  if (!bias.empty() && static_cast<std::int64_t>(bias.size()) != out_)
+    throw ModelError("linear: bias has " + std::to_string(bias.size()) + " values");
+  kernel_ = onednn::Matmul(in_, out_, weight.data(), bias.empty() ? nullptr : bias.data());
 }
 
 Linear Linear::load(WeightSource& w, const std::string& prefix, std::int64_t in, std::int64_t out,
@@ -27,17 +26,13 @@ Linear Linear::load(WeightSource& w, const std::string& prefix, std::int64_t in,
   return Linear(weight, std::move(b));
 }
 
-Matrix Linear::forward(const Matrix& x) const {
+Matrix Linear::forward(const Matrix& x, Activation act) const {
   if (x.cols() != in())
     throw ModelError("linear: input has " + std::to_string(x.cols()) + " features, expected " +
                      std::to_string(in()));
+  const LayerTimer timer("linear", 2.0 * static_cast<double>(x.rows()) * in() * out());
   Matrix y(x.rows(), out());
-  const std::int64_t rows_per_task =
-      std::max<std::int64_t>(1, 16384 / std::max<std::int64_t>(out(), 1));
-  parallel_for(x.rows(), rows_per_task, [&](std::int64_t b, std::int64_t e) {
-    y.middleRows(b, e - b).noalias() = x.middleRows(b, e - b) * transposed_;
-    if (bias_.size()) y.middleRows(b, e - b).rowwise() += bias_;
-  });
+  if (x.rows() > 0) kernel_.run(x.data(), x.rows(), y.data(), {act, nullptr, false});
   return y;
 }
 
@@ -54,6 +49,7 @@ void LayerNorm::apply_in_place(Matrix& x) const {
   if (c != static_cast<std::int64_t>(gamma_.size()))
     throw ModelError("layer_norm: input has " + std::to_string(c) + " features, expected " +
                      std::to_string(gamma_.size()));
+  const LayerTimer timer("layer_norm", 0.0);
   parallel_for(x.rows(), 256, [&](std::int64_t b, std::int64_t e) {
     for (std::int64_t r = b; r < e; ++r) {
       float* row = x.data() + r * c;

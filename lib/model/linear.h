@@ -4,7 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "model/activations.h"
 #include "model/matrix.h"
+#include "model/onednn.h"
 #include "model/weight_source.h"
 
 namespace hdc::model {
@@ -16,13 +18,14 @@ class Linear {
   Linear(const Tensor& weight, std::vector<float> bias);
   static Linear load(WeightSource& w, const std::string& prefix, std::int64_t in, std::int64_t out,
                      bool bias);
-  Matrix forward(const Matrix& x) const;  // x (L, in) -> (L, out)
-  std::int64_t in() const { return transposed_.rows(); }
-  std::int64_t out() const { return transposed_.cols(); }
+  // x (L, in) -> act(x W^T + b) (L, out)
+  Matrix forward(const Matrix& x, Activation act = Activation::None) const;
+  std::int64_t in() const { return in_; }
+  std::int64_t out() const { return out_; }
 
  private:
-  Matrix transposed_;  // (in, out)
-  Eigen::RowVectorXf bias_;
+  std::int64_t in_ = 0, out_ = 0;
+  onednn::Matmul kernel_;
 };
 
 class LayerNorm {

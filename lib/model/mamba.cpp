@@ -4,6 +4,7 @@
 
 #include "model/activations.h"
 #include "model/error.h"
+#include "model/forward_stats.h"
 #include "model/parallel.h"
 
 namespace hdc::model {
@@ -14,6 +15,7 @@ Matrix selective_scan(const Matrix& x, const Matrix& dt, const Matrix& a, const 
   if (dt.rows() != length || dt.cols() != channels || a.rows() != channels || b.rows() != length ||
       c.rows() != length || b.cols() != states || c.cols() != states || d.size() != channels)
     throw ModelError("selective_scan: inconsistent shapes");
+  const LayerTimer timer("mamba_scan", 0.0);
   Matrix y(length, channels);
   parallel_for(channels, 16, [&](std::int64_t begin, std::int64_t end) {
     std::vector<float> h(static_cast<std::size_t>(states));

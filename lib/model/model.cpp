@@ -31,7 +31,11 @@ Model Model::load(const std::filesystem::path& weights) {
   return m;
 }
 
-Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in) const {
+Tensor Model::forward(const Tensor& rgb, const Tensor& depth) const {
+  return forward(rgb, depth, nullptr);
+}
+
+Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats* stats) const {
   const auto& rs = rgb_in.shape();
   const bool rgb_ok =
       (rs.size() == 4 && rs[0] == 1 && rs[1] == 3) || (rs.size() == 3 && rs[0] == 3);
@@ -53,7 +57,10 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in) const {
   for (std::int64_t i = 0; i < depth.size(); ++i)
     if (!std::isfinite(depth[i])) depth[i] = 0.0f;  // NaN/inf = no depth, like 0
   Tensor out;
-  run_with_threads(threads_, [&] { out = network_->forward(rgb, depth); });
+  run_with_threads(threads_, [&] {
+    const ForwardStatsScope scope(stats);
+    out = network_->forward(rgb, depth);
+  });
   return out.reshaped({1, h, w});
 }
 

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "model/error.h"
+#include "model/forward_stats.h"
 #include "model/tensor.h"
 
 namespace hdc::model {
@@ -40,6 +41,8 @@ class Model {
   // Any H, W works for which the network's smallest map is at least 4x4 (H, W >= 49 for
   // TDCNet/HDCNet).
   Tensor forward(const Tensor& rgb, const Tensor& depth) const;
+  // The same, also adding this call's time and FLOP per layer kind to *stats (may be nullptr).
+  Tensor forward(const Tensor& rgb, const Tensor& depth, ForwardStats* stats) const;
 
  private:
   Model() = default;

@@ -1,8 +1,9 @@
 #include "model/parallel.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <exception>
 
 namespace hdc::model {
 
@@ -10,12 +11,30 @@ void parallel_for(std::int64_t n, std::int64_t grain,
                   const std::function<void(std::int64_t, std::int64_t)>& fn) {
   if (n <= 0) return;
   if (grain < 1) grain = 1;
-  if (n <= grain) {
+  const std::int64_t pieces = (n + grain - 1) / grain;
+  const int threads = static_cast<int>(std::min<std::int64_t>(omp_get_max_threads(), pieces));
+  if (threads <= 1 || omp_in_parallel()) {
     fn(0, n);
     return;
   }
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, static_cast<std::size_t>(grain)),
-                    [&](const tbb::blocked_range<std::int64_t>& r) { fn(r.begin(), r.end()); });
+  // Static split: thread t takes pieces [pieces*t/T, pieces*(t+1)/T). Exceptions may not leave
+  // an OpenMP region, so the first one is carried out.
+  std::exception_ptr error;
+#pragma omp parallel num_threads(threads)
+  {
+    const std::int64_t t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const std::int64_t begin = pieces * t / nt * grain;
+    const std::int64_t end = std::min(n, pieces * (t + 1) / nt * grain);
+    if (begin < end) {
+      try {
+        fn(begin, end);
+      } catch (...) {
+#pragma omp critical(hdc_model_parallel_for_error)
+        if (!error) error = std::current_exception();
+      }
+    }
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 void run_with_threads(int threads, const std::function<void()>& fn) {
@@ -23,8 +42,13 @@ void run_with_threads(int threads, const std::function<void()>& fn) {
     fn();
     return;
   }
-  tbb::task_arena arena(threads);
-  arena.execute(fn);
+  // The thread count is a per-thread OpenMP setting: it affects only this call's thread.
+  struct Restore {
+    int previous;
+    ~Restore() { omp_set_num_threads(previous); }
+  } restore{omp_get_max_threads()};
+  omp_set_num_threads(threads);
+  fn();
 }
 
 }  // namespace hdc::model

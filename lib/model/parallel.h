@@ -1,5 +1,8 @@
 // Splitting work over threads. The caller picks the thread count once per forward pass by
-// running it inside a ThreadLimit; the layers only say which loops may run in parallel.
+// running it inside run_with_threads; the layers only say which loops may run in parallel.
+// OpenMP, the threading runtime of Debian's oneDNN build, runs both these loops and the oneDNN
+// kernels, so one team of threads serves the whole pass (a second runtime's workers would only
+// compete with it for the cores).
 #pragma once
 
 #include <cstdint>
@@ -9,11 +12,11 @@
 namespace hdc::model {
 
 // Runs fn(begin, end) over sub-ranges of [0, n) in parallel; `grain` is the smallest useful
-// piece of work (in loop iterations).
+// piece of work (in loop iterations). The split depends only on n, grain and the thread count.
 void parallel_for(std::int64_t n, std::int64_t grain,
                   const std::function<void(std::int64_t, std::int64_t)>& fn);
 
-// Runs fn with at most `threads` worker threads (<= 0: all cores).
+// Runs fn with at most `threads` worker threads (<= 0: all cores) on the calling thread.
 void run_with_threads(int threads, const std::function<void()>& fn);
 
 }  // namespace hdc::model

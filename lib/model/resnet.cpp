@@ -26,12 +26,10 @@ BasicBlock::BasicBlock(WeightSource& w, const std::string& p, std::int64_t in, s
 }
 
 Tensor BasicBlock::forward(const Tensor& x) const {
-  Tensor h = conv1_.forward(x);
-  apply(Activation::ReLU, h);
-  h = conv2_.forward(h);
-  add_in_place(h, has_downsample_ ? downsample_.forward(x) : x);
-  apply(Activation::ReLU, h);
-  return h;
+  const Tensor h = conv1_.forward(x, Activation::ReLU);
+  if (!has_downsample_) return conv2_.forward(h, Activation::ReLU, &x);
+  const Tensor shortcut = downsample_.forward(x);
+  return conv2_.forward(h, Activation::ReLU, &shortcut);
 }
 
 DepthResNet::DepthResNet(WeightSource& w, const std::string& p, const std::vector<int>& widths,
@@ -52,8 +50,7 @@ DepthResNet::DepthResNet(WeightSource& w, const std::string& p, const std::vecto
 }
 
 std::vector<Tensor> DepthResNet::forward(const Tensor& depth) const {
-  Tensor x = stem_.forward(depth);
-  apply(Activation::ReLU, x);
+  Tensor x = stem_.forward(depth, Activation::ReLU);
   std::vector<Tensor> out;
   for (const auto& layer : layers_) {
     for (const BasicBlock& b : layer) x = b.forward(x);

@@ -38,9 +38,8 @@ void SwinBlock::forward(Matrix& x, std::int64_t h, std::int64_t w) const {
                        xx = pos[static_cast<std::size_t>(r)] % wp;
     if (y < h && xx < w) x.row(y * w + xx) += attended.row(r);
   }
-  Matrix hidden = fc1_.forward(norm2_.forward(x));
-  apply(Activation::ReLU, hidden);  // TDCNet's Swin uses ReLU in the MLP
-  x += fc2_.forward(hidden);
+  // TDCNet's Swin uses ReLU in the MLP
+  x += fc2_.forward(fc1_.forward(norm2_.forward(x), Activation::ReLU));
 }
 
 PatchMerging::PatchMerging(WeightSource& w, const std::string& p, std::int64_t dim)

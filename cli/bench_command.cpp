@@ -1,0 +1,167 @@
+// `hdc-eval bench`: times the model runner's whole forward pass on a weights file (warm-up, then
+// N timed runs) and reports median/min wall seconds, CPU seconds, the model's GFLOP as counted by
+// the layers, achieved GFLOP/s and peak resident memory; --profile adds time per layer kind.
+// The input is the same synthetic RGB-D pattern tools/bench_torch.py feeds PyTorch.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+#include "model/model.h"
+
+namespace hdc::cli {
+namespace {
+
+struct BenchOptions {
+  std::string weights;
+  std::int64_t width = 320, height = 240;
+  int threads = 2, iters = 10, warmup = 2;
+  std::string format = "text";
+  bool profile = false;
+};
+
+// rgb = 0.5 + 0.5 sin(0.05 x + 0.07 y + c); depth = 0.5 + 0.3 y/H + 0.1 cos(0.03 x) with a
+// zero hole over [H/3, H/2) x [W/3, W/2) (tools/bench_torch.py builds the same arrays).
+void bench_input(std::int64_t h, std::int64_t w, model::Tensor& rgb, model::Tensor& depth) {
+  rgb = model::Tensor::map(3, h, w);
+  depth = model::Tensor({1, h, w});
+  for (std::int64_t c = 0; c < 3; ++c)
+    for (std::int64_t y = 0; y < h; ++y)
+      for (std::int64_t x = 0; x < w; ++x)
+        rgb.at(c, y, x) = static_cast<float>(0.5 + 0.5 * std::sin(0.05 * static_cast<double>(x) +
+                                                                  0.07 * static_cast<double>(y) +
+                                                                  static_cast<double>(c)));
+  for (std::int64_t y = 0; y < h; ++y)
+    for (std::int64_t x = 0; x < w; ++x) {
+      const bool hole = y >= h / 3 && y < h / 2 && x >= w / 3 && x < w / 2;
+      depth[y * w + x] =
+          hole ? 0.0f
+               : static_cast<float>(0.5 + 0.3 * static_cast<double>(y) / static_cast<double>(h) +
+                                    0.1 * std::cos(0.03 * static_cast<double>(x)));
+    }
+}
+
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void run_bench(const BenchOptions& o) {
+  model::Model m = model::Model::load(o.weights);
+  m.set_threads(o.threads);
+  model::Tensor rgb, depth;
+  bench_input(o.height, o.width, rgb, depth);
+
+  // The FLOP count (and, with --profile, the per-kind times of the timed runs) come from the
+  // layers themselves.
+  model::ForwardStats counted;
+  m.forward(rgb, depth, &counted);
+  for (int i = 1; i < o.warmup; ++i) m.forward(rgb, depth);
+
+  model::ForwardStats profile;
+  std::vector<double> wall, cpu;
+  for (int i = 0; i < o.iters; ++i) {
+    const double c0 = cpu_seconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    m.forward(rgb, depth, o.profile ? &profile : nullptr);
+    wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    cpu.push_back(cpu_seconds() - c0);
+  }
+  const double med = median(wall), gflop = counted.total_flop() / 1e9;
+  double wall_total = 0.0;
+  for (double t : wall) wall_total += t;
+
+  nlohmann::json j;
+  j["median_s"] = med;
+  j["min_s"] = *std::min_element(wall.begin(), wall.end());
+  j["cpu_s"] = median(cpu);
+  j["times_s"] = wall;
+  j["gflop"] = gflop;
+  j["gflops_per_s"] = gflop / med;
+  j["peak_rss_mb"] = peak_rss_mb();
+  j["weights"] = o.weights;
+  j["arch"] = m.arch();
+  j["smfm"] = m.config().value("smfm", false);
+  j["btmfm"] = m.config().value("btmfm", false);
+  j["height"] = o.height;
+  j["width"] = o.width;
+  j["threads"] = o.threads;
+  j["iters"] = o.iters;
+  if (o.profile) {
+    nlohmann::json p = nlohmann::json::object();
+    const double per_run = 1.0 / static_cast<double>(o.iters);
+    for (const auto& [kind, s] : profile.kinds)
+      p[kind] = {{"s", s.seconds * per_run},
+                 {"share", s.seconds / wall_total},
+                 {"gflop", s.flop * per_run / 1e9},
+                 {"gflops_per_s", s.seconds > 0 ? s.flop / s.seconds / 1e9 : 0.0},
+                 {"calls", s.calls / o.iters}};
+    const double rest = wall_total - profile.total_seconds();
+    p["untimed"] = {{"s", rest * per_run}, {"share", rest / wall_total}};
+    j["profile"] = p;
+  }
+
+  if (o.format == "json") {
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << std::fixed << std::setprecision(4) << m.arch() << " " << o.height << "x" << o.width
+            << ", " << o.threads << " threads, " << o.iters << " runs: median " << med << " s, min "
+            << j["min_s"].get<double>() << " s, cpu " << j["cpu_s"].get<double>() << " s\n"
+            << std::setprecision(2) << gflop << " GFLOP, " << gflop / med << " GFLOP/s, peak RSS "
+            << j["peak_rss_mb"].get<double>() << " MB\n";
+  if (o.profile) {
+    std::cout << "per layer kind (seconds per run, share of wall time, GFLOP/s):\n";
+    for (const auto& [kind, v] : j["profile"].items()) {
+      std::cout << "  " << std::left << std::setw(16) << kind << std::right << std::setprecision(4)
+                << std::setw(9) << v["s"].get<double>() << " s " << std::setprecision(1)
+                << std::setw(6) << 100.0 * v["share"].get<double>() << " %";
+      if (v.contains("gflops_per_s") && v["gflop"].get<double>() > 0)
+        std::cout << std::setw(9) << v["gflops_per_s"].get<double>() << " GFLOP/s";
+      std::cout << "\n";
+    }
+  }
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto opts = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Time the CPU model runner's forward pass on a weights file (not a test)");
+  cmd->add_option("--weights", opts->weights, "weights file (.h5, format v1)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--width", opts->width, "input width")->check(CLI::Range(1, 1 << 15));
+  cmd->add_option("--height", opts->height, "input height")->check(CLI::Range(1, 1 << 15));
+  cmd->add_option("--threads", opts->threads, "threads for the forward pass (<= 0: all cores)");
+  cmd->add_option("--iters", opts->iters, "timed runs")->check(CLI::Range(1, 100000));
+  cmd->add_option("--warmup", opts->warmup, "untimed runs first (at least 1)")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--format", opts->format, "text or json")->check(CLI::IsMember({"text", "json"}));
+  cmd->add_flag("--profile", opts->profile, "time per layer kind over the timed runs");
+  cmd->callback([opts] { run_bench(*opts); });
+}
+
+}  // namespace hdc::cli

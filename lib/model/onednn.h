@@ -1,0 +1,84 @@
+// The compute kernels behind convolutions and matrix products, on oneDNN (Intel's deep-learning
+// primitives, Debian libdnnl): it picks AVX2 / AVX-512 / AMX code for the CPU at run time,
+// blocks the products for the caches and runs Winograd F(2x2, 3x3) for 3x3 convolutions where
+// the CPU has a kernel for it. Only this file's .cpp includes dnnl.hpp.
+//
+// Every kernel keeps one oneDNN primitive per input size and thread count (built on first use,
+// behind a mutex); run() is const and may be called from several threads at once: each call
+// brings its own buffers (thread-local, reused between calls on the same thread).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "model/activations.h"
+
+namespace hdc::model::onednn {
+
+// What a kernel does to its result after the bias: y = act(conv + bias [+ residual]) or
+// act(conv + bias) [+ residual]. Only None, ReLU, LeakyReLU (0.01), GELU, SiLU and Sigmoid.
+struct Epilogue {
+  Activation act = Activation::None;
+  const float* residual = nullptr;  // same shape and layout as the output
+  bool residual_after_act = false;
+};
+
+struct ConvGeometry {
+  std::int64_t in = 0, out = 0, kernel = 1, stride = 1, padding = 0, groups = 1;
+};
+
+// Zero-padded 2-D convolution, NCHW (N = 1) in and out. weight (out, in/groups, k, k), bias
+// (out) as in PyTorch; both are copied.
+class Conv {
+ public:
+  Conv() = default;
+  Conv(const ConvGeometry& g, const float* weight, const float* bias);
+  void run(const float* src, std::int64_t h, std::int64_t w, float* dst, const Epilogue& e) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+// ConvTranspose2d with kernel == stride, padding 0, NCHW in and out. weight (in, out, k, k).
+class Deconv {
+ public:
+  Deconv() = default;
+  Deconv(std::int64_t in, std::int64_t out, std::int64_t kernel, const float* weight,
+         const float* bias);
+  void run(const float* src, std::int64_t h, std::int64_t w, float* dst, const Epilogue& e) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+// y (rows, out) = x (rows, in) W^T + b, row-major; weight (out, in) as in PyTorch, bias may be
+// nullptr.
+class Matmul {
+ public:
+  Matmul() = default;
+  Matmul(std::int64_t in, std::int64_t out, const float* weight, const float* bias);
+  void run(const float* x, std::int64_t rows, float* y, const Epilogue& e) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+// softmax(scale q k^T + bias + mask) v for every head and every group of `group` consecutive rows
+// (a window), the products batched over windows and heads straight from the qkv rows (no
+// copies). qkv (rows, 3C) holds [q | k | v], head h in columns [h*d, (h+1)*d) of each; bias
+// (heads, group, group) or nullptr; mask (rows/group, group, group) or nullptr; out (rows, C).
+class Attention {
+ public:
+  Attention();
+  void run(const float* qkv, std::int64_t rows, std::int64_t channels, std::int64_t heads,
+           std::int64_t group, float scale, const float* bias, const float* mask, float* out) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace hdc::model::onednn
