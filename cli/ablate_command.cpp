@@ -18,9 +18,10 @@ struct Flags {
 };
 
 const std::map<std::string, Flags>& variant_labels() {
-  static const std::map<std::string, Flags> labels = {
-      {"none", {false, false}}, {"smfm", {true, false}}, {"btmfm", {false, true}},
-      {"both", {true, true}}};
+  static const std::map<std::string, Flags> labels = {{"none", {false, false}},
+                                                      {"smfm", {true, false}},
+                                                      {"btmfm", {false, true}},
+                                                      {"both", {true, true}}};
   return labels;
 }
 
@@ -39,18 +40,21 @@ ModelSpec check_variant(const std::string& spec) {
   const auto [label, file] = split_assignment(spec, "--variant");
   const auto it = variant_labels().find(label);
   if (it == variant_labels().end())
-    throw std::runtime_error("--variant '" + spec + "': the label must be none, smfm, btmfm or both");
+    throw std::runtime_error("--variant '" + spec +
+                             "': the label must be none, smfm, btmfm or both");
   const model::Model m = model::Model::load(file);
-  if (m.arch() != "hdcnet")
+  // HDCNet with both modules off is TDCNet (models.md), so `none` may be a tdcnet file.
+  const bool arch_ok = m.arch() == "hdcnet" || (m.arch() == "tdcnet" && label == "none");
+  if (!arch_ok)
     throw std::runtime_error("--variant " + label + " (" + file + "): the weights are " + m.arch() +
-                             ", the ablation is of hdcnet");
+                             ", the ablation is of hdcnet (tdcnet only as 'none')");
   const Flags recorded{m.config().value("smfm", false), m.config().value("btmfm", false)};
   if (recorded.smfm != it->second.smfm || recorded.btmfm != it->second.btmfm) {
     throw std::runtime_error("--variant " + label + " (" + file + ") is labelled " +
                              describe(it->second) + " but its weights record " +
-                             describe(recorded) + " (config smfm=" +
-                             (recorded.smfm ? "true" : "false") + ", btmfm=" +
-                             (recorded.btmfm ? "true" : "false") + "): label it '" +
+                             describe(recorded) +
+                             " (config smfm=" + (recorded.smfm ? "true" : "false") +
+                             ", btmfm=" + (recorded.btmfm ? "true" : "false") + "): label it '" +
                              label_for(recorded) + "'");
   }
   return {"hdcnet-" + label, file};

@@ -70,6 +70,7 @@ double median(std::vector<double> v) {
 void run_bench(const BenchOptions& o) {
   model::Model m = model::Model::load(o.weights);
   m.set_threads(o.threads);
+  const double loaded_rss_mb = peak_rss_mb();
   model::Tensor rgb, depth;
   bench_input(o.height, o.width, rgb, depth);
 
@@ -100,6 +101,7 @@ void run_bench(const BenchOptions& o) {
   j["gflop"] = gflop;
   j["gflops_per_s"] = gflop / med;
   j["peak_rss_mb"] = peak_rss_mb();
+  j["peak_rss_after_load_mb"] = loaded_rss_mb;
   j["weights"] = o.weights;
   j["arch"] = m.arch();
   j["smfm"] = m.config().value("smfm", false);

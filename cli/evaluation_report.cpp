@@ -26,8 +26,8 @@ std::unique_ptr<metrics::Predictor> panel_predictor(const nlohmann::json& method
   const std::string name = method.at("name").get<std::string>();
   const std::string kind = method.at("kind").get<std::string>();
   if (std::find(kept.begin(), kept.end(), name) != kept.end()) {
-    return metrics::make_store_predictor(
-        name, io::PredictionSource::open(out / "predictions.h5", name));
+    return metrics::make_store_predictor(name,
+                                         io::PredictionSource::open(out / "predictions.h5", name));
   }
   if (kind == "raw") return metrics::make_raw_predictor(name);
   if (kind == "inpaint") return metrics::make_inpaint_predictor(name);
@@ -35,8 +35,7 @@ std::unique_ptr<metrics::Predictor> panel_predictor(const nlohmann::json& method
     return metrics::make_store_predictor(
         name, io::PredictionSource::open(method.at("file").get<std::string>(), name));
   }
-  throw std::runtime_error("error map: no predictions kept for method " + name + " (" + kind +
-                           ")");
+  throw std::runtime_error("error map: no predictions kept for method " + name + " (" + kind + ")");
 }
 
 }  // namespace

@@ -98,7 +98,7 @@ void print_summary(const metrics::EvaluationResult& result, std::ostream& out) {
 }  // namespace
 
 std::pair<std::string, std::string> split_assignment(const std::string& text,
-                                                      const std::string& option) {
+                                                     const std::string& option) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
     throw std::runtime_error(option + " '" + text + "': expected NAME=PATH");
@@ -231,8 +231,7 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
   }
   for (const std::string& spec : args.predictions) {
     const auto [name, path] = split_assignment(spec, "--pred");
-    methods.push_back(
-        metrics::make_store_predictor(name, io::PredictionSource::open(path, name)));
+    methods.push_back(metrics::make_store_predictor(name, io::PredictionSource::open(path, name)));
     method_list.push_back({{"name", name},
                            {"kind", methods.back()->kind()},
                            {"source", methods.back()->source()},

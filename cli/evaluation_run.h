@@ -45,7 +45,7 @@ using ModelSpec = std::pair<std::string, std::filesystem::path>;
 
 // "NAME=VALUE" -> (NAME, VALUE); throws std::runtime_error naming `option` otherwise.
 std::pair<std::string, std::string> split_assignment(const std::string& text,
-                                                      const std::string& option);
+                                                     const std::string& option);
 
 // Runs the evaluation of `models` (first, in order), then args' --pred and --method methods, and
 // writes OUTDIR: summary.json, per_frame.csv, summary.csv, frames.csv, frame_scores.jsonl,

@@ -65,10 +65,11 @@ void run_merge(const std::vector<fs::path>& inputs, const fs::path& out, bool re
     if (s.fingerprint != first.fingerprint || s.run["selection"] != first.run["selection"]) {
       std::string keys;
       for (const auto& [k, v] : first.fingerprint.items())
-        if (!s.fingerprint.contains(k) || s.fingerprint[k] != v) keys += (keys.empty() ? "" : ", ") + k;
-      throw std::runtime_error(s.dir.string() + " is not a shard of the same run as " +
-                               first.dir.string() + " (differs in: " +
-                               (keys.empty() ? std::string("selection") : keys) + ")");
+        if (!s.fingerprint.contains(k) || s.fingerprint[k] != v)
+          keys += (keys.empty() ? "" : ", ") + k;
+      throw std::runtime_error(
+          s.dir.string() + " is not a shard of the same run as " + first.dir.string() +
+          " (differs in: " + (keys.empty() ? std::string("selection") : keys) + ")");
     }
     if (s.count != first.count)
       throw std::runtime_error(s.dir.string() + " is shard " + std::to_string(s.index) + "/" +
@@ -94,20 +95,23 @@ void run_merge(const std::vector<fs::path>& inputs, const fs::path& out, bool re
   result.unknown_excludes = selection.at("unknown_excludes").get<std::size_t>();
   std::vector<std::string> names;
   for (const auto& m : fp.at("methods")) {
-    metrics::MethodResult mr{m.at("name").get<std::string>(), m.at("kind").get<std::string>(),
-                             m.at("source").get<std::string>(), {}, {},
-                             metrics::DatasetAccumulator(result.protocol), {}};
+    metrics::MethodResult mr{m.at("name").get<std::string>(),
+                             m.at("kind").get<std::string>(),
+                             m.at("source").get<std::string>(),
+                             {},
+                             {},
+                             metrics::DatasetAccumulator(result.protocol),
+                             {}};
     names.push_back(mr.name);
     result.methods.push_back(std::move(mr));
   }
-  const std::size_t bins = result.protocol.depth_bin_edges.size() >= 2
-                               ? result.protocol.depth_bin_edges.size() - 1
-                               : 0;
+  const std::size_t bins =
+      result.protocol.depth_bin_edges.size() >= 2 ? result.protocol.depth_bin_edges.size() - 1 : 0;
   std::vector<metrics::FrameResults> frames;
   std::vector<std::vector<std::string>> shard_ids(shards.size());
   for (std::size_t i = 0; i < shards.size(); ++i) {
-    for (auto& f : metrics::read_frame_scores(shards[i].dir / "frame_scores.jsonl", names.size(),
-                                              bins)) {
+    for (auto& f :
+         metrics::read_frame_scores(shards[i].dir / "frame_scores.jsonl", names.size(), bins)) {
       if (f.position % first.count != shards[i].index - 1)
         throw std::runtime_error((shards[i].dir / "frame_scores.jsonl").string() + ": frame " +
                                  f.frame_id + " does not belong to shard " +

@@ -64,7 +64,8 @@ class ModelPredictor final : public metrics::Predictor {
       std::lock_guard<std::mutex> lock(mutex_);
       tbb::this_task_arena::isolate([&] { out = model_.forward(rgb_t, depth_t); });
     }
-    const int oh = static_cast<int>(out.dim(out.rank() - 2)), ow = static_cast<int>(out.dim(out.rank() - 1));
+    const int oh = static_cast<int>(out.dim(out.rank() - 2)),
+              ow = static_cast<int>(out.dim(out.rank() - 1));
     cv::Mat prediction(oh, ow, CV_32FC1);
     std::copy(out.data(), out.data() + static_cast<std::ptrdiff_t>(oh) * ow,
               prediction.ptr<float>());
@@ -89,7 +90,8 @@ std::string file_sha256(const std::filesystem::path& file) {
   std::vector<char> buffer(1 << 16);
   while (in) {
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    if (in.gcount() > 0) EVP_DigestUpdate(ctx.get(), buffer.data(), static_cast<std::size_t>(in.gcount()));
+    if (in.gcount() > 0)
+      EVP_DigestUpdate(ctx.get(), buffer.data(), static_cast<std::size_t>(in.gcount()));
   }
   if (in.bad()) throw io::IoError(file.string(), "read failed");
   unsigned char digest[EVP_MAX_MD_SIZE];

@@ -25,8 +25,7 @@ ProgressMeter::ProgressMeter(std::string label, std::FILE* out)
 void ProgressMeter::update(const metrics::EvaluationProgress& p) {
   // Frames reused from an interrupted run took no time now: they count as done, not in the rate.
   const std::size_t computed = p.done - p.reused;
-  const double rate =
-      p.elapsed_seconds > 0 ? static_cast<double>(computed) / p.elapsed_seconds : 0;
+  const double rate = p.elapsed_seconds > 0 ? static_cast<double>(computed) / p.elapsed_seconds : 0;
   const double eta = rate > 0 ? static_cast<double>(p.total - p.done) / rate : NAN;
   const double fraction = p.total ? static_cast<double>(p.done) / static_cast<double>(p.total) : 1;
   if (terminal_) {

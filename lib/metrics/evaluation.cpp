@@ -148,9 +148,10 @@ EvaluationResult evaluate(const io::Dataset& dataset,
   if (selected.empty()) {
     throw MetricsError("no frame left to evaluate (dataset has " + std::to_string(dataset.size()) +
                        " frames, " + std::to_string(result.excluded) + " excluded" +
-                       (options.shard_count > 1 ? ", shard " + std::to_string(options.shard_index + 1) +
-                                                      "/" + std::to_string(options.shard_count)
-                                                : std::string()) +
+                       (options.shard_count > 1
+                            ? ", shard " + std::to_string(options.shard_index + 1) + "/" +
+                                  std::to_string(options.shard_count)
+                            : std::string()) +
                        ")");
   }
 
@@ -235,8 +236,7 @@ EvaluationResult evaluate(const io::Dataset& dataset,
       }
       try {
         cv::Mat raw_prediction = methods[k]->predict(*frame, *reference);
-        const cv::Mat prediction =
-            prediction_at_scoring_size(raw_prediction, protocol, frame->id);
+        const cv::Mat prediction = prediction_at_scoring_size(raw_prediction, protocol, frame->id);
         out.score = score_frame(prediction, *reference, protocol);
         if (keep[k]) work->kept[k] = std::move(raw_prediction);
       } catch (const io::IoError& e) {

@@ -94,9 +94,9 @@ struct EvaluationResult {
   std::size_t selected = 0;            // frames in the selection, all shards together
   std::size_t shard_index = 0;         // as in EvaluationOptions (0 of 1: not sharded)
   std::size_t shard_count = 1;
-  std::size_t excluded = 0;            // frames of the dataset left out by `exclude`
-  std::size_t unknown_excludes = 0;    // ids in `exclude` that the dataset does not have
-  std::vector<MethodResult> methods;   // in the order given
+  std::size_t excluded = 0;           // frames of the dataset left out by `exclude`
+  std::size_t unknown_excludes = 0;   // ids in `exclude` that the dataset does not have
+  std::vector<MethodResult> methods;  // in the order given
 };
 
 // Runs the evaluation. Throws io::IoError / MetricsError (with OnError::kFail) naming the frame

@@ -6,12 +6,9 @@ namespace hdc::metrics {
 namespace {
 
 nlohmann::json sums_json(const PixelSums& s) {
-  return {{"pixels", s.pixels},
-          {"sse", s.sum_squared_error},
-          {"sae", s.sum_absolute_error},
-          {"sre", s.sum_relative_error},
-          {"within", s.within_threshold},
-          {"invalid", s.invalid_predictions}};
+  return {{"pixels", s.pixels},           {"sse", s.sum_squared_error},
+          {"sae", s.sum_absolute_error},  {"sre", s.sum_relative_error},
+          {"within", s.within_threshold}, {"invalid", s.invalid_predictions}};
 }
 
 [[noreturn]] void bad(const std::string& where, const std::string& field, const std::string& what) {
@@ -75,8 +72,10 @@ nlohmann::json to_json(const FrameResults& frame) {
                          {"whole", sums_json(m.score->whole)},
                          {"bins", std::move(bins)}}}});
   }
-  return {{"position", frame.position},     {"frame_id", frame.frame_id},
-          {"camera", frame.camera},         {"scene_type", frame.scene_type},
+  return {{"position", frame.position},
+          {"frame_id", frame.frame_id},
+          {"camera", frame.camera},
+          {"scene_type", frame.scene_type},
           {"methods", std::move(methods)}};
 }
 

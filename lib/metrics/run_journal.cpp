@@ -114,8 +114,8 @@ RunJournal::RunJournal(fs::path out_dir, nlohmann::json fingerprint, RunJournalO
     try {
       earlier = nlohmann::json::parse(io::read_file(run_file));
     } catch (const nlohmann::json::exception& e) {
-      throw MetricsError(run_file.string() + ": not JSON (" + e.what() +
-                         "); remove " + partial_.string() + " to start over");
+      throw MetricsError(run_file.string() + ": not JSON (" + e.what() + "); remove " +
+                         partial_.string() + " to start over");
     }
     if (earlier != fingerprint_) {
       throw MetricsError(partial_.string() +
@@ -233,10 +233,10 @@ void RunJournal::write_batch() {
   std::string lines;
   for (std::size_t index : pending_) {
     const Entry& e = entries_[index];
-    lines += nlohmann::json{{"batch", e.batch},
-                            {"predictions", e.predictions},
-                            {"frame", to_json(e.frame)}}
-                 .dump();
+    lines +=
+        nlohmann::json{
+            {"batch", e.batch}, {"predictions", e.predictions}, {"frame", to_json(e.frame)}}
+            .dump();
     lines += '\n';
   }
   append_durably(partial_ / kJournal, lines);
@@ -259,8 +259,8 @@ void RunJournal::finish(const nlohmann::json& extra) {
       for (std::size_t k : e->predictions) {
         auto& source = sources[{e->batch, k}];
         if (!source) {
-          source = io::PredictionSource::open(batch_path(partial_, e->batch),
-                                              options_.method_names[k]);
+          source =
+              io::PredictionSource::open(batch_path(partial_, e->batch), options_.method_names[k]);
         }
         writer.write(options_.method_names[k] + "/" + e->frame.frame_id,
                      source->read(e->frame.frame_id));

@@ -75,7 +75,7 @@ class RunJournal {
     std::vector<std::size_t> predictions;  // method indices with a stored prediction
   };
   std::vector<Entry> entries_;
-  std::vector<std::size_t> pending_;  // indices into entries_ not yet written
+  std::vector<std::size_t> pending_;                    // indices into entries_ not yet written
   std::map<std::size_t, cv::Mat> pending_predictions_;  // (entry * methods + k) -> prediction
   std::size_t next_batch_ = 1;
   std::chrono::steady_clock::time_point last_batch_;
@@ -83,7 +83,7 @@ class RunJournal {
 
 // The lines of a frame_scores.jsonl file, each checked (frame_results_from_json). Throws
 // MetricsError naming the file and line.
-std::vector<FrameResults> read_frame_scores(const std::filesystem::path& path,
-                                            std::size_t methods, std::size_t bins);
+std::vector<FrameResults> read_frame_scores(const std::filesystem::path& path, std::size_t methods,
+                                            std::size_t bins);
 
 }  // namespace hdc::metrics
