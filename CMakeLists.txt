@@ -42,6 +42,9 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+# libdeflate (libdeflate-dev, pkg-config only): fast inflate for the grey PNGs io decodes.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(OpenSSL REQUIRED)  # SHA-256 of weights files (provenance)
 # oneDNN (libdnnl-dev): the model runner's convolution/matmul kernels. Found by hand: Debian's
 # dnnl-config.cmake insists on OpenCL development files the CPU engine does not need.

@@ -8,10 +8,12 @@ cv2.imread the RGB, raw depth, GT depth and mask PNGs; cv2.resize to 320x240 wit
 INTER_NEAREST; depth to metres (D435 / 1000, L515 / 4000); NaN -> 0; outside [min, max] -> 0;
 then numpy metrics of the `transcg` protocol (M = mask AND GT >= 0.01: RMSE, REL, MAE,
 delta 1.05/1.10/1.25) with the raw depth as the prediction. Prints frames/s (wall and per
-CPU-second, since a shared machine's wall clock is noisy) and the decode / resize+metrics split.
+CPU-second, since a shared machine's wall clock is noisy) and the split of the CPU time per
+frame between decoding each file (RGB, raw depth, GT depth, mask) and resize+metrics.
+With --json the same figures are printed as one JSON object instead (bench_metrics reads it).
 
 Usage: /usr/bin/python3 tools/bench_metrics_python.py ROOT [--split all|train|test]
-       [--min-depth 0.3] [--max-depth 1.5] [--repeat N]
+       [--min-depth 0.3] [--max-depth 1.5] [--repeat N] [--json]
 """
 import argparse
 import json
@@ -36,11 +38,22 @@ def samples(root, split):
     return out
 
 
-def decode(path, cam):
+PARTS = ("rgb", "raw_depth", "gt_depth", "mask")
+
+
+def decode(path, cam, part_cpu):
+    """Reads the four images as the peer loaders do; adds each one's CPU time to part_cpu."""
+    t0 = time.process_time()
     rgb = cv2.cvtColor(cv2.imread(os.path.join(path, f"rgb{cam}.png")), cv2.COLOR_BGR2RGB)
+    t1 = time.process_time()
     depth = cv2.imread(os.path.join(path, f"depth{cam}.png"), cv2.IMREAD_UNCHANGED)
+    t2 = time.process_time()
     gt = cv2.imread(os.path.join(path, f"depth{cam}-gt.png"), cv2.IMREAD_UNCHANGED)
+    t3 = time.process_time()
     mask = cv2.imread(os.path.join(path, f"depth{cam}-gt-mask.png"), cv2.IMREAD_UNCHANGED)
+    t4 = time.process_time()
+    for name, dt in zip(PARTS, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+        part_cpu[name] += dt
     return rgb, depth, gt, mask
 
 
@@ -81,17 +94,17 @@ def main():
     ap.add_argument("--min-depth", type=float, default=0.3)
     ap.add_argument("--max-depth", type=float, default=1.5)
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     a = ap.parse_args()
     cv2.setNumThreads(1)  # one core, like a per-core comparison
     items = samples(a.root, a.split)
     start = time.perf_counter()
     cpu_start = time.process_time()
-    frames, total_mae, decode_cpu = 0, 0.0, 0.0
+    frames, total_mae = 0, 0.0
+    part_cpu = {name: 0.0 for name in PARTS}
     for _ in range(a.repeat):
         for path, cam in items:
-            t0 = time.process_time()
-            parts = decode(path, cam)
-            decode_cpu += time.process_time() - t0
+            parts = decode(path, cam, part_cpu)
             _, depth, gt, mask = prepare(*parts, cam, a.min_depth, a.max_depth)
             r = metrics(depth, gt, mask)
             frames += 1
@@ -99,12 +112,21 @@ def main():
                 total_mae += r["mae"]
     elapsed = time.perf_counter() - start
     cpu = time.process_time() - cpu_start
+    decode_cpu = sum(part_cpu.values())
+    if a.json:
+        print(json.dumps({
+            "frames": frames, "wall_s": elapsed, "cpu_s": cpu,
+            "frames_per_second": frames / elapsed, "frames_per_cpu_second": frames / cpu,
+            "ms_per_frame": {**{n: 1000 * t / frames for n, t in part_cpu.items()},
+                             "resize_metrics": 1000 * (cpu - decode_cpu) / frames},
+            "mean_raw_mae": total_mae / max(1, frames)}))
+        return
+    split = ", ".join(f"{n} {1000 * t / frames:.2f}" for n, t in part_cpu.items())
     print(f"python: {frames} frames in {elapsed:.3f} s wall = {frames / elapsed:.2f} frames/s; "
           f"{cpu:.3f} s CPU = {frames / cpu:.2f} frames per CPU-second "
-          f"(decode {1000 * decode_cpu / frames:.2f} ms/frame, resize+metrics "
+          f"(decode {1000 * decode_cpu / frames:.2f} ms/frame [{split}], resize+metrics "
           f"{1000 * (cpu - decode_cpu) / frames:.2f} ms/frame; mean raw MAE "
           f"{total_mae / max(1, frames):.6f})")
-
 
 if __name__ == "__main__":
     main()

@@ -3,6 +3,7 @@ add_library(hdc_io STATIC
   atomic_file.cpp
   npy.cpp
   image.cpp
+  png_gray.cpp
   load_policy.cpp
   dataset.cpp
   transcg_dataset.cpp
@@ -14,4 +15,5 @@ add_library(hdc_io STATIC
 )
 target_include_directories(hdc_io PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_io PUBLIC opencv_core opencv_imgproc Eigen3::Eigen
-  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdf5::hdf5 TBB::tbb)
+  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdf5::hdf5 TBB::tbb
+  PkgConfig::LIBDEFLATE)

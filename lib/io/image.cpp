@@ -9,6 +9,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/png_gray.h"
 
 namespace hdc::io {
 namespace {
@@ -84,6 +85,27 @@ void write_image(const std::filesystem::path& path, const OIIO::ImageSpec& spec,
   file.commit();
 }
 
+// Grey PNGs (depth, masks) go through the fast decoder first; it declines anything unusual or
+// damaged, which OpenImageIO then decodes or reports.
+bool has_png_extension(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  return ext.size() == 4 && ext[0] == '.' && (ext[1] | 0x20) == 'p' && (ext[2] | 0x20) == 'n' &&
+         (ext[3] | 0x20) == 'g';
+}
+
+void check_depth_scale(double scale_to_metres, const std::filesystem::path& path) {
+  if (!(scale_to_metres > 0.0) || !std::isfinite(scale_to_metres))
+    throw IoError(path.string(), "invalid depth scale " + std::to_string(scale_to_metres));
+}
+
+// nonzero -> 255, in place (CV_8UC1).
+void binarise_mask(cv::Mat& mask) {
+  for (int row = 0; row < mask.rows; ++row) {
+    std::uint8_t* p = mask.ptr<std::uint8_t>(row);
+    for (int col = 0; col < mask.cols; ++col) p[col] = p[col] ? 255 : 0;
+  }
+}
+
 void require(const cv::Mat& mat, int type, const std::filesystem::path& path, const char* what) {
   if (mat.empty() || mat.type() != type)
     throw IoError(path.string(), std::string("cannot write: ") + what);
@@ -104,6 +126,13 @@ cv::Mat read_rgb(const std::filesystem::path& path) {
 
 cv::Mat read_depth(const std::filesystem::path& path, double scale_to_metres,
                    std::size_t* non_finite) {
+  // An invalid scale is reported by the OpenImageIO path (after the file's own problems).
+  if (cv::Mat depth; scale_to_metres > 0.0 && std::isfinite(scale_to_metres) &&
+                     has_png_extension(path) &&
+                     read_png_depth(path, static_cast<float>(scale_to_metres), depth)) {
+    if (non_finite) *non_finite = 0;
+    return depth;
+  }
   OpenedImage image = open_image(path);
   const auto& spec = image.spec;
   cv::Mat depth(spec.height, spec.width, CV_32FC1);
@@ -113,8 +142,7 @@ cv::Mat read_depth(const std::filesystem::path& path, double scale_to_metres,
     if (spec.nchannels != 1)
       throw IoError(path.string(),
                     "expected a 1-channel 16-bit depth image, got " + describe(spec));
-    if (!(scale_to_metres > 0.0) || !std::isfinite(scale_to_metres))
-      throw IoError(path.string(), "invalid depth scale " + std::to_string(scale_to_metres));
+    check_depth_scale(scale_to_metres, path);
     cv::Mat raw(spec.height, spec.width, CV_16UC1);
     read_channels(image, path, 0, 1, OIIO::TypeDesc::UINT16, raw);
     raw.convertTo(depth, CV_32F, scale_to_metres);
@@ -151,13 +179,14 @@ cv::Mat read_depth(const std::filesystem::path& path, double scale_to_metres,
 }
 
 cv::Mat read_mask(const std::filesystem::path& path) {
+  if (cv::Mat mask; has_png_extension(path) && read_png_mask(path, mask)) return mask;
   OpenedImage image = open_image(path);
   const auto& spec = image.spec;
   if (spec.format != OIIO::TypeDesc::UINT8)
     throw IoError(path.string(), "expected an 8-bit mask, got " + describe(spec));
   cv::Mat mask(spec.height, spec.width, CV_8UC1);
   read_channels(image, path, 0, 1, OIIO::TypeDesc::UINT8, mask);
-  mask.setTo(255, mask != 0);
+  binarise_mask(mask);
   return mask;
 }
 

@@ -3,6 +3,11 @@ hdc_add_gtest(hdc_io_tests
           fuzz_test.cpp cli_test.cpp load_parts_test.cpp lsan_suppressions.cpp
   LIBS hdc_io opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 
+# The fast grey-PNG decoder against OpenImageIO (which io/image.h uses for everything else).
+hdc_add_gtest(hdc_io_png_tests
+  SOURCES png_gray_test.cpp lsan_suppressions.cpp
+  LIBS hdc_io OpenImageIO::OpenImageIO PkgConfig::LIBDEFLATE opencv_imgproc)
+
 # Cross-checks against an independent decoder run by Debian's python3 (OpenCV).
 hdc_add_gtest(hdc_io_python_tests
   SOURCES python_crosscheck_test.cpp

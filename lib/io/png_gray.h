@@ -1,0 +1,27 @@
+// A fast decoder for the PNGs that make up most of a dataset's bytes: greyscale 8-bit (masks)
+// and 16-bit (depth) images, inflated with libdeflate (about 2-3x zlib's speed) and unfiltered
+// here. It decodes only well-formed, non-interlaced grey PNGs without transparency and declines
+// everything else, so the readers in io/image.h fall back to OpenImageIO, which then decodes the
+// file or gives the error message; both paths produce the same pixels.
+#pragma once
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+namespace hdc::io {
+
+// Decodes `path` into `out` (CV_8UC1 for bit_depth 8, CV_16UC1 for 16) if it is a PNG of exactly
+// that kind: signature, IHDR colour type 0 (grey) with this bit depth, no interlacing, no tRNS,
+// every chunk's CRC correct, the zlib stream (and its Adler-32) intact and of exactly the image's
+// size, filter types 0-4, and an IEND. Returns false, leaving `out` untouched, for any other file
+// (including a missing or unreadable one); never throws for bad input.
+bool read_gray_png(const std::filesystem::path& path, int bit_depth, cv::Mat& out);
+
+// The same decoding fused with the conversions io/image.h applies:
+//  - a 16-bit grey PNG -> CV_32FC1 value * scale, in float arithmetic (bit-identical to
+//    cv::Mat::convertTo(CV_32F, scale) of the 16-bit image);
+//  - an 8-bit grey PNG -> CV_8UC1 mask, nonzero -> 255.
+bool read_png_depth(const std::filesystem::path& path, float scale, cv::Mat& metres);
+bool read_png_mask(const std::filesystem::path& path, cv::Mat& mask);
+
+}  // namespace hdc::io

@@ -1,0 +1,533 @@
+// The fast grey-PNG decoder (io/png_gray.h) against OpenImageIO, which io/image.h used for every
+// file before and still uses for everything the fast path declines: same pixels on every PNG of
+// both synthetic layouts, the real ClearGrasp fixtures and hand-built files (every filter type,
+// odd sizes, split IDAT, ancillary chunks); declines for what it does not handle (other colour
+// types and bit depths, transparency, interlacing), and damaged files still end in an IoError
+// naming the file.
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <libdeflate.h>
+
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "io/error.h"
+#include "io/image.h"
+#include "io/png_gray.h"
+#include "io/synth.h"
+#include "support/test_support.h"
+
+namespace hdc::io {
+namespace {
+
+namespace fs = std::filesystem;
+namespace OIIO = OIIO_NAMESPACE;
+using hdc::test::TempDir;
+using Bytes = std::string;
+
+// ---- Reference decoding: OpenImageIO, as io/image.cpp calls it --------------------------------
+
+struct OiioImage {
+  bool ok = false;
+  int channels = 0;
+  OIIO::TypeDesc format;
+  cv::Mat first_channel;  // CV_8U or CV_16U, native values
+};
+
+OiioImage oiio_read(const fs::path& path) {
+  OiioImage result;
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) {
+    (void)OIIO::geterror();
+    return result;
+  }
+  const OIIO::ImageSpec spec = in->spec();
+  result.channels = spec.nchannels;
+  result.format = spec.format;
+  const bool sixteen = spec.format == OIIO::TypeDesc::UINT16;
+  cv::Mat m(spec.height, spec.width, sixteen ? CV_16UC1 : CV_8UC1);
+  result.ok =
+      in->read_image(0, 0, 0, 1, sixteen ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8, m.data);
+  if (!result.ok) (void)in->geterror();
+  result.first_channel = m;
+  return result;
+}
+
+bool same(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int y = 0; y < a.rows; ++y)
+    if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
+  return true;
+}
+
+// ---- A PNG encoder for hand-built test files ---------------------------------------------------
+
+void put32(Bytes& out, std::uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8)
+    out.push_back(static_cast<char>((v >> shift) & 0xff));
+}
+
+void put_chunk(Bytes& out, const char* type, const Bytes& data) {
+  put32(out, static_cast<std::uint32_t>(data.size()));
+  Bytes body = std::string(type, 4) + data;
+  out += body;
+  put32(out, static_cast<std::uint32_t>(libdeflate_crc32(0, body.data(), body.size())));
+}
+
+Bytes zlib_compress(const Bytes& raw) {
+  libdeflate_compressor* c = libdeflate_alloc_compressor(6);
+  Bytes out(libdeflate_zlib_compress_bound(c, raw.size()), '\0');
+  out.resize(libdeflate_zlib_compress(c, raw.data(), raw.size(), out.data(), out.size()));
+  libdeflate_free_compressor(c);
+  return out;
+}
+
+int paeth(int a, int b, int c) {
+  const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  return (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c);
+}
+
+// Filters one row (`filter` 0-4, the textbook definitions; other values are written as they are
+// with an unfiltered row, to make invalid files).
+Bytes filter_row(int filter, const Bytes& row, const Bytes& prev, int bpp) {
+  Bytes out(1, static_cast<char>(filter));
+  for (std::size_t i = 0; i < row.size(); ++i) {
+    const int x = static_cast<unsigned char>(row[i]);
+    const int a = i >= static_cast<std::size_t>(bpp) ? static_cast<unsigned char>(row[i - bpp]) : 0;
+    const int b = static_cast<unsigned char>(prev[i]);
+    const int c =
+        i >= static_cast<std::size_t>(bpp) ? static_cast<unsigned char>(prev[i - bpp]) : 0;
+    int v = x;
+    if (filter == 1) v = x - a;
+    if (filter == 2) v = x - b;
+    if (filter == 3) v = x - ((a + b) >> 1);
+    if (filter == 4) v = x - paeth(a, b, c);
+    out.push_back(static_cast<char>(v & 0xff));
+  }
+  return out;
+}
+
+struct PngSpec {
+  int width = 0, height = 0, bit_depth = 16, colour_type = 0, channels = 1;
+  std::function<int(int row)> filter = [](int row) { return row % 5; };
+  std::size_t idat_size = 0;  // split the zlib stream into IDATs of this size (0: one)
+  std::vector<std::pair<std::string, Bytes>> ancillary;  // chunks written before IDAT
+  bool interlace = false;                                // Adam7, every pass row unfiltered
+  Bytes trailing_zlib;                                   // bytes appended to the zlib stream
+};
+
+// Samples in row-major order, channels interleaved; stored big-endian for 16-bit.
+Bytes encode_png(const PngSpec& s, const std::vector<std::uint16_t>& samples) {
+  const int bps = s.bit_depth / 8, bpp = bps * s.channels;
+  auto pixel_bytes = [&](int x, int y) {
+    Bytes b;
+    for (int ch = 0; ch < s.channels; ++ch) {
+      const std::uint16_t v =
+          samples[(static_cast<std::size_t>(y) * s.width + x) * s.channels + ch];
+      if (bps == 2) b.push_back(static_cast<char>(v >> 8));
+      b.push_back(static_cast<char>(v & 0xff));
+    }
+    return b;
+  };
+  Bytes raw;
+  if (!s.interlace) {
+    Bytes prev(static_cast<std::size_t>(s.width) * bpp, '\0');
+    for (int y = 0; y < s.height; ++y) {
+      Bytes row;
+      for (int x = 0; x < s.width; ++x) row += pixel_bytes(x, y);
+      raw += filter_row(s.filter(y), row, prev, bpp);
+      prev = row;
+    }
+  } else {
+    const int x0[] = {0, 4, 0, 2, 0, 1, 0}, y0[] = {0, 0, 4, 0, 2, 0, 1};
+    const int dx[] = {8, 8, 4, 4, 2, 2, 1}, dy[] = {8, 8, 8, 4, 4, 2, 2};
+    for (int pass = 0; pass < 7; ++pass) {
+      for (int y = y0[pass]; y < s.height; y += dy[pass]) {
+        Bytes row;
+        for (int x = x0[pass]; x < s.width; x += dx[pass]) row += pixel_bytes(x, y);
+        if (!row.empty()) raw += '\0' + row;
+      }
+    }
+  }
+  Bytes stream = zlib_compress(raw) + s.trailing_zlib;
+  Bytes png("\x89PNG\r\n\x1a\n", 8);
+  Bytes ihdr;
+  put32(ihdr, static_cast<std::uint32_t>(s.width));
+  put32(ihdr, static_cast<std::uint32_t>(s.height));
+  ihdr += static_cast<char>(s.bit_depth);
+  ihdr += static_cast<char>(s.colour_type);
+  ihdr += '\0';
+  ihdr += '\0';
+  ihdr += static_cast<char>(s.interlace ? 1 : 0);
+  put_chunk(png, "IHDR", ihdr);
+  for (const auto& [type, data] : s.ancillary) put_chunk(png, type.c_str(), data);
+  const std::size_t step = s.idat_size ? s.idat_size : stream.size();
+  for (std::size_t at = 0; at < stream.size(); at += step)
+    put_chunk(png, "IDAT", stream.substr(at, step));
+  put_chunk(png, "IEND", "");
+  return png;
+}
+
+std::vector<std::uint16_t> test_samples(int width, int height, int channels, int bit_depth,
+                                        unsigned seed) {
+  std::mt19937 rng(seed);
+  const int max = bit_depth == 16 ? 65535 : 255;
+  std::vector<std::uint16_t> v(static_cast<std::size_t>(width) * height * channels);
+  // Smooth ramps with noise and some zeros and extremes: every filter predictor is exercised.
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const int x = static_cast<int>(i / channels) % width,
+              y = static_cast<int>(i / channels) / width;
+    int value = (x * 397 + y * 131) % (max + 1) + static_cast<int>(rng() % 7) - 3;
+    if (rng() % 17 == 0) value = 0;
+    if (rng() % 23 == 0) value = max;
+    v[i] = static_cast<std::uint16_t>(std::clamp(value, 0, max));
+  }
+  return v;
+}
+
+cv::Mat to_mat(const std::vector<std::uint16_t>& samples, int width, int height, int bit_depth) {
+  cv::Mat m(height, width, bit_depth == 16 ? CV_16UC1 : CV_8UC1);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const std::uint16_t v = samples[static_cast<std::size_t>(y) * width + x];
+      if (bit_depth == 16)
+        m.at<std::uint16_t>(y, x) = v;
+      else
+        m.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(v);
+    }
+  return m;
+}
+
+void write_bytes(const fs::path& p, const Bytes& b) {
+  std::ofstream(p, std::ios::binary | std::ios::trunc) << b;
+}
+
+cv::Mat binarised(const cv::Mat& m) {
+  cv::Mat out = m.clone();
+  out.setTo(255, m != 0);
+  return out;
+}
+
+// What io/image.h returned before the fast path: OpenImageIO's values through convertTo.
+cv::Mat oiio_depth(const fs::path& p, double scale) {
+  cv::Mat out;
+  oiio_read(p).first_channel.convertTo(out, CV_32F, scale);
+  return out;
+}
+
+// ---- Equality on valid files -------------------------------------------------------------------
+
+TEST(PngGray, HandBuiltFilesMatchOpenImageIO) {
+  TempDir dir;
+  int index = 0;
+  for (const int bit_depth : {16, 8}) {
+    for (const auto& [w, h] : std::vector<std::pair<int, int>>{{1, 1}, {3, 2}, {37, 23}, {64, 5}}) {
+      for (const int idat_size : {0, 97}) {
+        PngSpec s;
+        s.width = w;
+        s.height = h;
+        s.bit_depth = bit_depth;
+        s.idat_size = static_cast<std::size_t>(idat_size);
+        if (idat_size)
+          s.ancillary = {{"gAMA", Bytes("\0\0\xb1\x8f", 4)},
+                         {"sBIT", Bytes(1, static_cast<char>(bit_depth == 16 ? 12 : 5))},
+                         {"pHYs", Bytes("\0\0\x0b\x13\0\0\x0b\x13\x01", 9)},
+                         {"tEXt", Bytes("Comment\0made by hdc-eval tests", 30)}};
+        const auto samples = test_samples(w, h, 1, bit_depth, static_cast<unsigned>(index));
+        const fs::path p = dir / ("f" + std::to_string(index++) + ".png");
+        write_bytes(p, encode_png(s, samples));
+        const cv::Mat expected = to_mat(samples, w, h, bit_depth);
+        const OiioImage ref = oiio_read(p);
+        ASSERT_TRUE(ref.ok) << p;
+        EXPECT_TRUE(same(ref.first_channel, expected)) << "the test encoder is wrong: " << p;
+        cv::Mat fast;
+        ASSERT_TRUE(read_gray_png(p, bit_depth, fast)) << p;
+        EXPECT_TRUE(same(fast, ref.first_channel)) << p;
+        EXPECT_FALSE(read_gray_png(p, bit_depth == 16 ? 8 : 16, fast)) << p;
+        if (bit_depth == 16) {
+          for (const double scale : {0.001, 0.00025})
+            EXPECT_TRUE(same(read_depth(p, scale), oiio_depth(p, scale))) << p;
+        } else {
+          EXPECT_TRUE(same(read_mask(p), binarised(ref.first_channel))) << p;
+        }
+      }
+    }
+  }
+}
+
+// Every 16-bit value, converted as convertTo(CV_32F, scale) does, bit for bit.
+TEST(PngGray, DepthConversionIsBitIdenticalForEveryValue) {
+  TempDir dir;
+  PngSpec s;
+  s.width = 256;
+  s.height = 256;
+  std::vector<std::uint16_t> all(65536);
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint16_t>(i);
+  const fs::path p = dir / "all.png";
+  write_bytes(p, encode_png(s, all));
+  for (const double scale : {0.001, 0.00025, 1.0, 1.0 / 3.0}) {
+    const cv::Mat fast = read_depth(p, scale);
+    const cv::Mat ref = oiio_depth(p, scale);
+    EXPECT_TRUE(same(fast, ref)) << "scale " << scale;
+    EXPECT_EQ(std::memcmp(fast.data, ref.data, fast.total() * fast.elemSize()), 0);
+  }
+}
+
+// Every PNG of both synthetic layouts and of the real ClearGrasp fixtures: grey 8/16-bit files
+// decode on the fast path with OpenImageIO's pixels, others are declined.
+void check_folder(const fs::path& root, int* fast_count, int* declined_count) {
+  for (const auto& entry : fs::recursive_directory_iterator(root)) {
+    if (entry.path().extension() != ".png") continue;
+    const fs::path& p = entry.path();
+    const OiioImage ref = oiio_read(p);
+    ASSERT_TRUE(ref.ok) << p;
+    const bool grey = ref.channels == 1 &&
+                      (ref.format == OIIO::TypeDesc::UINT16 || ref.format == OIIO::TypeDesc::UINT8);
+    const int bit_depth = ref.format == OIIO::TypeDesc::UINT16 ? 16 : 8;
+    cv::Mat fast;
+    if (grey) {
+      ASSERT_TRUE(read_gray_png(p, bit_depth, fast)) << p;
+      EXPECT_TRUE(same(fast, ref.first_channel)) << p;
+      if (bit_depth == 16)
+        EXPECT_TRUE(same(read_depth(p, 0.001), oiio_depth(p, 0.001))) << p;
+      else
+        EXPECT_TRUE(same(read_mask(p), binarised(ref.first_channel))) << p;
+      ++*fast_count;
+    } else {
+      EXPECT_FALSE(read_gray_png(p, 8, fast)) << p;
+      EXPECT_FALSE(read_gray_png(p, 16, fast)) << p;
+      ++*declined_count;
+    }
+  }
+}
+
+TEST(PngGray, DatasetFilesMatchOpenImageIO) {
+  TempDir dir;
+  synth::SynthOptions options;
+  options.scenes = 2;
+  options.perspectives = 1;
+  options.width = 200;
+  options.height = 120;
+  synth::write_transcg(dir / "transcg", options);
+  options.scenes = 1;
+  synth::write_cleargrasp(dir / "cleargrasp", options);
+  int fast = 0, declined = 0;
+  check_folder(dir / "transcg", &fast, &declined);
+  EXPECT_GE(fast, 12) << "depth, GT and mask of the 4 TransCG frames";
+  EXPECT_GE(declined, 6) << "RGB and normals";
+  const int transcg_fast = fast;
+  check_folder(dir / "cleargrasp", &fast, &declined);
+  EXPECT_GT(fast, transcg_fast) << "ClearGrasp masks";
+}
+
+TEST(PngGray, RealClearGraspFixturesMatchOpenImageIO) {
+  const auto root = hdc::test::shared_fixture("cleargrasp-sample");
+  if (!root) GTEST_SKIP() << "shared fixture cleargrasp-sample not found";
+  int fast = 0, declined = 0;
+  check_folder(*root, &fast, &declined);
+  EXPECT_GE(fast + declined, 10);
+  EXPECT_GE(fast, 4) << "the real-val masks are 8-bit grey";
+}
+
+// ---- What the fast path declines ---------------------------------------------------------------
+
+TEST(PngGray, DeclinedKindsAreReadByOpenImageIO) {
+  TempDir dir;
+  const int w = 19, h = 11;
+  // Interlaced: declined, OpenImageIO reads it; io::read_depth returns its values.
+  {
+    PngSpec s;
+    s.width = w;
+    s.height = h;
+    s.interlace = true;
+    const auto samples = test_samples(w, h, 1, 16, 7);
+    const fs::path p = dir / "interlaced.png";
+    write_bytes(p, encode_png(s, samples));
+    cv::Mat fast;
+    EXPECT_FALSE(read_gray_png(p, 16, fast));
+    cv::Mat expected;
+    to_mat(samples, w, h, 16).convertTo(expected, CV_32F, 0.001);
+    EXPECT_TRUE(same(read_depth(p, 0.001), expected));
+  }
+  // Grey with tRNS (OpenImageIO adds an alpha channel): declined; read_mask takes channel 0.
+  {
+    PngSpec s;
+    s.width = w;
+    s.height = h;
+    s.bit_depth = 8;
+    s.ancillary = {{"tRNS", Bytes("\0\0", 2)}};
+    const auto samples = test_samples(w, h, 1, 8, 8);
+    const fs::path p = dir / "trns.png";
+    write_bytes(p, encode_png(s, samples));
+    cv::Mat fast;
+    EXPECT_FALSE(read_gray_png(p, 8, fast));
+    EXPECT_TRUE(same(read_mask(p), binarised(to_mat(samples, w, h, 8))));
+  }
+  // Other colour types and bit depths: declined, and the readers' errors are OpenImageIO's.
+  struct Kind {
+    const char* name;
+    int bit_depth, colour_type, channels;
+  };
+  for (const Kind& k : {Kind{"rgb8", 8, 2, 3}, Kind{"grey-alpha8", 8, 4, 2},
+                        Kind{"rgb16", 16, 2, 3}, Kind{"grey-alpha16", 16, 4, 2}}) {
+    PngSpec s;
+    s.width = w;
+    s.height = h;
+    s.bit_depth = k.bit_depth;
+    s.colour_type = k.colour_type;
+    s.channels = k.channels;
+    const fs::path p = dir / (std::string(k.name) + ".png");
+    write_bytes(p, encode_png(s, test_samples(w, h, k.channels, k.bit_depth, 9)));
+    ASSERT_TRUE(oiio_read(p).ok) << p;
+    cv::Mat fast;
+    EXPECT_FALSE(read_gray_png(p, 8, fast)) << p;
+    EXPECT_FALSE(read_gray_png(p, 16, fast)) << p;
+    if (k.bit_depth == 16) {
+      EXPECT_THROW(read_mask(p), IoError) << p;
+    }
+    EXPECT_THROW(read_depth(p, 0.001), IoError) << p;  // several channels or 8-bit
+  }
+  // 8-bit grey where depth is expected, 16-bit where a mask is: the same messages as before.
+  PngSpec s8;
+  s8.width = w;
+  s8.height = h;
+  s8.bit_depth = 8;
+  const fs::path p8 = dir / "grey8.png";
+  write_bytes(p8, encode_png(s8, test_samples(w, h, 1, 8, 10)));
+  try {
+    read_depth(p8, 0.001);
+    ADD_FAILURE() << "no IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("8-bit image where 16-bit depth is expected"),
+              std::string::npos)
+        << e.what();
+  }
+  PngSpec s16 = s8;
+  s16.bit_depth = 16;
+  const fs::path p16 = dir / "grey16.png";
+  write_bytes(p16, encode_png(s16, test_samples(w, h, 1, 16, 11)));
+  EXPECT_THROW(read_mask(p16), IoError);
+  // A non-PNG named .png, and a missing file.
+  write_bytes(dir / "text.png", "hello");
+  cv::Mat fast;
+  EXPECT_FALSE(read_gray_png(dir / "text.png", 16, fast));
+  EXPECT_FALSE(read_gray_png(dir / "missing.png", 16, fast));
+  EXPECT_THROW(read_depth(dir / "text.png", 0.001), IoError);
+  EXPECT_THROW(read_depth(dir / "missing.png", 0.001), IoError);
+  // An invalid scale is still reported for a valid 16-bit PNG.
+  EXPECT_THROW(read_depth(p16, 0.0), IoError);
+  EXPECT_THROW(read_depth(p16, std::nan("")), IoError);
+}
+
+// ---- Damaged files -----------------------------------------------------------------------------
+
+void expect_io_error_naming(const std::function<void()>& f, const fs::path& p,
+                            const std::string& what) {
+  try {
+    f();
+    ADD_FAILURE() << what << ": no IoError for " << p;
+  } catch (const IoError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(p.string()), std::string::npos) << what << ": " << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << what << ": " << message;
+  }
+}
+
+// Offsets of each chunk's type field in a PNG.
+std::size_t chunk_offset(const Bytes& png, const char* type, int which = 0) {
+  std::size_t pos = 8;
+  while (pos + 8 <= png.size()) {
+    const std::uint32_t len =
+        (static_cast<std::uint32_t>(static_cast<unsigned char>(png[pos])) << 24) |
+        (static_cast<unsigned char>(png[pos + 1]) << 16) |
+        (static_cast<unsigned char>(png[pos + 2]) << 8) | static_cast<unsigned char>(png[pos + 3]);
+    if (png.compare(pos + 4, 4, type) == 0 && which-- == 0) return pos;
+    pos += 12 + len;
+  }
+  return Bytes::npos;
+}
+
+// Recomputes the CRC of the chunk at `pos` (so a change to its data is not caught by the CRC).
+void fix_crc(Bytes& png, std::size_t pos) {
+  const std::uint32_t len =
+      (static_cast<std::uint32_t>(static_cast<unsigned char>(png[pos])) << 24) |
+      (static_cast<unsigned char>(png[pos + 1]) << 16) |
+      (static_cast<unsigned char>(png[pos + 2]) << 8) | static_cast<unsigned char>(png[pos + 3]);
+  const std::uint32_t crc =
+      static_cast<std::uint32_t>(libdeflate_crc32(0, png.data() + pos + 4, len + 4));
+  for (int i = 0; i < 4; ++i) png[pos + 8 + len + i] = static_cast<char>(crc >> (24 - 8 * i));
+}
+
+TEST(PngGray, DamagedFilesGiveAnIoErrorNamingTheFile) {
+  TempDir dir;
+  const int w = 61, h = 40;
+  PngSpec s;
+  s.width = w;
+  s.height = h;
+  s.idat_size = 500;
+  const auto samples = test_samples(w, h, 1, 16, 12);
+  const Bytes good = encode_png(s, samples);
+  cv::Mat expected;
+  to_mat(samples, w, h, 16).convertTo(expected, CV_32F, 0.001);
+  int index = 0;
+  auto check = [&](const Bytes& bytes, const std::string& what, bool may_still_decode = false) {
+    const fs::path p = dir / ("bad" + std::to_string(index++) + ".png");
+    write_bytes(p, bytes);
+    cv::Mat fast;
+    EXPECT_FALSE(read_gray_png(p, 16, fast)) << what;
+    if (may_still_decode) {
+      // Damage past the image data: OpenImageIO may decode it; then with the right pixels.
+      try {
+        EXPECT_TRUE(same(read_depth(p, 0.001), expected)) << what;
+      } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
+      }
+    } else {
+      expect_io_error_naming([&] { read_depth(p, 0.001); }, p, what);
+    }
+  };
+  for (const double keep : {0.05, 0.3, 0.6, 0.9})
+    check(good.substr(0, static_cast<std::size_t>(good.size() * keep)), "truncated");
+  check(good.substr(0, 30), "truncated in IHDR");
+  check(good.substr(0, good.size() - 12), "no IEND", true);
+  check(good.substr(0, good.size() - 2), "IEND cut", true);
+
+  const std::size_t idat = chunk_offset(good, "IDAT", 1);
+  ASSERT_NE(idat, Bytes::npos);
+  Bytes bad_crc = good;
+  bad_crc[idat + 8 + 17] ^= 0x40;
+  check(bad_crc, "IDAT byte flipped, CRC mismatch");
+  Bytes bad_deflate = bad_crc;
+  fix_crc(bad_deflate, idat);
+  check(bad_deflate, "IDAT byte flipped, CRC fixed (corrupt deflate data)");
+  Bytes bad_ihdr = good;
+  bad_ihdr[8 + 8 + 3] ^= 0x01;  // width changes, IHDR CRC no longer matches
+  check(bad_ihdr, "IHDR CRC mismatch");
+
+  // A filter type byte of 7 in row 3 (chunks and checksums all valid).
+  PngSpec bad_filter = s;
+  bad_filter.filter = [](int row) { return row == 3 ? 7 : row % 5; };
+  check(encode_png(bad_filter, samples), "invalid filter type");
+  // Fewer rows of data than the header says: the stream is short.
+  Bytes short_data = encode_png(s, samples);
+  {
+    PngSpec taller = s;
+    taller.height = h + 5;
+    const Bytes header_of_taller = encode_png(taller, test_samples(w, h + 5, 1, 16, 12));
+    // IHDR of the taller image (33 bytes after the signature) with the shorter image's data.
+    short_data.replace(8, 25, header_of_taller.substr(8, 25));
+  }
+  check(short_data, "too little image data");
+  // Bytes after the end of the zlib stream inside IDAT (libpng warns and decodes).
+  PngSpec trailing = s;
+  trailing.trailing_zlib = Bytes(16, '\x5a');
+  check(encode_png(trailing, samples), "data after the zlib stream", true);
+}
+
+}  // namespace
+}  // namespace hdc::io
