@@ -18,14 +18,19 @@ if [ -d "$sample" ]; then
   "$exe" info --dataset cleargrasp --root "$sample" --format text
 fi
 
-# The main job: score the built-in baselines on the synthetic TransCG data under the `transcg`
-# protocol, with tables, error maps and report.html in the output folder.
+# The main job: the demo HDCNet (both fusion modules on; DEMO weights trained on synthetic data
+# only, see data/demo-weights/README.md) on the CPU runner beside the built-in baselines, on the
+# synthetic TransCG data under the `transcg` protocol, with predictions.h5, tables, error maps
+# and report.html in the output folder.
+w=data/demo-weights
+rm -rf "$demo/eval-transcg" "$demo/ablate-transcg"
 "$exe" --dataset transcg --root "$demo/transcg-synth" --split all \
+  --weights hdcnet=$w/hdcnet-demo-smfm1-btmfm1.h5 \
   --method raw --method inpaint --out "$demo/eval-transcg"
 
-# One frame through the CPU runner with the demo HDCNet weights (trained on synthetic data only).
-weights=data/demo-weights/hdcnet-demo-smfm1-btmfm1.h5
-frame="$demo/transcg-synth/scene1/0"
-"$exe" run-model --weights "$weights" --rgb "$frame/rgb1.png" --depth "$frame/depth1.png" \
-  --depth-scale 0.001 --out "$demo/scene1-0-d435-pred.npy"
-echo "demo: report at $demo/eval-transcg/report.html"
+# The SMFM/BTMFM ablation over the four demo variants (Table III layout).
+"$exe" ablate --dataset transcg --root "$demo/transcg-synth" --split all \
+  --variant none=$w/tdcnet-demo-smfm0-btmfm0.h5 --variant smfm=$w/hdcnet-demo-smfm1-btmfm0.h5 \
+  --variant btmfm=$w/hdcnet-demo-smfm0-btmfm1.h5 --variant both=$w/hdcnet-demo-smfm1-btmfm1.h5 \
+  --out "$demo/ablate-transcg"
+echo "demo: reports at $demo/eval-transcg/report.html and $demo/ablate-transcg/report.html"
