@@ -11,7 +11,9 @@ echo "== Release tests"
 ctest --test-dir build --output-on-failure -j "$(nproc)" --timeout 900
 
 echo "== ASan+UBSan build"
-bash scripts/build.sh build-asan -DHDC_SANITIZE=ON -DHDC_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+# -g1 (line tables: enough for sanitizer stack traces) compiles much faster than full -g.
+bash scripts/build.sh build-asan -DHDC_SANITIZE=ON -DHDC_BUILD_BENCHMARKS=OFF \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG"
 echo "== ASan+UBSan tests"
 # Python-driven tests (torch parity) are covered by the Release run; under ASan they would load
 # torch into an instrumented process tree for no extra coverage of our code.
