@@ -4,6 +4,7 @@ add_library(hdc_io STATIC
   npy.cpp
   image.cpp
   png_gray.cpp
+  pixel_pool.cpp
   load_policy.cpp
   dataset.cpp
   transcg_dataset.cpp

@@ -11,6 +11,8 @@
 #include <memory>
 #include <vector>
 
+#include "io/pixel_pool.h"
+
 namespace hdc::io {
 namespace {
 
@@ -82,35 +84,55 @@ std::size_t read_whole_file(const std::filesystem::path& path, Buffer& buffer) {
 }
 
 // Reverses the PNG filter of one row in place (`prev` is the previous row, already unfiltered,
-// or zeros for the first row). Bpp: bytes per complete pixel. False for an unknown filter type.
+// or zeros for the first row; the two never overlap). Bpp: bytes per pixel; n, the row's bytes,
+// is a multiple of it. The left neighbours are carried in registers (`a`, `c`): reading them
+// back from the bytes just stored would put a store-to-load round trip on the serial path.
+// False for an unknown filter type.
 template <int Bpp>
-bool unfilter_row(int filter, unsigned char* cur, const unsigned char* prev, std::size_t n) {
+bool unfilter_row(int filter, unsigned char* __restrict cur, const unsigned char* __restrict prev,
+                  std::size_t n) {
+  unsigned a[Bpp], c[Bpp];
   switch (filter) {
     case 0:
       return true;
-    case 1:
-      for (std::size_t i = Bpp; i < n; ++i)
-        cur[i] = static_cast<unsigned char>(cur[i] + cur[i - Bpp]);
+    case 1:  // Sub
+      for (int k = 0; k < Bpp; ++k) a[k] = cur[k];
+      for (std::size_t i = Bpp; i < n; i += Bpp)
+        for (int k = 0; k < Bpp; ++k) {
+          a[k] = (cur[i + k] + a[k]) & 0xffu;
+          cur[i + k] = static_cast<unsigned char>(a[k]);
+        }
       return true;
-    case 2:
+    case 2:  // Up
       for (std::size_t i = 0; i < n; ++i) cur[i] = static_cast<unsigned char>(cur[i] + prev[i]);
       return true;
-    case 3:
-      for (std::size_t i = 0; i < Bpp && i < n; ++i)
-        cur[i] = static_cast<unsigned char>(cur[i] + (prev[i] >> 1));
-      for (std::size_t i = Bpp; i < n; ++i)
-        cur[i] = static_cast<unsigned char>(cur[i] + ((cur[i - Bpp] + prev[i]) >> 1));
-      return true;
-    case 4:
-      // Paeth with a = left, b = up, c = up-left (zero outside the image).
-      for (std::size_t i = 0; i < Bpp && i < n; ++i)
-        cur[i] = static_cast<unsigned char>(cur[i] + prev[i]);
-      for (std::size_t i = Bpp; i < n; ++i) {
-        const int a = cur[i - Bpp], b = prev[i], c = prev[i - Bpp];
-        const int pa = std::abs(b - c), pb = std::abs(a - c), pc = std::abs(a + b - 2 * c);
-        const int predictor = (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c);
-        cur[i] = static_cast<unsigned char>(cur[i] + predictor);
+    case 3:  // Average
+      for (int k = 0; k < Bpp; ++k) {
+        a[k] = (cur[k] + (prev[k] >> 1)) & 0xffu;
+        cur[k] = static_cast<unsigned char>(a[k]);
       }
+      for (std::size_t i = Bpp; i < n; i += Bpp)
+        for (int k = 0; k < Bpp; ++k) {
+          a[k] = (cur[i + k] + ((a[k] + prev[i + k]) >> 1)) & 0xffu;
+          cur[i + k] = static_cast<unsigned char>(a[k]);
+        }
+      return true;
+    case 4:  // Paeth, a = left, b = up, c = up-left (zero outside the image)
+      for (int k = 0; k < Bpp; ++k) {
+        a[k] = (cur[k] + prev[k]) & 0xffu;
+        c[k] = prev[k];
+        cur[k] = static_cast<unsigned char>(a[k]);
+      }
+      for (std::size_t i = Bpp; i < n; i += Bpp)
+        for (int k = 0; k < Bpp; ++k) {
+          const int left = static_cast<int>(a[k]), up = prev[i + k], diag = static_cast<int>(c[k]);
+          const int pa = std::abs(up - diag), pb = std::abs(left - diag),
+                    pc = std::abs(left + up - 2 * diag);
+          const int predictor = (pa <= pb && pa <= pc) ? left : (pb <= pc ? up : diag);
+          a[k] = (cur[i + k] + static_cast<unsigned>(predictor)) & 0xffu;
+          c[k] = static_cast<unsigned>(up);
+          cur[i + k] = static_cast<unsigned char>(a[k]);
+        }
       return true;
     default:
       return false;
@@ -201,7 +223,8 @@ bool decode(const std::filesystem::path& path, int bit_depth, int out_type, cv::
       out_used != inflated_size || in_used != stream_size)
     return false;
 
-  cv::Mat image(static_cast<int>(height), static_cast<int>(width), out_type);
+  cv::Mat image;
+  detail::create_pooled(image, static_cast<int>(height), static_cast<int>(width), out_type);
   const std::vector<unsigned char> zeros(row_bytes, 0);
   const unsigned char* prev = zeros.data();
   for (std::uint32_t y = 0; y < height; ++y) {

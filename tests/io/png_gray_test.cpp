@@ -8,12 +8,14 @@
 #include <gtest/gtest.h>
 #include <libdeflate.h>
 
+#include <atomic>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <functional>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "io/error.h"
@@ -332,6 +334,47 @@ TEST(PngGray, RealClearGraspFixturesMatchOpenImageIO) {
   check_folder(*root, &fast, &declined);
   EXPECT_GE(fast + declined, 10);
   EXPECT_GE(fast, 4) << "the real-val masks are 8-bit grey";
+}
+
+// Decoded buffers are recycled (io/pixel_pool.h): an image that is still held keeps its pixels
+// however many others are decoded after it, also from several threads at once.
+TEST(PngGray, HeldImagesKeepTheirPixelsWhileBuffersAreRecycled) {
+  TempDir dir;
+  PngSpec s;
+  s.width = 300;
+  s.height = 200;
+  std::vector<fs::path> files;
+  for (unsigned i = 0; i < 4; ++i) {
+    files.push_back(dir / ("d" + std::to_string(i) + ".png"));
+    write_bytes(files.back(), encode_png(s, test_samples(s.width, s.height, 1, 16, 100 + i)));
+  }
+  std::vector<cv::Mat> expected;
+  for (const fs::path& p : files) expected.push_back(oiio_depth(p, 0.001));
+  const cv::Mat held = read_depth(files[0], 0.001);
+  const float* held_data = held.ptr<float>();
+  std::vector<std::thread> threads;
+  std::atomic<int> mismatches{0};
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      for (int k = 0; k < 40; ++k) {
+        const std::size_t f = static_cast<std::size_t>(t + k) % files.size();
+        cv::Mat m = read_depth(files[f], 0.001);
+        if (!same(m, expected[f])) ++mismatches;
+        if (k % 3 == 0) m.setTo(-1.0f);  // scribble on a buffer that goes back to the pool
+      }
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_EQ(held.ptr<float>(), held_data);
+  EXPECT_TRUE(same(held, expected[0]));
+  // A copy outlives the decoded image's own handle.
+  cv::Mat copy;
+  {
+    const cv::Mat m = read_depth(files[1], 0.001);
+    copy = m;
+  }
+  for (int k = 0; k < 5; ++k) (void)read_depth(files[1], 0.001);
+  EXPECT_TRUE(same(copy, expected[1]));
 }
 
 // ---- What the fast path declines ---------------------------------------------------------------
