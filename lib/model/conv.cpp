@@ -17,22 +17,23 @@ void check_residual(const char* op, const Tensor* residual, const Tensor& out) {
 
 }  // namespace
 
-Conv2d::Conv2d(ConvSpec spec, Tensor weight, std::vector<float> bias)
-    : spec_(spec), weight_(std::move(weight)), bias_(std::move(bias)) {
+Conv2d::Conv2d(ConvSpec spec, Tensor weight, std::vector<float> bias) : spec_(spec) {
   if (spec_.groups < 1 || spec_.in % spec_.groups || spec_.out % spec_.groups)
     throw ModelError("conv2d: channels " + std::to_string(spec_.in) + "->" +
                      std::to_string(spec_.out) + " do not split into " +
                      std::to_string(spec_.groups) + " groups");
   std::vector<std::int64_t> expected{spec_.out, spec_.in / spec_.groups, spec_.kernel,
                                      spec_.kernel};
-  if (weight_.shape() != expected)
-    throw ModelError("conv2d: weight has shape " + shape_string(weight_.shape()) + ", expected " +
+  if (weight.shape() != expected)
+    throw ModelError("conv2d: weight has shape " + shape_string(weight.shape()) + ", expected " +
                      shape_string(expected));
-  if (bias_.empty()) bias_.assign(static_cast<std::size_t>(spec_.out), 0.0f);
-  if (static_cast<std::int64_t>(bias_.size()) != spec_.out)
-    throw ModelError("conv2d: bias has " + std::to_string(bias_.size()) + " values, expected " +
+  if (bias.empty()) bias.assign(static_cast<std::size_t>(spec_.out), 0.0f);
+  if (static_cast<std::int64_t>(bias.size()) != spec_.out)
+    throw ModelError("conv2d: bias has " + std::to_string(bias.size()) + " values, expected " +
                      std::to_string(spec_.out));
-  build_kernel();
+  const std::int64_t pad = spec_.pad_mode == PadMode::Reflect ? 0 : spec_.padding;
+  kernel_ = onednn::Conv({spec_.in, spec_.out, spec_.kernel, spec_.stride, pad, spec_.groups},
+                         weight.data(), bias.data());
 }
 
 Conv2d Conv2d::load(WeightSource& w, const std::string& prefix, ConvSpec spec) {
@@ -44,22 +45,7 @@ Conv2d Conv2d::load(WeightSource& w, const std::string& prefix, ConvSpec spec) {
   return Conv2d(spec, std::move(weight), std::move(bias));
 }
 
-void Conv2d::build_kernel() {
-  const std::int64_t pad = spec_.pad_mode == PadMode::Reflect ? 0 : spec_.padding;
-  kernel_ = onednn::Conv({spec_.in, spec_.out, spec_.kernel, spec_.stride, pad, spec_.groups},
-                         weight_.data(), bias_.data());
-}
-
-void Conv2d::fold(const BatchNorm& bn) {
-  std::int64_t per_out = weight_.size() / spec_.out;
-  for (std::int64_t o = 0; o < spec_.out; ++o) {
-    float s = bn.scale[static_cast<std::size_t>(o)];
-    for (std::int64_t i = 0; i < per_out; ++i) weight_[o * per_out + i] *= s;
-    bias_[static_cast<std::size_t>(o)] =
-        bias_[static_cast<std::size_t>(o)] * s + bn.shift[static_cast<std::size_t>(o)];
-  }
-  build_kernel();
-}
+void Conv2d::fold(const BatchNorm& bn) { kernel_.fold(bn.scale, bn.shift); }
 
 Tensor Conv2d::forward(const Tensor& input, Activation act, const Tensor* residual,
                        bool residual_after_act) const {
@@ -92,16 +78,16 @@ Tensor Conv2d::forward(const Tensor& input, Activation act, const Tensor* residu
 }
 
 ConvTranspose2d::ConvTranspose2d(std::int64_t kernel, Tensor weight, std::vector<float> bias)
-    : kernel_(kernel), weight_(std::move(weight)), bias_(std::move(bias)) {
-  if (weight_.rank() != 4 || weight_.dim(2) != kernel || weight_.dim(3) != kernel)
-    throw ModelError("conv_transpose2d: weight has shape " + shape_string(weight_.shape()));
-  in_ = weight_.dim(0);
-  out_ = weight_.dim(1);
-  if (bias_.empty()) bias_.assign(static_cast<std::size_t>(out_), 0.0f);
-  if (static_cast<std::int64_t>(bias_.size()) != out_)
-    throw ModelError("conv_transpose2d: bias has " + std::to_string(bias_.size()) +
+    : kernel_(kernel) {
+  if (weight.rank() != 4 || weight.dim(2) != kernel || weight.dim(3) != kernel)
+    throw ModelError("conv_transpose2d: weight has shape " + shape_string(weight.shape()));
+  in_ = weight.dim(0);
+  out_ = weight.dim(1);
+  if (bias.empty()) bias.assign(static_cast<std::size_t>(out_), 0.0f);
+  if (static_cast<std::int64_t>(bias.size()) != out_)
+    throw ModelError("conv_transpose2d: bias has " + std::to_string(bias.size()) +
                      " values, expected " + std::to_string(out_));
-  deconv_ = onednn::Deconv(in_, out_, kernel_, weight_.data(), bias_.data());
+  deconv_ = onednn::Deconv(in_, out_, kernel_, weight.data(), bias.data());
 }
 
 ConvTranspose2d ConvTranspose2d::load(WeightSource& w, const std::string& prefix, std::int64_t in,
@@ -111,19 +97,7 @@ ConvTranspose2d ConvTranspose2d::load(WeightSource& w, const std::string& prefix
   return ConvTranspose2d(kernel, std::move(weight), std::move(bias));
 }
 
-void ConvTranspose2d::fold(const BatchNorm& bn) {
-  const std::int64_t taps = kernel_ * kernel_;
-  for (std::int64_t i = 0; i < in_; ++i)
-    for (std::int64_t o = 0; o < out_; ++o) {
-      const float s = bn.scale[static_cast<std::size_t>(o)];
-      for (std::int64_t t = 0; t < taps; ++t) weight_[(i * out_ + o) * taps + t] *= s;
-    }
-  for (std::int64_t o = 0; o < out_; ++o)
-    bias_[static_cast<std::size_t>(o)] =
-        bias_[static_cast<std::size_t>(o)] * bn.scale[static_cast<std::size_t>(o)] +
-        bn.shift[static_cast<std::size_t>(o)];
-  deconv_ = onednn::Deconv(in_, out_, kernel_, weight_.data(), bias_.data());
-}
+void ConvTranspose2d::fold(const BatchNorm& bn) { deconv_.fold(bn.scale, bn.shift); }
 
 Tensor ConvTranspose2d::forward(const Tensor& x, Activation act) const {
   if (x.rank() != 4 || x.dim(0) != 1 || x.channels() != in_)

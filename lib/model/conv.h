@@ -39,11 +39,8 @@ class Conv2d {
   const ConvSpec& spec() const { return spec_; }
 
  private:
-  void build_kernel();
   ConvSpec spec_;
-  Tensor weight_;
-  std::vector<float> bias_;
-  onednn::Conv kernel_;
+  onednn::Conv kernel_;  // holds the (folded) weights
 };
 
 // ConvTranspose2d with kernel == stride (no overlap), padding 0, as in TDCNet's decoder.
@@ -59,9 +56,7 @@ class ConvTranspose2d {
 
  private:
   std::int64_t kernel_ = 2, in_ = 0, out_ = 0;
-  Tensor weight_;  // (in, out, k, k) as in PyTorch
-  std::vector<float> bias_;
-  onednn::Deconv deconv_;
+  onednn::Deconv deconv_;  // holds the (folded) weights
 };
 
 }  // namespace hdc::model

@@ -62,8 +62,10 @@ UpSampleBn::UpSampleBn(WeightSource& w, const std::string& p, std::int64_t in, s
 }
 
 Tensor UpSampleBn::forward(const Tensor& x) const {
-  const Tensor h = conv1_.forward(x, Activation::LeakyReLU);
-  return up_.forward(conv2_.forward(h, Activation::LeakyReLU, &x, true), Activation::ReLU);
+  // conv1's output is a temporary: freed before the (larger) upsampled map is allocated.
+  const Tensor h =
+      conv2_.forward(conv1_.forward(x, Activation::LeakyReLU), Activation::LeakyReLU, &x, true);
+  return up_.forward(h, Activation::ReLU);
 }
 
 TdcDecoder::TdcDecoder(WeightSource& w, const std::vector<std::int64_t>& dims, std::int64_t width,

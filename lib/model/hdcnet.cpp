@@ -92,7 +92,7 @@ HdcNet::HdcNet(WeightSource& w, bool is_tdcnet) {
 }
 
 Tensor HdcNet::forward(const Tensor& rgb, const Tensor& depth) const {
-  const std::vector<Tensor> fd = resnet_->forward(depth);
+  std::vector<Tensor> fd = resnet_->forward(depth);
   std::vector<Tensor> fr = encoder_->forward(concat_channels({&rgb, &depth}));
   std::vector<Tensor> fused;
   for (std::size_t i = 0; i < 4; ++i) {
@@ -105,6 +105,8 @@ Tensor HdcNet::forward(const Tensor& rgb, const Tensor& depth) const {
       fused.push_back(btmfm_module_->forward(fr[i], fd[i]));
     else
       fused.push_back(add(fr[i], fd[i]));
+    fr[i] = Tensor();  // only the fused maps are needed from here on
+    fd[i] = Tensor();
   }
   return decoder_->forward(fused, rgb.height(), rgb.width());
 }

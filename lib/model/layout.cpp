@@ -48,11 +48,12 @@ Tensor zero_pad_to(const Tensor& x, std::int64_t h, std::int64_t w) {
   return out;
 }
 
-Tensor crop(const Tensor& x, std::int64_t h, std::int64_t w) {
+Tensor crop(Tensor x, std::int64_t h, std::int64_t w) {
   require_map(x, "crop");
   if (h > x.height() || w > x.width())
     throw ModelError("crop: " + std::to_string(h) + "x" + std::to_string(w) + " is larger than " +
                      shape_string(x.shape()));
+  if (h == x.height() && w == x.width()) return x;
   return zero_pad_to(x, h, w);
 }
 

@@ -13,7 +13,7 @@ Tensor reflect_pad(const Tensor& x, std::int64_t p);
 // Zero padding on the bottom and right up to (h, w).
 Tensor zero_pad_to(const Tensor& x, std::int64_t h, std::int64_t w);
 // Top-left (h, w) window.
-Tensor crop(const Tensor& x, std::int64_t h, std::int64_t w);
+Tensor crop(Tensor x, std::int64_t h, std::int64_t w);
 // torch.cat(dim=1).
 Tensor concat_channels(const std::vector<const Tensor*>& parts);
 // Channel order [a_0, b_0, a_1, b_1, ...] (PixelAttention's rearrange 'b c t h w -> b (c t) h w').

@@ -1,6 +1,10 @@
 #include "model/model.h"
 
 #include <cmath>
+#include <mutex>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "model/dfnet.h"
 #include "model/hdcnet.h"
@@ -13,7 +17,26 @@ Model::~Model() = default;
 Model::Model(Model&&) noexcept = default;
 Model& Model::operator=(Model&&) noexcept = default;
 
+namespace {
+
+// The runner's feature maps are large (up to ~20 MB at 240x320) and short-lived. glibc raises its
+// mmap threshold after each such free, after which they come from the heap, which then only
+// grows (fragmentation: +15 % peak RSS per forward pass measured). A fixed threshold keeps them
+// in mmap'd blocks that go back to the system on free.
+void keep_large_blocks_out_of_the_heap() {
+#if defined(__GLIBC__)
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+    mallopt(M_TRIM_THRESHOLD, 256 * 1024);
+  });
+#endif
+}
+
+}  // namespace
+
 Model Model::load(const std::filesystem::path& weights) {
+  keep_large_blocks_out_of_the_heap();
   WeightsFile file = read_weights_file(weights);
   Model m;
   m.path_ = weights;

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <cstring>
@@ -40,6 +41,8 @@ class ThreadBuffer {
  public:
   void* get(std::size_t bytes) {
     if (bytes > size_) {
+      data_.reset();  // free first: the old and the new buffer need not coexist
+      size_ = 0;
       data_.reset(static_cast<char*>(std::aligned_alloc(64, (bytes + 63) / 64 * 64)));
       if (!data_) throw ModelError("out of memory for a " + std::to_string(bytes) + "-byte buffer");
       size_ = bytes;
@@ -55,12 +58,26 @@ class ThreadBuffer {
   std::size_t size_ = 0;
 };
 
-enum Role { kSrc, kDst, kScratch, kScores, kRoles };
+// One buffer per thread for all the temporaries of one kernel call (blocked copies of src/dst,
+// oneDNN's scratchpad, attention scores), carved into 64-byte aligned parts: sized by the most
+// demanding layer instead of the sum of each role's maximum.
+class Workspace {
+ public:
+  explicit Workspace(std::initializer_list<std::size_t> sizes) {
+    std::size_t total = 0;
+    for (std::size_t s : sizes) total += (s + 63) / 64 * 64;
+    thread_local ThreadBuffer buffer;
+    char* p = static_cast<char*>(buffer.get(total));
+    for (std::size_t s : sizes) {
+      parts_.push_back(s ? p : nullptr);
+      p += (s + 63) / 64 * 64;
+    }
+  }
+  void* operator[](std::size_t i) const { return parts_[i]; }
 
-void* buffer(Role role, std::size_t bytes) {
-  thread_local std::array<ThreadBuffer, kRoles> buffers;
-  return buffers[role].get(bytes);
-}
+ private:
+  std::vector<char*> parts_;
+};
 
 dnnl::primitive_attr make_attr(const Epilogue& e) {
   dnnl::primitive_attr attr;
@@ -144,11 +161,13 @@ void execute(const Compiled& c, const float* src, float* dst, const Epilogue& e)
   memory user_src(c.user_src, cpu(), const_cast<float*>(src));
   memory user_dst(c.user_dst, cpu(), dst);
   memory src_mem = user_src, dst_mem = user_dst;
+  const Workspace ws{c.reorder_src ? c.src.get_size() : 0, c.reorder_dst ? c.dst.get_size() : 0,
+                     c.scratch.get_size()};
   if (c.reorder_src) {
-    src_mem = memory(c.src, cpu(), buffer(kSrc, c.src.get_size()));
+    src_mem = memory(c.src, cpu(), ws[0]);
     c.src_in.execute(s, user_src, src_mem);
   }
-  if (c.reorder_dst) dst_mem = memory(c.dst, cpu(), buffer(kDst, c.dst.get_size()));
+  if (c.reorder_dst) dst_mem = memory(c.dst, cpu(), ws[1]);
   if (e.residual) {
     memory res(c.user_dst, cpu(), const_cast<float*>(e.residual));
     if (c.reorder_dst)
@@ -158,9 +177,7 @@ void execute(const Compiled& c, const float* src, float* dst, const Epilogue& e)
   }
   Args args{{DNNL_ARG_SRC, src_mem}, {DNNL_ARG_WEIGHTS, c.weights}, {DNNL_ARG_DST, dst_mem}};
   if (c.bias) args.emplace(DNNL_ARG_BIAS, c.bias);
-  if (c.scratch.get_size())
-    args.emplace(DNNL_ARG_SCRATCHPAD,
-                 memory(c.scratch, cpu(), buffer(kScratch, c.scratch.get_size())));
+  if (c.scratch.get_size()) args.emplace(DNNL_ARG_SCRATCHPAD, memory(c.scratch, cpu(), ws[2]));
   c.prim.execute(s, args);
   if (c.reorder_dst) c.dst_out.execute(s, dst_mem, user_dst);
   s.wait();
@@ -171,6 +188,10 @@ template <class Entry>
 class Cache {
  public:
   using Key = std::array<std::int64_t, 4>;
+  void clear() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map_.clear();
+  }
   template <class Make>
   std::shared_ptr<const Entry> get(const Key& key, Make&& make) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -187,6 +208,55 @@ class Cache {
 };
 using PrimitiveCache = Cache<Compiled>;
 
+// Kernels below this much work run on the calling thread alone: starting and joining a team
+// costs more than it saves, and on a loaded machine each join waits for a descheduled worker.
+// The choice depends only on the shape, so results stay bit-identical for a thread count.
+constexpr double kSerialFlop = 8e6;
+
+class SerialIfSmall {
+ public:
+  explicit SerialIfSmall(double flop) : previous_(omp_get_max_threads()) {
+    if (flop < kSerialFlop && previous_ > 1) omp_set_num_threads(1);
+  }
+  ~SerialIfSmall() { omp_set_num_threads(previous_); }
+  SerialIfSmall(const SerialIfSmall&) = delete;
+  SerialIfSmall& operator=(const SerialIfSmall&) = delete;
+
+ private:
+  int previous_;
+};
+
+// Grouped convolution with few input channels per group, stride 1, no padding (PixelAttention's
+// 7x7 over a reflect-padded map): oneDNN has no fast kernel for it (its gemm fallback runs at
+// ~1 GFLOP/s), a direct loop over output rows vectorises well. AVX2 and baseline clones are
+// picked at load time.
+__attribute__((target_clones("avx2", "default"))) void grouped_direct_rows(
+    const float* src, std::int64_t h, std::int64_t w, const float* weight, const float* bias,
+    std::int64_t g_in, std::int64_t g_out, std::int64_t k, std::int64_t o_begin, std::int64_t o_end,
+    float* dst) {
+  const std::int64_t ho = h - k + 1, wo = w - k + 1;
+  for (std::int64_t o = o_begin; o < o_end; ++o) {
+    const std::int64_t first_in = (o / g_out) * g_in;
+    float* out = dst + o * ho * wo;
+    for (std::int64_t y = 0; y < ho; ++y) {
+      float* row = out + y * wo;
+      for (std::int64_t x = 0; x < wo; ++x) row[x] = bias[o];
+      for (std::int64_t c = 0; c < g_in; ++c) {
+        const float* plane = src + (first_in + c) * h * w;
+        const float* wk = weight + (o * g_in + c) * k * k;
+        for (std::int64_t ky = 0; ky < k; ++ky) {
+          const float* in = plane + (y + ky) * w;
+          for (std::int64_t kx = 0; kx < k; ++kx) {
+            const float wv = wk[ky * k + kx];
+            const float* in_x = in + kx;
+            for (std::int64_t x = 0; x < wo; ++x) row[x] += wv * in_x[x];
+          }
+        }
+      }
+    }
+  }
+}
+
 memory::dims dims(std::initializer_list<std::int64_t> v) { return memory::dims(v); }
 
 memory bias_memory(const std::vector<float>& bias) {
@@ -202,17 +272,31 @@ memory bias_memory(const std::vector<float>& bias) {
 // ---------------------------------------------------------------------------------------------
 
 struct Conv::Impl {
+  Impl(const ConvGeometry& geometry, std::vector<float> w, std::vector<float> b)
+      : g(geometry), weight(std::move(w)), bias(std::move(b)) {}
   ConvGeometry g;
   std::vector<float> weight, bias;
   PrimitiveCache cache;
 };
 
-Conv::Conv(const ConvGeometry& g, const float* weight, const float* bias)
-    : impl_(std::make_shared<Impl>()) {
-  impl_->g = g;
+Conv::Conv(const ConvGeometry& g, const float* weight, const float* bias) {
   const std::size_t n = static_cast<std::size_t>(g.out * (g.in / g.groups) * g.kernel * g.kernel);
-  impl_->weight.assign(weight, weight + n);
-  if (bias) impl_->bias.assign(bias, bias + g.out);
+  impl_ = std::make_shared<Impl>(g, std::vector<float>(weight, weight + n),
+                                 bias ? std::vector<float>(bias, bias + g.out)
+                                      : std::vector<float>(static_cast<std::size_t>(g.out), 0.0f));
+}
+
+void Conv::fold(const std::vector<float>& scale, const std::vector<float>& shift) {
+  // Copies of a Conv share their weights until one of them changes.
+  if (impl_.use_count() > 1) impl_ = std::make_shared<Impl>(impl_->g, impl_->weight, impl_->bias);
+  impl_->cache.clear();
+  const ConvGeometry& g = impl_->g;
+  const std::size_t per_out = impl_->weight.size() / static_cast<std::size_t>(g.out);
+  if (impl_->bias.empty()) impl_->bias.assign(static_cast<std::size_t>(g.out), 0.0f);
+  for (std::size_t o = 0; o < static_cast<std::size_t>(g.out); ++o) {
+    for (std::size_t i = 0; i < per_out; ++i) impl_->weight[o * per_out + i] *= scale[o];
+    impl_->bias[o] = impl_->bias[o] * scale[o] + shift[o];
+  }
 }
 
 void Conv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
@@ -220,6 +304,18 @@ void Conv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
   const ConvGeometry& g = impl_->g;
   const std::int64_t ho = (h + 2 * g.padding - g.kernel) / g.stride + 1;
   const std::int64_t wo = (w + 2 * g.padding - g.kernel) / g.stride + 1;
+  const SerialIfSmall serial(2.0 * g.out * (g.in / g.groups) * g.kernel * g.kernel * ho * wo);
+  if (g.groups > 1 && g.in / g.groups <= 4 && g.stride == 1 && g.padding == 0 &&
+      (e.act == Activation::None || e.act == Activation::Sigmoid || e.act == Activation::ReLU) &&
+      !e.residual) {
+    const Impl& im = *impl_;
+    parallel_for(g.out, 1, [&](std::int64_t begin, std::int64_t end) {
+      grouped_direct_rows(src, h, w, im.weight.data(), im.bias.data(), g.in / g.groups,
+                          g.out / g.groups, g.kernel, begin, end, dst);
+      if (e.act != Activation::None) apply(e.act, dst + begin * ho * wo, (end - begin) * ho * wo);
+    });
+    return;
+  }
   auto compiled = impl_->cache.get({h, w, omp_get_max_threads(), epilogue_code(e)}, [&] {
     Compiled c;
     const memory::desc user_src(dims({1, g.in, h, w}), Dt::f32, Tag::nchw);
@@ -236,10 +332,11 @@ void Conv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
         impl_->bias.empty() ? memory::desc() : memory::desc(dims({g.out}), Dt::f32, Tag::a);
     const dnnl::primitive_attr attr = make_attr(e);
     const memory::dims strides = dims({g.stride, g.stride}), pad = dims({g.padding, g.padding});
-    // Winograd for 3x3 stride-1 convolutions with enough channels to pay for the transforms,
+    // Winograd for 3x3 stride-1 convolutions with enough channels and pixels to pay for the
+    // transforms (its weights take 1.8-4x the memory; small maps gain little time from it),
     // where the CPU has a kernel for it; otherwise direct.
     std::vector<dnnl::algorithm> algs;
-    if (g.kernel == 3 && g.stride == 1 && !grouped && g.in >= 32 && g.out >= 32)
+    if (g.kernel == 3 && g.stride == 1 && !grouped && g.in >= 32 && g.out >= 32 && ho * wo >= 1024)
       algs.push_back(dnnl::algorithm::convolution_winograd);
     algs.push_back(dnnl::algorithm::convolution_direct);
     dnnl::convolution_forward::primitive_desc pd;
@@ -265,6 +362,8 @@ void Conv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
 // each row of Y scattered to its output pixels with the bias and activation: oneDNN's own
 // deconvolution kernel is several times slower for kernel == stride.
 struct Deconv::Impl {
+  Impl() = default;
+  Impl(const Impl& o) : in(o.in), out(o.out), kernel(o.kernel), rows(o.rows), bias(o.bias) {}
   std::int64_t in = 0, out = 0, kernel = 2;
   std::vector<float> rows;  // W: row o*k*k + t holds tap t of output channel o
   std::vector<float> bias;
@@ -288,48 +387,67 @@ Deconv::Deconv(std::int64_t in, std::int64_t out, std::int64_t kernel, const flo
   if (bias) impl_->bias.assign(bias, bias + out);
 }
 
+void Deconv::fold(const std::vector<float>& scale, const std::vector<float>& shift) {
+  if (impl_.use_count() > 1) impl_ = std::make_shared<Impl>(*impl_);
+  impl_->cache.clear();
+  Impl& d = *impl_;
+  const std::size_t per_out = static_cast<std::size_t>(d.kernel * d.kernel * d.in);
+  for (std::size_t o = 0; o < static_cast<std::size_t>(d.out); ++o) {
+    for (std::size_t j = 0; j < per_out; ++j) d.rows[o * per_out + j] *= scale[o];
+    d.bias[o] = d.bias[o] * scale[o] + shift[o];
+  }
+}
+
 void Deconv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
                  const Epilogue& e) const {
   const Impl& d = *impl_;
-  const std::int64_t k = d.kernel, taps = k * k, n = h * w, m = d.out * taps;
+  const std::int64_t k = d.kernel, taps = k * k, n = h * w;
   if (e.residual) throw ModelError("onednn: no residual for a transposed convolution");
-  auto compiled = impl_->cache.get({h, w, omp_get_max_threads(), 0}, [&] {
-    Compiled c;
-    const memory::desc a(dims({m, d.in}), Dt::f32, Tag::ab);
-    const memory::desc b(dims({d.in, n}), Dt::f32, Tag::ab);
-    const memory::desc y(dims({m, n}), Dt::f32, Tag::ab);
-    dnnl::primitive_attr attr;
-    attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
-    dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a, b, y), attr, cpu());
-    c.prim = dnnl::matmul(pd);
-    // The constant operand W is the product's "src"; the map X its "weights".
-    c.weights = memory(a, cpu());
-    std::memcpy(c.weights.get_data_handle(), d.rows.data(), d.rows.size() * sizeof(float));
-    c.user_src = b;
-    c.user_dst = y;
-    c.scratch = pd.scratchpad_desc();
-    return c;
-  });
-  const Compiled& c = *compiled;
+  // Output channels in blocks whose product rows stay near 4 MB (the scatter reads them back
+  // from cache, and the buffer stays small).
+  const std::int64_t block =
+      std::clamp<std::int64_t>((4 << 20) / std::max<std::int64_t>(taps * n * 4, 1), 1, d.out);
+  auto product = [&](std::int64_t channels) {
+    const std::int64_t m = channels * taps;
+    return impl_->cache.get({h, w, omp_get_max_threads(), m}, [&] {
+      Compiled c;
+      const memory::desc a(dims({m, d.in}), Dt::f32, Tag::ab);
+      const memory::desc b(dims({d.in, n}), Dt::f32, Tag::ab);
+      const memory::desc y(dims({m, n}), Dt::f32, Tag::ab);
+      dnnl::primitive_attr attr;
+      attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
+      dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a, b, y), attr, cpu());
+      c.prim = dnnl::matmul(pd);
+      c.user_src = a;  // the constant operand W is the product's "src", the map its "weights"
+      c.src = b;
+      c.user_dst = y;
+      c.scratch = pd.scratchpad_desc();
+      return c;
+    });
+  };
+  const SerialIfSmall serial(2.0 * d.in * d.out * taps * n);
   dnnl::stream& s = thread_stream();
-  float* y = static_cast<float*>(buffer(kDst, c.user_dst.get_size()));
-  Args args{{DNNL_ARG_SRC, c.weights},
-            {DNNL_ARG_WEIGHTS, memory(c.user_src, cpu(), const_cast<float*>(src))},
-            {DNNL_ARG_DST, memory(c.user_dst, cpu(), y)}};
-  if (c.scratch.get_size())
-    args.emplace(DNNL_ARG_SCRATCHPAD,
-                 memory(c.scratch, cpu(), buffer(kScratch, c.scratch.get_size())));
-  c.prim.execute(s, args);
-  s.wait();
   const std::int64_t wo = w * k;
   const Activation act = e.act;
-  parallel_for(d.out, 1, [&](std::int64_t begin, std::int64_t end) {
-    for (std::int64_t o = begin; o < end; ++o) {
-      const float b = d.bias[static_cast<std::size_t>(o)];
-      float* plane = dst + o * n * taps;
-      for (std::int64_t t = 0; t < taps; ++t) {
-        const std::int64_t dy = t / k, dx = t % k;
-        const float* row = y + (o * taps + t) * n;
+  for (std::int64_t o0 = 0; o0 < d.out; o0 += block) {
+    const std::int64_t channels = std::min(block, d.out - o0);
+    const auto compiled = product(channels);
+    const Compiled& c = *compiled;
+    const Workspace ws{c.user_dst.get_size(), c.scratch.get_size()};
+    float* y = static_cast<float*>(ws[0]);
+    float* rows = const_cast<float*>(d.rows.data()) + o0 * taps * d.in;
+    Args args{{DNNL_ARG_SRC, memory(c.user_src, cpu(), rows)},
+              {DNNL_ARG_WEIGHTS, memory(c.src, cpu(), const_cast<float*>(src))},
+              {DNNL_ARG_DST, memory(c.user_dst, cpu(), y)}};
+    if (c.scratch.get_size()) args.emplace(DNNL_ARG_SCRATCHPAD, memory(c.scratch, cpu(), ws[1]));
+    c.prim.execute(s, args);
+    s.wait();
+    parallel_for(channels * taps, 1, [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t r = begin; r < end; ++r) {
+        const std::int64_t o = o0 + r / taps, t = r % taps, dy = t / k, dx = t % k;
+        const float b = d.bias[static_cast<std::size_t>(o)];
+        float* plane = dst + o * n * taps;
+        const float* row = y + r * n;
         for (std::int64_t iy = 0; iy < h; ++iy) {
           float* out_row = plane + (iy * k + dy) * wo + dx;
           const float* in_row = row + iy * w;
@@ -339,8 +457,8 @@ void Deconv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
               out_row[ix * k] = activate(act, out_row[ix * k]);
         }
       }
-    }
-  });
+    });
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -361,6 +479,7 @@ Matmul::Matmul(std::int64_t in, std::int64_t out, const float* weight, const flo
 
 void Matmul::run(const float* x, std::int64_t rows, float* y, const Epilogue& e) const {
   const Impl& m = *impl_;
+  const SerialIfSmall serial(2.0 * rows * m.in * m.out);
   auto compiled = impl_->cache.get({rows, 0, omp_get_max_threads(), epilogue_code(e)}, [&] {
     Compiled c;
     const memory::desc src(dims({rows, m.in}), Dt::f32, Tag::ab);
@@ -406,6 +525,7 @@ void Attention::run(const float* qkv, std::int64_t rows, std::int64_t c, std::in
   // The scale is part of the key: it is baked into the q k^T primitive.
   std::int64_t scale_bits = 0;
   std::memcpy(&scale_bits, &scale, sizeof(float));
+  const SerialIfSmall serial(4.0 * rows * group * c);
   auto plan = impl_->cache.get(
       {rows, c * 4096 + heads, group * 65536 + omp_get_max_threads(), scale_bits}, [&] {
         AttentionPlan p;
@@ -435,14 +555,15 @@ void Attention::run(const float* qkv, std::int64_t rows, std::int64_t c, std::in
         return p;
       });
   dnnl::stream& s = thread_stream();
-  float* scores = static_cast<float*>(buffer(kScores, plan->scores.get_size()));
+  const Workspace ws{plan->scores.get_size(),
+                     std::max({plan->qk_scratch.get_size(), plan->pv_scratch.get_size(),
+                               plan->softmax_scratch.get_size()})};
+  float* scores = static_cast<float*>(ws[0]);
   float* base = const_cast<float*>(qkv);
   memory q(plan->q, cpu(), base), k(plan->k, cpu(), base + c), v(plan->v, cpu(), base + 2 * c);
   memory sc(plan->scores, cpu(), scores), sc2(plan->scores_2d, cpu(), scores);
   memory o(plan->out, cpu(), out);
-  auto scratch = [&](const memory::desc& md) {
-    return memory(md, cpu(), buffer(kScratch, md.get_size()));
-  };
+  auto scratch = [&](const memory::desc& md) { return memory(md, cpu(), ws[1]); };
   Args qk_args{{DNNL_ARG_SRC, q}, {DNNL_ARG_WEIGHTS, k}, {DNNL_ARG_DST, sc}};
   if (plan->qk_scratch.get_size()) qk_args.emplace(DNNL_ARG_SCRATCHPAD, scratch(plan->qk_scratch));
   plan->qk.execute(s, qk_args);

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "model/activations.h"
 
@@ -33,6 +34,9 @@ class Conv {
  public:
   Conv() = default;
   Conv(const ConvGeometry& g, const float* weight, const float* bias);
+  // Weights and bias of output channel o become w * scale[o], b * scale[o] + shift[o] (a
+  // BatchNorm folded in).
+  void fold(const std::vector<float>& scale, const std::vector<float>& shift);
   void run(const float* src, std::int64_t h, std::int64_t w, float* dst, const Epilogue& e) const;
 
  private:
@@ -46,6 +50,7 @@ class Deconv {
   Deconv() = default;
   Deconv(std::int64_t in, std::int64_t out, std::int64_t kernel, const float* weight,
          const float* bias);
+  void fold(const std::vector<float>& scale, const std::vector<float>& shift);
   void run(const float* src, std::int64_t h, std::int64_t w, float* dst, const Epilogue& e) const;
 
  private:

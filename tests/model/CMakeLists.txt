@@ -2,6 +2,7 @@
 # committed reduced-width goldens (no python: these also run under the sanitizers).
 hdc_add_gtest(hdc_model_tests
   SOURCES layers_test.cpp swin_window_test.cpp mamba_test.cpp weights_test.cpp golden_test.cpp
+    runner_test.cpp
   LIBS hdc_model hdf5::hdf5)
 
 # Parity with the upstream PyTorch code (converter + runner on the shared fixtures), the

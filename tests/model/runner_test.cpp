@@ -1,0 +1,208 @@
+// The runner's contract beyond parity: FLOP counted by the layers, bit-identical results for
+// the same thread count, concurrent forward() calls from several threads, and the kernels'
+// fused epilogues and special paths against plain loops.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <thread>
+
+#include "model/attention.h"
+#include "model/conv.h"
+#include "model/forward_stats.h"
+#include "model/linear.h"
+#include "model/model.h"
+#include "model/weights_file.h"
+#include "support/test_support.h"
+
+namespace hdc::model {
+namespace {
+
+Tensor random_tensor(std::vector<std::int64_t> shape, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  Tensor t(std::move(shape));
+  for (std::int64_t i = 0; i < t.size(); ++i) t[i] = u(rng);
+  return t;
+}
+
+// Plain zero-padded convolution (groups = 1) for reference.
+Tensor reference_conv(const Tensor& x, const Tensor& wt, const std::vector<float>& b,
+                      std::int64_t stride, std::int64_t pad) {
+  const std::int64_t out = wt.dim(0), in = wt.dim(1), k = wt.dim(2);
+  const std::int64_t ho = (x.height() + 2 * pad - k) / stride + 1;
+  const std::int64_t wo = (x.width() + 2 * pad - k) / stride + 1;
+  Tensor y = Tensor::map(out, ho, wo);
+  for (std::int64_t o = 0; o < out; ++o)
+    for (std::int64_t oy = 0; oy < ho; ++oy)
+      for (std::int64_t ox = 0; ox < wo; ++ox) {
+        double acc = b[static_cast<std::size_t>(o)];
+        for (std::int64_t c = 0; c < in; ++c)
+          for (std::int64_t ky = 0; ky < k; ++ky)
+            for (std::int64_t kx = 0; kx < k; ++kx) {
+              const std::int64_t iy = oy * stride - pad + ky, ix = ox * stride - pad + kx;
+              if (iy < 0 || iy >= x.height() || ix < 0 || ix >= x.width()) continue;
+              acc += static_cast<double>(wt[((o * in + c) * k + ky) * k + kx]) * x.at(c, iy, ix);
+            }
+        y.at(o, oy, ox) = static_cast<float>(acc);
+      }
+  return y;
+}
+
+double max_abs_diff(const Tensor& a, const Tensor& b) {
+  EXPECT_EQ(a.shape(), b.shape());
+  double m = 0.0;
+  for (std::int64_t i = 0; i < std::min(a.size(), b.size()); ++i)
+    m = std::max(m, static_cast<double>(std::fabs(a[i] - b[i])));
+  return m;
+}
+
+TEST(RunnerConv, WinogradSizedLayerWithResidualAndReluMatchesPlainLoops) {
+  // 48 channels on 40x40 takes the Winograd path where the CPU has one; residual before ReLU
+  // as in a ResNet block.
+  const Tensor x = random_tensor({1, 48, 40, 40}, 1), wt = random_tensor({48, 48, 3, 3}, 2);
+  const Tensor res = random_tensor({1, 48, 40, 40}, 3);
+  std::vector<float> b(48);
+  for (std::size_t i = 0; i < b.size(); ++i) b[i] = 0.01f * static_cast<float>(i);
+  Conv2d conv({48, 48, 3, 1, 1, 1, PadMode::Zeros, true}, wt, b);
+  const Tensor y = conv.forward(x, Activation::ReLU, &res);
+  Tensor want = reference_conv(x, wt, b, 1, 1);
+  for (std::int64_t i = 0; i < want.size(); ++i) want[i] = std::max(0.0f, want[i] + res[i]);
+  EXPECT_LE(max_abs_diff(y, want), 1e-4);
+}
+
+TEST(RunnerConv, LeakyReluThenResidualAndStridedConv) {
+  const Tensor x = random_tensor({1, 5, 9, 11}, 4), wt = random_tensor({6, 5, 3, 3}, 5);
+  std::vector<float> b(6, 0.25f);
+  Conv2d strided({5, 6, 3, 2, 1, 1, PadMode::Zeros, true}, wt, b);
+  EXPECT_LE(max_abs_diff(strided.forward(x), reference_conv(x, wt, b, 2, 1)), 1e-5);
+
+  Conv2d same({5, 6, 3, 1, 1, 1, PadMode::Zeros, true}, wt, b);
+  const Tensor res = random_tensor({1, 6, 9, 11}, 6);
+  const Tensor y = same.forward(x, Activation::LeakyReLU, &res, true);
+  Tensor want = reference_conv(x, wt, b, 1, 1);
+  for (std::int64_t i = 0; i < want.size(); ++i)
+    want[i] = (want[i] > 0 ? want[i] : 0.01f * want[i]) + res[i];
+  EXPECT_LE(max_abs_diff(y, want), 1e-5);
+
+  const Tensor wrong = random_tensor({1, 6, 9, 10}, 7);
+  EXPECT_THROW(same.forward(x, Activation::None, &wrong), ModelError);
+}
+
+TEST(RunnerConv, GroupedDirectPathMatchesPerGroupConvolutions) {
+  // PixelAttention's shape: 2 inputs per group, 7x7, reflect padding 3, sigmoid.
+  const std::int64_t groups = 4;
+  const Tensor x = random_tensor({1, 2 * groups, 12, 13}, 8);
+  const Tensor wt = random_tensor({groups, 2, 7, 7}, 9);
+  std::vector<float> b{0.1f, -0.2f, 0.3f, 0.0f};
+  Conv2d conv({2 * groups, groups, 7, 1, 3, groups, PadMode::Reflect, true}, wt, b);
+  const Tensor y = conv.forward(x, Activation::Sigmoid);
+  for (std::int64_t g = 0; g < groups; ++g) {
+    Tensor xg = Tensor::map(2, 12, 13), wg({1, 2, 7, 7});
+    std::copy_n(x.plane(2 * g), 2 * 12 * 13, xg.data());
+    std::copy_n(wt.data() + g * 2 * 49, 2 * 49, wg.data());
+    Conv2d single({2, 1, 7, 1, 3, 1, PadMode::Reflect, true}, wg, {b[static_cast<std::size_t>(g)]});
+    const Tensor want = single.forward(xg, Activation::Sigmoid);
+    for (std::int64_t i = 0; i < 12 * 13; ++i) EXPECT_NEAR(y.plane(g)[i], want[i], 1e-5);
+  }
+}
+
+TEST(RunnerConv, TransposedConvMatchesScatteredTaps) {
+  const Tensor x = random_tensor({1, 3, 4, 5}, 10), wt = random_tensor({3, 2, 2, 2}, 11);
+  ConvTranspose2d up(2, wt, {0.5f, -0.5f});
+  const Tensor y = up.forward(x, Activation::ReLU);
+  ASSERT_EQ(y.shape(), (std::vector<std::int64_t>{1, 2, 8, 10}));
+  for (std::int64_t o = 0; o < 2; ++o)
+    for (std::int64_t yy = 0; yy < 8; ++yy)
+      for (std::int64_t xx = 0; xx < 10; ++xx) {
+        float acc = o == 0 ? 0.5f : -0.5f;
+        for (std::int64_t c = 0; c < 3; ++c)
+          acc += x.at(c, yy / 2, xx / 2) * wt[((c * 2 + o) * 2 + yy % 2) * 2 + xx % 2];
+        EXPECT_NEAR(y.at(o, yy, xx), std::max(0.0f, acc), 1e-5);
+      }
+}
+
+TEST(RunnerAttention, MaskedWindowsMatchPlainSoftmax) {
+  const std::int64_t heads = 2, group = 4, windows = 3, c = 8, d = c / heads;
+  const Tensor qkv_t = random_tensor({windows * group, 3 * c}, 12);
+  const Matrix qkv = ConstMatrixMap(qkv_t.data(), windows * group, 3 * c);
+  const Tensor bias_t = random_tensor({heads, group, group}, 13);
+  std::vector<float> bias(bias_t.values()), mask(static_cast<std::size_t>(windows * 16), 0.0f);
+  mask[16 + 1] = -100.0f;  // window 1: token 0 may not see token 1
+  const Matrix out = attend(qkv, heads, group, bias, mask);
+  for (std::int64_t g = 0; g < windows; ++g)
+    for (std::int64_t h = 0; h < heads; ++h)
+      for (std::int64_t i = 0; i < group; ++i) {
+        std::vector<double> s(static_cast<std::size_t>(group));
+        double mx = -1e30, sum = 0.0;
+        for (std::int64_t j = 0; j < group; ++j) {
+          double dot = 0.0;
+          for (std::int64_t t = 0; t < d; ++t)
+            dot += qkv(g * group + i, h * d + t) * qkv(g * group + j, c + h * d + t);
+          s[static_cast<std::size_t>(j)] =
+              dot / std::sqrt(static_cast<double>(d)) +
+              bias[static_cast<std::size_t>((h * group + i) * group + j)] +
+              mask[static_cast<std::size_t>((g * group + i) * group + j)];
+          mx = std::max(mx, s[static_cast<std::size_t>(j)]);
+        }
+        for (double& v : s) sum += (v = std::exp(v - mx));
+        for (std::int64_t t = 0; t < d; ++t) {
+          double acc = 0.0;
+          for (std::int64_t j = 0; j < group; ++j)
+            acc += s[static_cast<std::size_t>(j)] / sum * qkv(g * group + j, 2 * c + h * d + t);
+          EXPECT_NEAR(out(g * group + i, h * d + t), acc, 1e-5);
+        }
+      }
+}
+
+TEST(RunnerStats, ConvFlopAndCallsAreCounted) {
+  Conv2d conv({4, 6, 3, 1, 1, 1, PadMode::Zeros, true}, random_tensor({6, 4, 3, 3}, 14), {});
+  ForwardStats stats;
+  {
+    const ForwardStatsScope scope(&stats);
+    conv.forward(random_tensor({1, 4, 10, 12}, 15));
+    conv.forward(random_tensor({1, 4, 10, 12}, 16));
+  }
+  conv.forward(random_tensor({1, 4, 10, 12}, 17));  // outside the scope: not counted
+  ASSERT_EQ(stats.kinds.count("conv3x3"), 1u);
+  EXPECT_EQ(stats.kinds.at("conv3x3").calls, 2);
+  EXPECT_DOUBLE_EQ(stats.total_flop(), 2 * (2.0 * 6 * 4 * 9 * 10 * 12));
+  EXPECT_GE(stats.total_seconds(), 0.0);
+}
+
+std::filesystem::path golden(const std::string& name) {
+  return hdc::test::source_dir() / "tests" / "model" / "golden" / name;
+}
+
+bool bit_identical(const Tensor& a, const Tensor& b) {
+  return a.shape() == b.shape() &&
+         std::equal(a.values().begin(), a.values().end(), b.values().begin(),
+                    [](float x, float y) { return std::memcmp(&x, &y, sizeof(float)) == 0; });
+}
+
+TEST(RunnerModel, SameThreadCountGivesBitIdenticalOutputAcrossCallsAndThreads) {
+  const std::filesystem::path path = golden("hdcnet-smfm1-btmfm1-240x320.h5");
+  ASSERT_TRUE(std::filesystem::exists(path)) << path;
+  Model m = Model::load(path);
+  m.set_threads(2);
+  const auto g = read_tensor_group(path, "/golden");
+  ForwardStats stats;
+  const Tensor first = m.forward(g.at("rgb"), g.at("depth"), &stats);
+  EXPECT_GT(stats.total_flop(), 0.0);
+  for (const char* kind : {"conv3x3", "linear", "attention", "conv_transpose"})
+    EXPECT_EQ(stats.kinds.count(kind), 1u) << kind;
+  EXPECT_TRUE(bit_identical(m.forward(g.at("rgb"), g.at("depth")), first));
+
+  // forward() is const and may run on several threads at once.
+  std::vector<Tensor> results(3);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < results.size(); ++i)
+    threads.emplace_back([&, i] { results[i] = m.forward(g.at("rgb"), g.at("depth")); });
+  for (std::thread& t : threads) t.join();
+  for (const Tensor& r : results) EXPECT_TRUE(bit_identical(r, first));
+}
+
+}  // namespace
+}  // namespace hdc::model
