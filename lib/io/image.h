@@ -1,4 +1,7 @@
 // Image files through OpenImageIO, converted to the Frame pixel conventions (io/frame.h).
+// Grey 16-bit depth and 8-bit mask PNGs, most of a dataset's bytes, are first tried by the
+// faster decoder of io/png_gray.h, which gives the same pixels and leaves anything unusual or
+// damaged to OpenImageIO.
 // Every reader checks bit depth and channel count against what the caller expects and throws
 // IoError naming the file; writers are atomic (temporary file + rename).
 #pragma once

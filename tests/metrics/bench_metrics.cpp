@@ -209,7 +209,12 @@ void BM_ScoringLoop(benchmark::State& state) {
   if (python > 0) state.counters["per_core_ratio"] = frames / cpu / python;
   state.SetItemsProcessed(static_cast<std::int64_t>(frames));
 }
-BENCHMARK(BM_ScoringLoop)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK(BM_ScoringLoop)
+    ->Arg(1)
+    ->Arg(2)
+    ->MinTime(3.0)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 
