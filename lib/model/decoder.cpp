@@ -88,11 +88,19 @@ Tensor TdcDecoder::forward(const std::vector<Tensor>& f, std::int64_t out_h,
   const Tensor f2 = mffm_[0].forward(avg_pool2_ceil(repeat_channels(f[0], 2)), f[1]);
   const Tensor f3 = mffm_[1].forward(avg_pool2_ceil(repeat_channels(f2, 2)), f[2]);
   const Tensor f4 = mffm_[2].forward(avg_pool2_ceil(repeat_channels(f3, 2)), f[3]);
+  // Each map is released as soon as its successor no longer needs it (peak memory).
   Tensor d = crop(up_[0].forward(f4), f3.height(), f3.width());
-  d = crop(up_[1].forward(concat_channels({&d, &f3})), f2.height(), f2.width());
-  d = crop(up_[2].forward(concat_channels({&d, &f2})), f[0].height(), f[0].width());
-  d = crop(up_[3].forward(concat_channels({&d, &f[0]})), out_h, out_w);
-  return final2_.forward(final1_.forward(d, Activation::ReLU), Activation::ReLU);
+  const auto up = [&](const UpSampleBn& block, const Tensor& skip, std::int64_t h, std::int64_t w) {
+    Tensor in = concat_channels({&d, &skip});
+    d = Tensor();
+    d = crop(block.forward(in), h, w);
+  };
+  up(up_[1], f3, f2.height(), f2.width());
+  up(up_[2], f2, f[0].height(), f[0].width());
+  up(up_[3], f[0], out_h, out_w);
+  Tensor h = final1_.forward(d, Activation::ReLU);
+  d = Tensor();
+  return final2_.forward(h, Activation::ReLU);
 }
 
 }  // namespace hdc::model

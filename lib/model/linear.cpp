@@ -50,7 +50,10 @@ void LayerNorm::apply_in_place(Matrix& x) const {
     throw ModelError("layer_norm: input has " + std::to_string(c) + " features, expected " +
                      std::to_string(gamma_.size()));
   const LayerTimer timer("layer_norm", 0.0);
-  parallel_for(x.rows(), 256, [&](std::int64_t b, std::int64_t e) {
+  // Pieces of ~64K values: smaller ones cost more in thread hand-off than they save.
+  const std::int64_t rows_per_piece =
+      std::max<std::int64_t>(1, 65536 / std::max<std::int64_t>(c, 1));
+  parallel_for(x.rows(), rows_per_piece, [&](std::int64_t b, std::int64_t e) {
     for (std::int64_t r = b; r < e; ++r) {
       float* row = x.data() + r * c;
       double mean = 0.0, var = 0.0;

@@ -8,6 +8,7 @@
 
 #include "model/dfnet.h"
 #include "model/hdcnet.h"
+#include "model/onednn.h"
 #include "model/parallel.h"
 #include "model/weight_source.h"
 
@@ -83,6 +84,7 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats
   run_with_threads(threads_, [&] {
     const ForwardStatsScope scope(stats);
     out = network_->forward(rgb, depth);
+    onednn::release_thread_workspace();
   });
   return out.reshaped({1, h, w});
 }

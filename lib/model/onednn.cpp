@@ -39,6 +39,10 @@ dnnl::stream& thread_stream() {
 // nothing once the thread has seen the largest layer.
 class ThreadBuffer {
  public:
+  void release() {
+    data_.reset();
+    size_ = 0;
+  }
   void* get(std::size_t bytes) {
     if (bytes > size_) {
       data_.reset();  // free first: the old and the new buffer need not coexist
@@ -61,13 +65,17 @@ class ThreadBuffer {
 // One buffer per thread for all the temporaries of one kernel call (blocked copies of src/dst,
 // oneDNN's scratchpad, attention scores), carved into 64-byte aligned parts: sized by the most
 // demanding layer instead of the sum of each role's maximum.
+ThreadBuffer& thread_workspace() {
+  thread_local ThreadBuffer buffer;
+  return buffer;
+}
+
 class Workspace {
  public:
   explicit Workspace(std::initializer_list<std::size_t> sizes) {
     std::size_t total = 0;
     for (std::size_t s : sizes) total += (s + 63) / 64 * 64;
-    thread_local ThreadBuffer buffer;
-    char* p = static_cast<char*>(buffer.get(total));
+    char* p = static_cast<char*>(thread_workspace().get(total));
     for (std::size_t s : sizes) {
       parts_.push_back(s ? p : nullptr);
       p += (s + 63) / 64 * 64;
@@ -211,7 +219,7 @@ using PrimitiveCache = Cache<Compiled>;
 // Kernels below this much work run on the calling thread alone: starting and joining a team
 // costs more than it saves, and on a loaded machine each join waits for a descheduled worker.
 // The choice depends only on the shape, so results stay bit-identical for a thread count.
-constexpr double kSerialFlop = 8e6;
+constexpr double kSerialFlop = 32e6;
 
 class SerialIfSmall {
  public:
@@ -268,6 +276,8 @@ memory bias_memory(const std::vector<float>& bias) {
 }
 
 }  // namespace
+
+void release_thread_workspace() { thread_workspace().release(); }
 
 // ---------------------------------------------------------------------------------------------
 
@@ -570,19 +580,20 @@ void Attention::run(const float* qkv, std::int64_t rows, std::int64_t c, std::in
   s.wait();
   if (bias || mask) {
     const std::int64_t nn = n * n;
-    parallel_for(heads * g, 8, [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t t = begin; t < end; ++t) {
-        float* dst = scores + t * nn;
-        const float* b = bias ? bias + (t / g) * nn : nullptr;
-        const float* m = mask ? mask + (t % g) * nn : nullptr;
-        if (b && m)
-          for (std::int64_t i = 0; i < nn; ++i) dst[i] += b[i] + m[i];
-        else if (b)
-          for (std::int64_t i = 0; i < nn; ++i) dst[i] += b[i];
-        else
-          for (std::int64_t i = 0; i < nn; ++i) dst[i] += m[i];
-      }
-    });
+    parallel_for(heads * g, std::max<std::int64_t>(1, 65536 / nn),
+                 [&](std::int64_t begin, std::int64_t end) {
+                   for (std::int64_t t = begin; t < end; ++t) {
+                     float* dst = scores + t * nn;
+                     const float* b = bias ? bias + (t / g) * nn : nullptr;
+                     const float* m = mask ? mask + (t % g) * nn : nullptr;
+                     if (b && m)
+                       for (std::int64_t i = 0; i < nn; ++i) dst[i] += b[i] + m[i];
+                     else if (b)
+                       for (std::int64_t i = 0; i < nn; ++i) dst[i] += b[i];
+                     else
+                       for (std::int64_t i = 0; i < nn; ++i) dst[i] += m[i];
+                   }
+                 });
   }
   Args sm_args{{DNNL_ARG_SRC, sc2}, {DNNL_ARG_DST, sc2}};
   if (plan->softmax_scratch.get_size())

@@ -18,6 +18,11 @@ namespace hdc::model::onednn {
 
 // What a kernel does to its result after the bias: y = act(conv + bias [+ residual]) or
 // act(conv + bias) [+ residual]. Only None, ReLU, LeakyReLU (0.01), GELU, SiLU and Sigmoid.
+// Frees the calling thread's workspace (the temporaries of the largest kernel seen, tens of MB at
+// 240x320). Model::forward calls it at the end of each pass, so that a pool of threads taking
+// turns at forward() does not keep one workspace per thread.
+void release_thread_workspace();
+
 struct Epilogue {
   Activation act = Activation::None;
   const float* residual = nullptr;  // same shape and layout as the output

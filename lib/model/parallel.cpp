@@ -17,21 +17,19 @@ void parallel_for(std::int64_t n, std::int64_t grain,
     fn(0, n);
     return;
   }
-  // Static split: thread t takes pieces [pieces*t/T, pieces*(t+1)/T). Exceptions may not leave
-  // an OpenMP region, so the first one is carried out.
+  // Pieces of `grain` iterations handed out on demand: when a worker is descheduled (a loaded
+  // machine) the others take its share. No piece depends on another, so which thread runs it
+  // does not change the result. Exceptions may not leave an OpenMP region: the first one is
+  // carried out.
   std::exception_ptr error;
-#pragma omp parallel num_threads(threads)
-  {
-    const std::int64_t t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const std::int64_t begin = pieces * t / nt * grain;
-    const std::int64_t end = std::min(n, pieces * (t + 1) / nt * grain);
-    if (begin < end) {
-      try {
-        fn(begin, end);
-      } catch (...) {
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+  for (std::int64_t piece = 0; piece < pieces; ++piece) {
+    const std::int64_t begin = piece * grain, end = std::min(n, begin + grain);
+    try {
+      fn(begin, end);
+    } catch (...) {
 #pragma omp critical(hdc_model_parallel_for_error)
-        if (!error) error = std::current_exception();
-      }
+      if (!error) error = std::current_exception();
     }
   }
   if (error) std::rethrow_exception(error);

@@ -12,7 +12,8 @@
 namespace hdc::model {
 
 // Runs fn(begin, end) over sub-ranges of [0, n) in parallel; `grain` is the smallest useful
-// piece of work (in loop iterations). The split depends only on n, grain and the thread count.
+// piece of work (in loop iterations); pieces of that size go to whichever thread is free, so fn
+// must not depend on how [0, n) is split (no reductions across pieces).
 void parallel_for(std::int64_t n, std::int64_t grain,
                   const std::function<void(std::int64_t, std::int64_t)>& fn);
 
