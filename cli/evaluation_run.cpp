@@ -23,18 +23,6 @@ namespace hdc::cli {
 namespace fs = std::filesystem;
 namespace {
 
-// The command line as the kernel saw it (for provenance); argv is not reachable from a CLI11
-// callback.
-std::string command_line() {
-  std::ifstream in("/proc/self/cmdline", std::ios::binary);
-  std::vector<std::string> parts;
-  std::string part;
-  while (std::getline(in, part, '\0')) parts.push_back(part);
-  std::vector<const char*> argv;
-  for (const auto& p : parts) argv.push_back(p.c_str());
-  return metrics::quoted_command_line(static_cast<int>(argv.size()), argv.data());
-}
-
 metrics::Protocol build_protocol(const EvaluationArgs& args) {
   metrics::Protocol p = metrics::make_protocol(
       args.protocol.empty() ? metrics::default_protocol_for(args.dataset.dataset) : args.protocol);
@@ -96,6 +84,16 @@ void print_summary(const metrics::EvaluationResult& result, std::ostream& out) {
 }
 
 }  // namespace
+
+std::string command_line() {
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  std::vector<std::string> parts;
+  std::string part;
+  while (std::getline(in, part, '\0')) parts.push_back(part);
+  std::vector<const char*> argv;
+  for (const auto& p : parts) argv.push_back(p.c_str());
+  return metrics::quoted_command_line(static_cast<int>(argv.size()), argv.data());
+}
 
 std::pair<std::string, std::string> split_assignment(const std::string& text,
                                                      const std::string& option) {

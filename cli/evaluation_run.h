@@ -43,6 +43,10 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& args, const std::stri
 // A model method: NAME and weights file.
 using ModelSpec = std::pair<std::string, std::filesystem::path>;
 
+// The command line as the kernel saw it, shell-quoted (for provenance; argv is not reachable from
+// a CLI11 callback).
+std::string command_line();
+
 // "NAME=VALUE" -> (NAME, VALUE); throws std::runtime_error naming `option` otherwise.
 std::pair<std::string, std::string> split_assignment(const std::string& text,
                                                      const std::string& option);

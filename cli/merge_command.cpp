@@ -12,6 +12,7 @@
 
 #include "cli/commands.h"
 #include "cli/evaluation_report.h"
+#include "cli/evaluation_run.h"
 #include "io/atomic_file.h"
 #include "io/dataset.h"
 #include "io/prediction_store.h"
@@ -160,9 +161,7 @@ void run_merge(const std::vector<fs::path>& inputs, const fs::path& out, bool re
   provenance.git_commit = HDC_GIT_COMMIT;
   provenance.dataset_root = fp.at("dataset").at("root").get<std::string>();
   provenance.date = metrics::utc_timestamp();
-  provenance.command = "hdc-eval merge";
-  for (const auto& s : shards) provenance.command += " " + s.dir.string();
-  provenance.command += " --out " + out.string();
+  provenance.command = command_line();
   const nlohmann::json weights = first.run.value("weights", nlohmann::json::object());
   for (const auto& [name, w] : weights.items())
     provenance.weights[name] = metrics::weights_provenance_from_json(w);

@@ -254,10 +254,16 @@ void RunJournal::finish(const nlohmann::json& extra) {
   if (!options_.kept_methods.empty()) {
     io::PredictionStoreWriter writer(out_dir_ / "predictions.h5");
     writer.set_methods(options_.kept_methods);
-    std::map<std::pair<std::size_t, std::size_t>, std::unique_ptr<io::PredictionSource>> sources;
+    // Batches hold consecutive positions, so only the current batch's files are kept open.
+    std::map<std::size_t, std::unique_ptr<io::PredictionSource>> sources;  // by method
+    std::size_t open_batch = 0;
     for (const Entry* e : order) {
+      if (e->batch != open_batch) {
+        sources.clear();
+        open_batch = e->batch;
+      }
       for (std::size_t k : e->predictions) {
-        auto& source = sources[{e->batch, k}];
+        auto& source = sources[k];
         if (!source) {
           source =
               io::PredictionSource::open(batch_path(partial_, e->batch), options_.method_names[k]);
