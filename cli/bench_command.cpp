@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "model/buffer_pool.h"
 #include "model/model.h"
 
 namespace hdc::cli {
@@ -25,6 +26,7 @@ struct BenchOptions {
   std::int64_t width = 320, height = 240;
   int threads = 2, iters = 10, warmup = 2;
   std::string format = "text";
+  std::string precision = "fp32";
   bool profile = false;
 };
 
@@ -81,10 +83,18 @@ void run_bench(const BenchOptions& o) {
   model::Tensor rgb, depth;
   bench_input(o.height, o.width, rgb, depth);
 
+  // bf16 is measured against the float32 output of the same weights and input.
+  const model::Precision precision = model::parse_precision(o.precision);
+  model::Tensor reference;
+  if (precision != model::Precision::F32) {
+    reference = m.forward(rgb, depth);
+    m.set_precision(precision);
+  }
+
   // The FLOP count (and, with --profile, the per-kind times of the timed runs) come from the
   // layers themselves.
   model::ForwardStats counted;
-  m.forward(rgb, depth, &counted);
+  const model::Tensor first = m.forward(rgb, depth, &counted);
   for (int i = 1; i < o.warmup; ++i) m.forward(rgb, depth);
 
   model::ForwardStats profile;
@@ -109,6 +119,24 @@ void run_bench(const BenchOptions& o) {
   j["gflops_per_s"] = gflop / med;
   j["peak_rss_mb"] = peak_rss_mb();
   j["peak_rss_after_load_mb"] = loaded_rss_mb;
+  {
+    const model::PoolCounters pc = model::pool_counters();
+    j["pool"] = {{"system_allocs", pc.system_allocs},
+                 {"reuses", pc.reuses},
+                 {"idle_mb", pc.idle_bytes / 1048576.0}};
+  }
+  j["precision"] = model::precision_name(precision);
+  if (precision != model::Precision::F32) {
+    double worst = 0.0, total = 0.0;
+    for (std::int64_t i = 0; i < first.size(); ++i) {
+      const double d = std::fabs(static_cast<double>(first[i]) - reference[i]);
+      worst = std::max(worst, d);
+      total += d;
+    }
+    j["vs_fp32"] = {
+        {"max_abs_m", worst},
+        {"mean_abs_m", total / static_cast<double>(std::max<std::int64_t>(1, first.size()))}};
+  }
   j["weights"] = o.weights;
   j["arch"] = m.arch();
   j["smfm"] = m.config().value("smfm", false);
@@ -140,6 +168,10 @@ void run_bench(const BenchOptions& o) {
             << j["min_s"].get<double>() << " s, cpu " << j["cpu_s"].get<double>() << " s\n"
             << std::setprecision(2) << gflop << " GFLOP, " << gflop / med << " GFLOP/s, peak RSS "
             << j["peak_rss_mb"].get<double>() << " MB\n";
+  if (j.contains("vs_fp32"))
+    std::cout << std::setprecision(6) << j["precision"].get<std::string>()
+              << " vs fp32 output: max |diff| " << j["vs_fp32"]["max_abs_m"].get<double>()
+              << " m, mean |diff| " << j["vs_fp32"]["mean_abs_m"].get<double>() << " m\n";
   if (o.profile) {
     std::cout << "per layer kind (seconds per run, share of wall time, GFLOP/s):\n";
     for (const auto& [kind, v] : j["profile"].items()) {
@@ -170,6 +202,10 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--format", opts->format, "text or json")->check(CLI::IsMember({"text", "json"}));
   cmd->add_flag("--profile", opts->profile, "time per layer kind over the timed runs");
+  cmd->add_option("--precision", opts->precision,
+                  "fp32, or bf16 (convolutions and linear layers on the CPU's bf16 units; its "
+                  "error against the fp32 output is reported)")
+      ->check(CLI::IsMember({"fp32", "bf16"}));
   cmd->callback([opts] { run_bench(*opts); });
 }
 

@@ -3,7 +3,9 @@
 add_library(hdc_model STATIC
   activations.cpp
   attention.cpp
+  attention_kernel.cpp
   batch_norm.cpp
+  buffer_pool.cpp
   conv.cpp
   decoder.cpp
   dfnet.cpp
@@ -17,6 +19,7 @@ add_library(hdc_model STATIC
   onednn.cpp
   parallel.cpp
   pooling.cpp
+  precision.cpp
   resnet.cpp
   swin.cpp
   swin_window.cpp

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "model/attention_kernel.h"
 #include "model/error.h"
 #include "model/forward_stats.h"
 #include "model/onednn.h"
@@ -25,11 +26,16 @@ Matrix attend(const Matrix& qkv, std::int64_t heads, std::int64_t group,
   const LayerTimer timer("attention", 4.0 * static_cast<double>(rows) * group * c);
   Matrix out(rows, c);
   if (rows == 0) return out;
+  const float scale = 1.0f / std::sqrt(static_cast<float>(d));
+  if (fused_attention_supports(c, heads, group)) {
+    fused_attention(qkv.data(), rows, c, heads, group, scale, bias.empty() ? nullptr : bias.data(),
+                    mask.empty() ? nullptr : mask.data(), out.data());
+    return out;
+  }
   // One kernel for every call: it keeps a compiled plan per shape (thread-safe).
   static const onednn::Attention kernel;
-  kernel.run(qkv.data(), rows, c, heads, group, 1.0f / std::sqrt(static_cast<float>(d)),
-             bias.empty() ? nullptr : bias.data(), mask.empty() ? nullptr : mask.data(),
-             out.data());
+  kernel.run(qkv.data(), rows, c, heads, group, scale, bias.empty() ? nullptr : bias.data(),
+             mask.empty() ? nullptr : mask.data(), out.data());
   return out;
 }
 
@@ -68,7 +74,7 @@ MultiHeadAttention::MultiHeadAttention(WeightSource& w, const std::string& prefi
                                        std::int64_t heads)
     : heads_(heads) {
   Tensor in_w = w.take(prefix + ".in_proj_weight", {3 * dim, dim});
-  std::vector<float> in_b = w.take(prefix + ".in_proj_bias", {3 * dim}).values();
+  std::vector<float> in_b = w.take(prefix + ".in_proj_bias", {3 * dim}).to_vector();
   in_proj_ = Linear(in_w, std::move(in_b));
   out_proj_ = Linear::load(w, prefix + ".out_proj", dim, dim, true);
 }

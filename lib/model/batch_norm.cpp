@@ -24,7 +24,7 @@ BatchNorm BatchNorm::load(WeightSource& w, const std::string& module, std::int64
   Tensor beta = w.take(module + ".bias", shape);
   Tensor mean = w.take(module + ".running_mean", shape);
   Tensor var = w.take(module + ".running_var", shape);
-  return from_statistics(gamma.values(), beta.values(), mean.values(), var.values(),
+  return from_statistics(gamma.to_vector(), beta.to_vector(), mean.to_vector(), var.to_vector(),
                          w.bn_eps(module));
 }
 

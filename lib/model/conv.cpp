@@ -41,7 +41,7 @@ Conv2d Conv2d::load(WeightSource& w, const std::string& prefix, ConvSpec spec) {
       prefix + ".weight",
       {spec.out, spec.in / std::max<std::int64_t>(spec.groups, 1), spec.kernel, spec.kernel});
   std::vector<float> bias;
-  if (spec.bias) bias = w.take(prefix + ".bias", {spec.out}).values();
+  if (spec.bias) bias = w.take(prefix + ".bias", {spec.out}).to_vector();
   return Conv2d(spec, std::move(weight), std::move(bias));
 }
 
@@ -70,11 +70,32 @@ Tensor Conv2d::forward(const Tensor& input, Activation act, const Tensor* residu
     padded = reflect_pad(input, spec_.padding);
     xp = &padded;
   }
-  Tensor out = Tensor::map(spec_.out, ho, wo);
+  Tensor out = Tensor::uninitialized_map(spec_.out, ho, wo);
   check_residual("conv2d", residual, out);
   kernel_.run(xp->data(), xp->height(), xp->width(), out.data(),
               {act, residual ? residual->data() : nullptr, residual_after_act});
   return out;
+}
+
+Tensor Conv2d::forward(Tensor&& x, Activation act, const Tensor* residual,
+                       bool residual_after_act) const {
+  const onednn::Epilogue e{act, residual ? residual->data() : nullptr, residual_after_act};
+  const bool same_shape = x.rank() == 4 && x.dim(0) == 1 && x.channels() == spec_.in &&
+                          spec_.in == spec_.out && spec_.stride == 1 &&
+                          2 * spec_.padding == spec_.kernel - 1 &&
+                          (spec_.pad_mode == PadMode::Zeros || spec_.padding == 0);
+  if (!same_shape || (residual && residual->data() == x.data()) ||
+      !kernel_.can_run_in_place(x.height(), x.width(), e))
+    return forward(static_cast<const Tensor&>(x), act, residual, residual_after_act);
+  check_residual("conv2d", residual, x);
+  const std::int64_t k = spec_.kernel;
+  const LayerTimer timer(
+      k == 1   ? "conv1x1"
+      : k == 3 ? "conv3x3"
+               : "conv_other",
+      2.0 * static_cast<double>(spec_.out) * spec_.in * k * k * x.height() * x.width());
+  kernel_.run_in_place(x.data(), x.height(), x.width(), e);
+  return std::move(x);
 }
 
 ConvTranspose2d::ConvTranspose2d(std::int64_t kernel, Tensor weight, std::vector<float> bias)
@@ -93,7 +114,7 @@ ConvTranspose2d::ConvTranspose2d(std::int64_t kernel, Tensor weight, std::vector
 ConvTranspose2d ConvTranspose2d::load(WeightSource& w, const std::string& prefix, std::int64_t in,
                                       std::int64_t out, std::int64_t kernel) {
   Tensor weight = w.take(prefix + ".weight", {in, out, kernel, kernel});
-  std::vector<float> bias = w.take(prefix + ".bias", {out}).values();
+  std::vector<float> bias = w.take(prefix + ".bias", {out}).to_vector();
   return ConvTranspose2d(kernel, std::move(weight), std::move(bias));
 }
 
@@ -105,7 +126,8 @@ Tensor ConvTranspose2d::forward(const Tensor& x, Activation act) const {
                      std::to_string(in_) + " channels");
   const std::int64_t h = x.height(), w = x.width(), k = kernel_;
   const LayerTimer timer("conv_transpose", 2.0 * static_cast<double>(in_) * out_ * k * k * h * w);
-  Tensor out = Tensor::map(out_, h * k, w * k);
+  Tensor out =
+      Tensor::uninitialized_map(out_, h * k, w * k);  // kernel == stride: every pixel written
   deconv_.run(x.data(), h, w, out.data(), {act, nullptr, false});
   return out;
 }

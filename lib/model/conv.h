@@ -36,6 +36,10 @@ class Conv2d {
   // residual_after_act; residual has the output's shape.
   Tensor forward(const Tensor& x, Activation act = Activation::None,
                  const Tensor* residual = nullptr, bool residual_after_act = false) const;
+  // The same; an input that is not needed afterwards may take the output (saves a map of
+  // memory at the decoder's peak) where the shapes and the kernel allow it.
+  Tensor forward(Tensor&& x, Activation act = Activation::None, const Tensor* residual = nullptr,
+                 bool residual_after_act = false) const;
   const ConvSpec& spec() const { return spec_; }
 
  private:

@@ -98,7 +98,7 @@ Tensor TdcDecoder::forward(const std::vector<Tensor>& f, std::int64_t out_h,
   up(up_[1], f3, f2.height(), f2.width());
   up(up_[2], f2, f[0].height(), f[0].width());
   up(up_[3], f[0], out_h, out_w);
-  Tensor h = final1_.forward(d, Activation::ReLU);
+  Tensor h = final1_.forward(std::move(d), Activation::ReLU);  // over d where it can
   d = Tensor();
   return final2_.forward(h, Activation::ReLU);
 }

@@ -27,7 +27,7 @@ Tensor reflect_pad(const Tensor& x, std::int64_t p) {
   if (p >= h || p >= w)
     throw ModelError("reflect_pad: padding " + std::to_string(p) + " needs a map larger than " +
                      std::to_string(h) + "x" + std::to_string(w));
-  Tensor out = Tensor::map(x.channels(), h + 2 * p, w + 2 * p);
+  Tensor out = Tensor::uninitialized_map(x.channels(), h + 2 * p, w + 2 * p);
   for (std::int64_t c = 0; c < x.channels(); ++c)
     for (std::int64_t y = 0; y < h + 2 * p; ++y) {
       const float* src = x.plane(c) + reflect_index(y - p, h) * w;
@@ -66,7 +66,7 @@ Tensor concat_channels(const std::vector<const Tensor*>& parts) {
                        shape_string(parts[0]->shape()));
     c += p->channels();
   }
-  Tensor out = Tensor::map(c, parts[0]->height(), parts[0]->width());
+  Tensor out = Tensor::uninitialized_map(c, parts[0]->height(), parts[0]->width());
   float* dst = out.data();
   for (const Tensor* p : parts) dst = std::copy(p->data(), p->data() + p->size(), dst);
   return out;
@@ -77,7 +77,7 @@ Tensor interleave_channels(const Tensor& a, const Tensor& b) {
     throw ModelError("interleave_channels: " + shape_string(a.shape()) + " vs " +
                      shape_string(b.shape()));
   const std::int64_t hw = a.height() * a.width();
-  Tensor out = Tensor::map(2 * a.channels(), a.height(), a.width());
+  Tensor out = Tensor::uninitialized_map(2 * a.channels(), a.height(), a.width());
   for (std::int64_t c = 0; c < a.channels(); ++c) {
     std::copy_n(a.plane(c), hw, out.plane(2 * c));
     std::copy_n(b.plane(c), hw, out.plane(2 * c + 1));
@@ -86,7 +86,7 @@ Tensor interleave_channels(const Tensor& a, const Tensor& b) {
 }
 
 Tensor repeat_channels(const Tensor& x, std::int64_t times) {
-  Tensor out = Tensor::map(x.channels() * times, x.height(), x.width());
+  Tensor out = Tensor::uninitialized_map(x.channels() * times, x.height(), x.width());
   for (std::int64_t t = 0; t < times; ++t)
     std::copy(x.data(), x.data() + x.size(), out.data() + t * x.size());
   return out;
@@ -98,7 +98,7 @@ Tensor pixel_shuffle(const Tensor& x, std::int64_t r) {
     throw ModelError("pixel_shuffle: " + std::to_string(x.channels()) +
                      " channels not divisible by " + std::to_string(r * r));
   const std::int64_t c = x.channels() / (r * r), h = x.height(), w = x.width();
-  Tensor out = Tensor::map(c, h * r, w * r);
+  Tensor out = Tensor::uninitialized_map(c, h * r, w * r);
   for (std::int64_t o = 0; o < c; ++o)
     for (std::int64_t dy = 0; dy < r; ++dy)
       for (std::int64_t dx = 0; dx < r; ++dx) {
@@ -134,7 +134,7 @@ Tensor from_tokens(const Matrix& tokens, std::int64_t h, std::int64_t w) {
   if (tokens.rows() != h * w)
     throw ModelError("from_tokens: " + std::to_string(tokens.rows()) + " tokens for a " +
                      std::to_string(h) + "x" + std::to_string(w) + " map");
-  Tensor out = Tensor::map(tokens.cols(), h, w);
+  Tensor out = Tensor::uninitialized_map(tokens.cols(), h, w);
   Eigen::Map<Matrix>(out.data(), tokens.cols(), h * w) = tokens.transpose();
   return out;
 }

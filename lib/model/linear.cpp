@@ -22,7 +22,7 @@ Linear Linear::load(WeightSource& w, const std::string& prefix, std::int64_t in,
                     bool bias) {
   Tensor weight = w.take(prefix + ".weight", {out, in});
   std::vector<float> b;
-  if (bias) b = w.take(prefix + ".bias", {out}).values();
+  if (bias) b = w.take(prefix + ".bias", {out}).to_vector();
   return Linear(weight, std::move(b));
 }
 
@@ -40,8 +40,8 @@ LayerNorm::LayerNorm(std::vector<float> gamma, std::vector<float> beta, float ep
     : gamma_(std::move(gamma)), beta_(std::move(beta)), eps_(eps) {}
 
 LayerNorm LayerNorm::load(WeightSource& w, const std::string& prefix, std::int64_t channels) {
-  return LayerNorm(w.take(prefix + ".weight", {channels}).values(),
-                   w.take(prefix + ".bias", {channels}).values());
+  return LayerNorm(w.take(prefix + ".weight", {channels}).to_vector(),
+                   w.take(prefix + ".bias", {channels}).to_vector());
 }
 
 void LayerNorm::apply_in_place(Matrix& x) const {

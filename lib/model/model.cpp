@@ -55,6 +55,12 @@ Model Model::load(const std::filesystem::path& weights) {
   return m;
 }
 
+void Model::set_precision(Precision p) {
+  if (p == Precision::BF16 && !bf16_supported())
+    throw ModelError("precision bf16: this CPU has no native bf16 arithmetic (AVX512-BF16 or AMX)");
+  precision_ = p;
+}
+
 Tensor Model::forward(const Tensor& rgb, const Tensor& depth) const {
   return forward(rgb, depth, nullptr);
 }
@@ -83,8 +89,8 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats
   Tensor out;
   run_with_threads(threads_, [&] {
     const ForwardStatsScope scope(stats);
+    const PrecisionScope precision(precision_);
     out = network_->forward(rgb, depth);
-    onednn::release_thread_workspace();
   });
   return out.reshaped({1, h, w});
 }

@@ -16,6 +16,7 @@
 
 #include "model/error.h"
 #include "model/forward_stats.h"
+#include "model/precision.h"
 #include "model/tensor.h"
 
 namespace hdc::model {
@@ -35,6 +36,10 @@ class Model {
 
   // Threads used by forward(); <= 0 means all cores.
   void set_threads(int threads) { threads_ = threads; }
+  // Precision of the convolutions and linear layers (model/precision.h); F32 by default. BF16 on
+  // a CPU without native bf16 arithmetic is a ModelError.
+  void set_precision(Precision p);
+  Precision precision() const { return precision_; }
 
   // rgb: (1, 3, H, W) or (3, H, W), values in [0, 1]; depth: (1, H, W), (H, W) or (1, 1, H, W),
   // metres, 0 or NaN = no depth (NaN/inf are treated as holes). Returns (1, H, W) metres.
@@ -51,6 +56,7 @@ class Model {
   nlohmann::json config_;
   std::unique_ptr<Network> network_;
   int threads_ = 0;
+  Precision precision_ = Precision::F32;
 };
 
 }  // namespace hdc::model

@@ -13,8 +13,10 @@
 #include <unordered_map>
 #include <vector>
 
+#include "model/buffer_pool.h"
 #include "model/error.h"
 #include "model/parallel.h"
+#include "model/precision.h"
 
 namespace hdc::model::onednn {
 namespace {
@@ -35,55 +37,30 @@ dnnl::stream& thread_stream() {
   return stream;
 }
 
-// Per-thread reusable buffers (64-byte aligned), one per role, so that a kernel call allocates
-// nothing once the thread has seen the largest layer.
-class ThreadBuffer {
- public:
-  void release() {
-    data_.reset();
-    size_ = 0;
-  }
-  void* get(std::size_t bytes) {
-    if (bytes > size_) {
-      data_.reset();  // free first: the old and the new buffer need not coexist
-      size_ = 0;
-      data_.reset(static_cast<char*>(std::aligned_alloc(64, (bytes + 63) / 64 * 64)));
-      if (!data_) throw ModelError("out of memory for a " + std::to_string(bytes) + "-byte buffer");
-      size_ = bytes;
-    }
-    return data_.get();
-  }
-
- private:
-  struct Free {
-    void operator()(char* p) const { std::free(p); }
-  };
-  std::unique_ptr<char, Free> data_;
-  std::size_t size_ = 0;
-};
-
-// One buffer per thread for all the temporaries of one kernel call (blocked copies of src/dst,
-// oneDNN's scratchpad, attention scores), carved into 64-byte aligned parts: sized by the most
-// demanding layer instead of the sum of each role's maximum.
-ThreadBuffer& thread_workspace() {
-  thread_local ThreadBuffer buffer;
-  return buffer;
-}
-
+// One buffer for all the temporaries of one kernel call (blocked copies of src/dst, oneDNN's
+// scratchpad, attention scores), carved into 64-byte aligned parts. It comes from the model's
+// buffer pool and goes back to it when the call ends: the same layer finds it again in the next
+// pass, and while other layers run it does not sit idle inside a thread's private buffer (it
+// was the largest block live at the peak of a pass).
 class Workspace {
  public:
   explicit Workspace(std::initializer_list<std::size_t> sizes) {
-    std::size_t total = 0;
-    for (std::size_t s : sizes) total += (s + 63) / 64 * 64;
-    char* p = static_cast<char*>(thread_workspace().get(total));
+    for (std::size_t s : sizes) total_ += (s + 63) / 64 * 64;
+    base_ = total_ ? static_cast<char*>(pool_acquire(total_, PoolPages::Small)) : nullptr;
+    char* p = base_;
     for (std::size_t s : sizes) {
       parts_.push_back(s ? p : nullptr);
       p += (s + 63) / 64 * 64;
     }
   }
+  ~Workspace() { pool_release(base_, total_); }
+  Workspace(const Workspace&) = delete;
+  Workspace& operator=(const Workspace&) = delete;
   void* operator[](std::size_t i) const { return parts_[i]; }
 
  private:
+  std::size_t total_ = 0;
+  char* base_ = nullptr;
   std::vector<char*> parts_;
 };
 
@@ -119,9 +96,15 @@ dnnl::primitive_attr make_attr(const Epilogue& e) {
   return attr;
 }
 
+// Part of every kernel's cache key: what the kernel fuses, and the precision it computes in.
 int epilogue_code(const Epilogue& e) {
-  return static_cast<int>(e.act) * 4 + (e.residual ? 2 : 0) + (e.residual_after_act ? 1 : 0);
+  const int precision = current_precision() == Precision::BF16 ? 1 : 0;
+  return (static_cast<int>(e.act) * 4 + (e.residual ? 2 : 0) + (e.residual_after_act ? 1 : 0)) * 2 +
+         precision;
 }
+
+// Inputs and weights in bf16 where the pass asks for it; outputs, bias and accumulation f32.
+Dt operand_type() { return current_precision() == Precision::BF16 ? Dt::bf16 : Dt::f32; }
 
 // A forward primitive whose src/dst may live in a blocked layout of oneDNN's choice, with the
 // reorders from and to the caller's plain layout.
@@ -130,6 +113,9 @@ struct Compiled {
   memory weights, bias;
   memory::desc user_src, user_dst, src, dst, scratch;
   bool reorder_src = false, reorder_dst = false;
+  // The primitive runs without the epilogue, which a loop over the output applies afterwards
+  // (Winograd kernels take no LeakyReLU post-op, and are 1.5-3x faster than direct ones).
+  bool deferred_epilogue = false;
   dnnl::reorder src_in, dst_in, dst_out;
 };
 
@@ -164,7 +150,65 @@ memory reordered_weights(const memory::desc& user, const float* data, const memo
   return dst;
 }
 
-void execute(const Compiled& c, const float* src, float* dst, const Epilogue& e) {
+// dst = act(dst [+ residual]) [+ residual] over n values, in parallel pieces.
+void apply_epilogue(float* dst, std::int64_t n, const Epilogue& e) {
+  const float* r = e.residual;
+  const bool before = r && !e.residual_after_act, after = r && e.residual_after_act;
+  parallel_for(n, 1 << 16, [&](std::int64_t begin, std::int64_t end) {
+    if (before)
+      for (std::int64_t i = begin; i < end; ++i) dst[i] += r[i];
+    if (e.act == Activation::LeakyReLU)
+      for (std::int64_t i = begin; i < end; ++i) dst[i] = dst[i] > 0.0f ? dst[i] : 0.01f * dst[i];
+    else if (e.act == Activation::ReLU)
+      for (std::int64_t i = begin; i < end; ++i) dst[i] = dst[i] > 0.0f ? dst[i] : 0.0f;
+    else if (e.act != Activation::None)
+      apply(e.act, dst + begin, end - begin);
+    if (after)
+      for (std::int64_t i = begin; i < end; ++i) dst[i] += r[i];
+  });
+}
+
+// A layer's weights in PyTorch's layout, held once: after the first kernel is compiled, the
+// plain copy is dropped where that kernel's (blocked) copy can be reordered back to it, and
+// restored from there only when another kernel (another input size or thread count) is built.
+// Winograd-transformed weights cannot be turned back, so those layers keep their plain copy.
+// Only used under the owning layer's cache mutex, or before any kernel exists.
+class PlainWeights {
+ public:
+  explicit PlainWeights(std::vector<float> values) : values_(std::move(values)) {}
+  std::vector<float>& values() {
+    if (values_.empty() && packed_) {
+      values_.resize(plain_.get_size() / sizeof(float));
+      memory plain(plain_, cpu(), values_.data());
+      memory packed = packed_;
+      dnnl::reorder(packed, plain).execute(thread_stream(), packed, plain);
+      thread_stream().wait();
+    }
+    return values_;
+  }
+  // The plain values of a layer that never drops them (see keep_only's callers).
+  const std::vector<float>& kept() const { return values_; }
+  void keep_only(const memory& packed, const memory::desc& plain) {
+    // A bf16 copy would not give the float32 values back.
+    if (values_.empty() || packed.get_desc().data_type() != plain.data_type()) return;
+    const dnnl::reorder::primitive_desc back(cpu(), packed.get_desc(), cpu(), plain,
+                                             dnnl::primitive_attr(), true);
+    if (!back) return;
+    packed_ = packed;
+    plain_ = plain;
+    std::vector<float>().swap(values_);
+  }
+
+ private:
+  std::vector<float> values_;
+  memory packed_;
+  memory::desc plain_;
+};
+
+void execute(const Compiled& c, const float* src, float* dst, const Epilogue& given) {
+  if (c.deferred_epilogue && given.residual == dst)
+    throw ModelError("onednn: an in-place residual needs the fused epilogue");
+  const Epilogue e = c.deferred_epilogue ? Epilogue{} : given;
   dnnl::stream& s = thread_stream();
   memory user_src(c.user_src, cpu(), const_cast<float*>(src));
   memory user_dst(c.user_dst, cpu(), dst);
@@ -189,6 +233,8 @@ void execute(const Compiled& c, const float* src, float* dst, const Epilogue& e)
   c.prim.execute(s, args);
   if (c.reorder_dst) c.dst_out.execute(s, dst_mem, user_dst);
   s.wait();
+  if (c.deferred_epilogue && (given.residual || given.act != Activation::None))
+    apply_epilogue(dst, static_cast<std::int64_t>(c.user_dst.get_size() / sizeof(float)), given);
 }
 
 // Compiled primitives by (input size, threads, epilogue); built once, then shared read-only.
@@ -265,6 +311,35 @@ __attribute__((target_clones("avx2", "default"))) void grouped_direct_rows(
   }
 }
 
+// Stride-1 zero-padded convolution with very few output channels (the depth head's 64 -> 1
+// 3x3): oneDNN's kernels block over output channels and run it at ~13 GFLOP/s after a full
+// reorder of the input; a direct loop over output rows reads the planar input once per tap.
+__attribute__((target_clones("avx2", "default"))) void few_outputs_rows(
+    const float* src, std::int64_t in, std::int64_t h, std::int64_t w, const float* weight,
+    const float* bias, std::int64_t out, std::int64_t k, std::int64_t pad, std::int64_t y_begin,
+    std::int64_t y_end, float* dst) {
+  const std::int64_t ho = h + 2 * pad - k + 1, wo = w + 2 * pad - k + 1;
+  for (std::int64_t o = 0; o < out; ++o)
+    for (std::int64_t y = y_begin; y < y_end; ++y) {
+      float* row = dst + (o * ho + y) * wo;
+      for (std::int64_t x = 0; x < wo; ++x) row[x] = bias[o];
+      for (std::int64_t c = 0; c < in; ++c)
+        for (std::int64_t ky = 0; ky < k; ++ky) {
+          const std::int64_t iy = y + ky - pad;
+          if (iy < 0 || iy >= h) continue;
+          const float* in_row = src + (c * h + iy) * w;
+          const float* wk = weight + ((o * in + c) * k + ky) * k;
+          for (std::int64_t kx = 0; kx < k; ++kx) {
+            const float wv = wk[kx];
+            const std::int64_t x0 = std::max<std::int64_t>(0, pad - kx);
+            const std::int64_t x1 = std::min<std::int64_t>(wo, w + pad - kx);
+            const float* in_x = in_row + kx - pad;
+            for (std::int64_t x = x0; x < x1; ++x) row[x] += wv * in_x[x];
+          }
+        }
+    }
+}
+
 memory::dims dims(std::initializer_list<std::int64_t> v) { return memory::dims(v); }
 
 memory bias_memory(const std::vector<float>& bias) {
@@ -277,17 +352,89 @@ memory bias_memory(const std::vector<float>& bias) {
 
 }  // namespace
 
-void release_thread_workspace() { thread_workspace().release(); }
-
 // ---------------------------------------------------------------------------------------------
+
+}  // namespace hdc::model::onednn
+
+namespace hdc::model {
+
+bool bf16_supported() {
+  static const bool supported = [] {
+    const dnnl::cpu_isa isa = dnnl::get_effective_cpu_isa();
+    return isa == dnnl::cpu_isa::avx512_core_bf16 || isa == dnnl::cpu_isa::avx512_core_amx;
+  }();
+  return supported;
+}
+
+}  // namespace hdc::model
+
+namespace hdc::model::onednn {
 
 struct Conv::Impl {
   Impl(const ConvGeometry& geometry, std::vector<float> w, std::vector<float> b)
       : g(geometry), weight(std::move(w)), bias(std::move(b)) {}
   ConvGeometry g;
-  std::vector<float> weight, bias;
+  PlainWeights weight;
+  std::vector<float> bias;
   PrimitiveCache cache;
+  // The compiled kernel for this input size, thread count and epilogue (built on first use).
+  std::shared_ptr<const Compiled> kernel(std::int64_t h, std::int64_t w, const Epilogue& e);
 };
+
+std::shared_ptr<const Compiled> Conv::Impl::kernel(std::int64_t h, std::int64_t w,
+                                                   const Epilogue& e) {
+  const std::int64_t ho = (h + 2 * g.padding - g.kernel) / g.stride + 1;
+  const std::int64_t wo = (w + 2 * g.padding - g.kernel) / g.stride + 1;
+  return cache.get({h, w, omp_get_max_threads(), epilogue_code(e)}, [&] {
+    Compiled c;
+    const memory::desc user_src(dims({1, g.in, h, w}), Dt::f32, Tag::nchw);
+    const memory::desc user_dst(dims({1, g.out, ho, wo}), Dt::f32, Tag::nchw);
+    const memory::desc any_src(dims({1, g.in, h, w}), operand_type(), Tag::any);
+    const memory::desc any_dst(dims({1, g.out, ho, wo}), Dt::f32, Tag::any);
+    const bool grouped = g.groups > 1;
+    const memory::dims wdims =
+        grouped ? dims({g.groups, g.out / g.groups, g.in / g.groups, g.kernel, g.kernel})
+                : dims({g.out, g.in, g.kernel, g.kernel});
+    const memory::desc user_w(wdims, Dt::f32, grouped ? Tag::goihw : Tag::oihw);
+    const memory::desc any_w(wdims, operand_type(), Tag::any);
+    const memory::desc bias_md =
+        bias.empty() ? memory::desc() : memory::desc(dims({g.out}), Dt::f32, Tag::a);
+    const dnnl::primitive_attr attr = make_attr(e);
+    const memory::dims strides = dims({g.stride, g.stride}), pad = dims({g.padding, g.padding});
+    // Winograd for 3x3 stride-1 convolutions with enough channels and pixels to pay for the
+    // transforms (its weights take 1.8-4x the memory; small maps gain little time from it),
+    // where the CPU has a kernel for it, with the epilogue fused or, where the kernel cannot
+    // fuse it (LeakyReLU), applied by a loop afterwards; otherwise direct.
+    // (bf16 has no Winograd kernels; the direct ones run on the bf16 / AMX units.)
+    const bool winograd = operand_type() == Dt::f32 && g.kernel == 3 && g.stride == 1 && !grouped &&
+                          g.in >= 32 && g.out >= 32 && ho * wo >= 1024;
+    auto make = [&](dnnl::algorithm alg, const dnnl::primitive_attr& a) {
+      dnnl::convolution_forward::desc d(dnnl::prop_kind::forward_inference, alg, any_src, any_w,
+                                        bias_md, any_dst, strides, pad, pad);
+      return dnnl::convolution_forward::primitive_desc(d, a, cpu(), true);
+    };
+    dnnl::convolution_forward::primitive_desc pd;
+    if (winograd) {
+      pd = make(dnnl::algorithm::convolution_winograd, attr);
+      if (!pd && (e.act != Activation::None || e.residual)) {
+        dnnl::primitive_attr bare;
+        bare.set_scratchpad_mode(dnnl::scratchpad_mode::user);
+        pd = make(dnnl::algorithm::convolution_winograd, bare);
+        c.deferred_epilogue = static_cast<bool>(pd);
+      }
+    }
+    if (!pd) pd = make(dnnl::algorithm::convolution_direct, attr);
+    if (!pd) throw ModelError("onednn: no convolution kernel for this layer");
+    c.prim = dnnl::convolution_forward(pd);
+    c.weights = reordered_weights(user_w, weight.values().data(), pd.weights_desc());
+    // Layers that the direct loops above may run keep their plain weights (those loops read
+    // them without the cache's lock).
+    if (!grouped && g.out > 2) weight.keep_only(c.weights, user_w);
+    c.bias = bias_memory(bias);
+    finish_compiled(c, user_src, user_dst, pd.src_desc(), pd.dst_desc(), pd.scratchpad_desc());
+    return c;
+  });
+}
 
 Conv::Conv(const ConvGeometry& g, const float* weight, const float* bias) {
   const std::size_t n = static_cast<std::size_t>(g.out * (g.in / g.groups) * g.kernel * g.kernel);
@@ -298,13 +445,15 @@ Conv::Conv(const ConvGeometry& g, const float* weight, const float* bias) {
 
 void Conv::fold(const std::vector<float>& scale, const std::vector<float>& shift) {
   // Copies of a Conv share their weights until one of them changes.
-  if (impl_.use_count() > 1) impl_ = std::make_shared<Impl>(impl_->g, impl_->weight, impl_->bias);
+  if (impl_.use_count() > 1)
+    impl_ = std::make_shared<Impl>(impl_->g, impl_->weight.values(), impl_->bias);
   impl_->cache.clear();
   const ConvGeometry& g = impl_->g;
-  const std::size_t per_out = impl_->weight.size() / static_cast<std::size_t>(g.out);
+  std::vector<float>& weight = impl_->weight.values();
+  const std::size_t per_out = weight.size() / static_cast<std::size_t>(g.out);
   if (impl_->bias.empty()) impl_->bias.assign(static_cast<std::size_t>(g.out), 0.0f);
   for (std::size_t o = 0; o < static_cast<std::size_t>(g.out); ++o) {
-    for (std::size_t i = 0; i < per_out; ++i) impl_->weight[o * per_out + i] *= scale[o];
+    for (std::size_t i = 0; i < per_out; ++i) weight[o * per_out + i] *= scale[o];
     impl_->bias[o] = impl_->bias[o] * scale[o] + shift[o];
   }
 }
@@ -320,50 +469,42 @@ void Conv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
       !e.residual) {
     const Impl& im = *impl_;
     parallel_for(g.out, 1, [&](std::int64_t begin, std::int64_t end) {
-      grouped_direct_rows(src, h, w, im.weight.data(), im.bias.data(), g.in / g.groups,
+      grouped_direct_rows(src, h, w, im.weight.kept().data(), im.bias.data(), g.in / g.groups,
                           g.out / g.groups, g.kernel, begin, end, dst);
       if (e.act != Activation::None) apply(e.act, dst + begin * ho * wo, (end - begin) * ho * wo);
     });
     return;
   }
-  auto compiled = impl_->cache.get({h, w, omp_get_max_threads(), epilogue_code(e)}, [&] {
-    Compiled c;
-    const memory::desc user_src(dims({1, g.in, h, w}), Dt::f32, Tag::nchw);
-    const memory::desc user_dst(dims({1, g.out, ho, wo}), Dt::f32, Tag::nchw);
-    const memory::desc any_src(dims({1, g.in, h, w}), Dt::f32, Tag::any);
-    const memory::desc any_dst(dims({1, g.out, ho, wo}), Dt::f32, Tag::any);
-    const bool grouped = g.groups > 1;
-    const memory::dims wdims =
-        grouped ? dims({g.groups, g.out / g.groups, g.in / g.groups, g.kernel, g.kernel})
-                : dims({g.out, g.in, g.kernel, g.kernel});
-    const memory::desc user_w(wdims, Dt::f32, grouped ? Tag::goihw : Tag::oihw);
-    const memory::desc any_w(wdims, Dt::f32, Tag::any);
-    const memory::desc bias_md =
-        impl_->bias.empty() ? memory::desc() : memory::desc(dims({g.out}), Dt::f32, Tag::a);
-    const dnnl::primitive_attr attr = make_attr(e);
-    const memory::dims strides = dims({g.stride, g.stride}), pad = dims({g.padding, g.padding});
-    // Winograd for 3x3 stride-1 convolutions with enough channels and pixels to pay for the
-    // transforms (its weights take 1.8-4x the memory; small maps gain little time from it),
-    // where the CPU has a kernel for it; otherwise direct.
-    std::vector<dnnl::algorithm> algs;
-    if (g.kernel == 3 && g.stride == 1 && !grouped && g.in >= 32 && g.out >= 32 && ho * wo >= 1024)
-      algs.push_back(dnnl::algorithm::convolution_winograd);
-    algs.push_back(dnnl::algorithm::convolution_direct);
-    dnnl::convolution_forward::primitive_desc pd;
-    for (dnnl::algorithm alg : algs) {
-      dnnl::convolution_forward::desc d(dnnl::prop_kind::forward_inference, alg, any_src, any_w,
-                                        bias_md, any_dst, strides, pad, pad);
-      pd = dnnl::convolution_forward::primitive_desc(d, attr, cpu(), true);
-      if (pd) break;
-    }
-    if (!pd) throw ModelError("onednn: no convolution kernel for this layer");
-    c.prim = dnnl::convolution_forward(pd);
-    c.weights = reordered_weights(user_w, impl_->weight.data(), pd.weights_desc());
-    c.bias = bias_memory(impl_->bias);
-    finish_compiled(c, user_src, user_dst, pd.src_desc(), pd.dst_desc(), pd.scratchpad_desc());
-    return c;
-  });
-  execute(*compiled, src, dst, e);
+  if (g.groups == 1 && g.out <= 2 && g.stride == 1 && !e.residual) {
+    const Impl& im = *impl_;
+    parallel_for(ho, 8, [&](std::int64_t begin, std::int64_t end) {
+      few_outputs_rows(src, g.in, h, w, im.weight.kept().data(), im.bias.data(), g.out, g.kernel,
+                       g.padding, begin, end, dst);
+      if (e.act != Activation::None)
+        for (std::int64_t o = 0; o < g.out; ++o)
+          apply(e.act, dst + (o * ho + begin) * wo, (end - begin) * wo);
+    });
+    return;
+  }
+  execute(*impl_->kernel(h, w, e), src, dst, e);
+}
+
+bool Conv::can_run_in_place(std::int64_t h, std::int64_t w, const Epilogue& e) const {
+  const ConvGeometry& g = impl_->g;
+  const std::int64_t ho = (h + 2 * g.padding - g.kernel) / g.stride + 1;
+  const std::int64_t wo = (w + 2 * g.padding - g.kernel) / g.stride + 1;
+  if (g.in != g.out || ho != h || wo != w || g.groups != 1 || g.out <= 2) return false;
+  // The kernel must read a blocked copy of its input, made before anything is written.
+  const SerialIfSmall serial(2.0 * g.out * g.in * g.kernel * g.kernel * ho * wo);
+  return impl_->kernel(h, w, e)->reorder_src;
+}
+
+void Conv::run_in_place(float* data, std::int64_t h, std::int64_t w, const Epilogue& e) const {
+  if (e.residual == data || !can_run_in_place(h, w, e))
+    throw ModelError("onednn: this convolution cannot write over its input");
+  const ConvGeometry& g = impl_->g;
+  const SerialIfSmall serial(2.0 * g.out * g.in * g.kernel * g.kernel * h * w);
+  execute(*impl_->kernel(h, w, e), data, data, e);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -452,19 +593,31 @@ void Deconv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
     if (c.scratch.get_size()) args.emplace(DNNL_ARG_SCRATCHPAD, memory(c.scratch, cpu(), ws[1]));
     c.prim.execute(s, args);
     s.wait();
-    parallel_for(channels * taps, 1, [&](std::int64_t begin, std::int64_t end) {
+    // One task per (channel, output row phase dy): the k taps dx of a row phase are interleaved
+    // into contiguous output rows, with the bias and activation in the same pass.
+    parallel_for(channels * k, 1, [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t r = begin; r < end; ++r) {
-        const std::int64_t o = o0 + r / taps, t = r % taps, dy = t / k, dx = t % k;
+        const std::int64_t oc = r / k, dy = r % k, o = o0 + oc;
         const float b = d.bias[static_cast<std::size_t>(o)];
+        const float* taps_rows = y + (oc * taps + dy * k) * n;  // rows of taps (dy, 0..k-1)
         float* plane = dst + o * n * taps;
-        const float* row = y + r * n;
         for (std::int64_t iy = 0; iy < h; ++iy) {
-          float* out_row = plane + (iy * k + dy) * wo + dx;
-          const float* in_row = row + iy * w;
-          for (std::int64_t ix = 0; ix < w; ++ix) out_row[ix * k] = in_row[ix] + b;
-          if (act != Activation::None)
+          float* out_row = plane + (iy * k + dy) * wo;
+          const float* in = taps_rows + iy * w;
+          if (k == 2) {
+            const float* in1 = in + n;
+            for (std::int64_t ix = 0; ix < w; ++ix) {
+              out_row[2 * ix] = in[ix] + b;
+              out_row[2 * ix + 1] = in1[ix] + b;
+            }
+          } else {
             for (std::int64_t ix = 0; ix < w; ++ix)
-              out_row[ix * k] = activate(act, out_row[ix * k]);
+              for (std::int64_t dx = 0; dx < k; ++dx) out_row[ix * k + dx] = in[dx * n + ix] + b;
+          }
+          if (act == Activation::ReLU)
+            for (std::int64_t x = 0; x < wo; ++x) out_row[x] = std::max(out_row[x], 0.0f);
+          else if (act != Activation::None)
+            apply(act, out_row, wo);
         }
       }
     });
@@ -475,7 +628,8 @@ void Deconv::run(const float* src, std::int64_t h, std::int64_t w, float* dst,
 
 struct Matmul::Impl {
   std::int64_t in = 0, out = 0;
-  std::vector<float> weight, bias;
+  PlainWeights weight{{}};
+  std::vector<float> bias;
   PrimitiveCache cache;
 };
 
@@ -483,7 +637,7 @@ Matmul::Matmul(std::int64_t in, std::int64_t out, const float* weight, const flo
     : impl_(std::make_shared<Impl>()) {
   impl_->in = in;
   impl_->out = out;
-  impl_->weight.assign(weight, weight + in * out);
+  impl_->weight = PlainWeights(std::vector<float>(weight, weight + in * out));
   if (bias) impl_->bias.assign(bias, bias + out);
 }
 
@@ -492,22 +646,24 @@ void Matmul::run(const float* x, std::int64_t rows, float* y, const Epilogue& e)
   const SerialIfSmall serial(2.0 * rows * m.in * m.out);
   auto compiled = impl_->cache.get({rows, 0, omp_get_max_threads(), epilogue_code(e)}, [&] {
     Compiled c;
-    const memory::desc src(dims({rows, m.in}), Dt::f32, Tag::ab);
+    const memory::desc user_src(dims({rows, m.in}), Dt::f32, Tag::ab);
+    const memory::desc src(dims({rows, m.in}), operand_type(), Tag::ab);  // bf16: converted
     const memory::desc dst(dims({rows, m.out}), Dt::f32, Tag::ab);
     // PyTorch's (out, in) row-major weight is the (in, out) matrix in column-major ("ba").
     const memory::desc user_w(dims({m.in, m.out}), Dt::f32, Tag::ba);
-    const memory::desc any_w(dims({m.in, m.out}), Dt::f32, Tag::any);
+    const memory::desc any_w(dims({m.in, m.out}), operand_type(), Tag::any);
     const memory::desc bias_md =
         m.bias.empty() ? memory::desc() : memory::desc(dims({1, m.out}), Dt::f32, Tag::ab);
     dnnl::matmul::desc desc(src, any_w, bias_md, dst);
     dnnl::matmul::primitive_desc pd(desc, make_attr(e), cpu());
     c.prim = dnnl::matmul(pd);
-    c.weights = reordered_weights(user_w, m.weight.data(), pd.weights_desc());
+    c.weights = reordered_weights(user_w, impl_->weight.values().data(), pd.weights_desc());
+    impl_->weight.keep_only(c.weights, user_w);
     if (!m.bias.empty()) {
       c.bias = memory(bias_md, cpu());
       std::memcpy(c.bias.get_data_handle(), m.bias.data(), m.bias.size() * sizeof(float));
     }
-    finish_compiled(c, src, dst, pd.src_desc(), pd.dst_desc(), pd.scratchpad_desc());
+    finish_compiled(c, user_src, dst, pd.src_desc(), pd.dst_desc(), pd.scratchpad_desc());
     return c;
   });
   execute(*compiled, x, y, e);

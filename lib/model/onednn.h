@@ -1,11 +1,11 @@
 // The compute kernels behind convolutions and matrix products, on oneDNN (Intel's deep-learning
 // primitives, Debian libdnnl): it picks AVX2 / AVX-512 / AMX code for the CPU at run time,
-// blocks the products for the caches and runs Winograd F(2x2, 3x3) for 3x3 convolutions where
-// the CPU has a kernel for it. Only this file's .cpp includes dnnl.hpp.
+// blocks the products for the caches and runs Winograd F(2x2, 3x3) / F(4x4, 3x3) for 3x3
+// convolutions where the CPU has a kernel for it. Only this file's .cpp includes dnnl.hpp.
 //
 // Every kernel keeps one oneDNN primitive per input size and thread count (built on first use,
 // behind a mutex); run() is const and may be called from several threads at once: each call
-// brings its own buffers (thread-local, reused between calls on the same thread).
+// takes its temporaries from the model's buffer pool (model/buffer_pool.h) and returns them.
 #pragma once
 
 #include <cstdint>
@@ -18,10 +18,6 @@ namespace hdc::model::onednn {
 
 // What a kernel does to its result after the bias: y = act(conv + bias [+ residual]) or
 // act(conv + bias) [+ residual]. Only None, ReLU, LeakyReLU (0.01), GELU, SiLU and Sigmoid.
-// Frees the calling thread's workspace (the temporaries of the largest kernel seen, tens of MB at
-// 240x320). Model::forward calls it at the end of each pass, so that a pool of threads taking
-// turns at forward() does not keep one workspace per thread.
-void release_thread_workspace();
 
 struct Epilogue {
   Activation act = Activation::None;
@@ -43,6 +39,10 @@ class Conv {
   // BatchNorm folded in).
   void fold(const std::vector<float>& scale, const std::vector<float>& shift);
   void run(const float* src, std::int64_t h, std::int64_t w, float* dst, const Epilogue& e) const;
+  // Whether run_in_place may write the output over the input (same shape, and the kernel works
+  // on a blocked copy of its input); builds the kernel if needed.
+  bool can_run_in_place(std::int64_t h, std::int64_t w, const Epilogue& e) const;
+  void run_in_place(float* data, std::int64_t h, std::int64_t w, const Epilogue& e) const;
 
  private:
   struct Impl;

@@ -5,16 +5,27 @@
 #include <string>
 #include <vector>
 
+#include "model/buffer_pool.h"
+
 namespace hdc::model {
+
+// A tensor's values; pooled storage (model/buffer_pool.h).
+using FloatBuffer = std::vector<float, PoolAllocator<float>>;
 
 class Tensor {
  public:
   Tensor() = default;
   explicit Tensor(std::vector<std::int64_t> shape, float fill = 0.0f);
-  Tensor(std::vector<std::int64_t> shape, std::vector<float> data);
+  Tensor(std::vector<std::int64_t> shape, const std::vector<float>& data);
+  static Tensor from_buffer(std::vector<std::int64_t> shape, FloatBuffer data);
 
-  // A (1, C, H, W) feature map.
+  // A (1, C, H, W) feature map of zeros.
   static Tensor map(std::int64_t c, std::int64_t h, std::int64_t w) { return Tensor({1, c, h, w}); }
+  // Values left uninitialised: for outputs that a kernel writes in full before anyone reads them.
+  static Tensor uninitialized(std::vector<std::int64_t> shape);
+  static Tensor uninitialized_map(std::int64_t c, std::int64_t h, std::int64_t w) {
+    return uninitialized({1, c, h, w});
+  }
 
   const std::vector<std::int64_t>& shape() const { return shape_; }
   std::int64_t dim(std::size_t i) const { return shape_.at(i); }
@@ -22,8 +33,9 @@ class Tensor {
   std::int64_t size() const { return static_cast<std::int64_t>(data_.size()); }
   float* data() { return data_.data(); }
   const float* data() const { return data_.data(); }
-  std::vector<float>& values() { return data_; }
-  const std::vector<float>& values() const { return data_; }
+  FloatBuffer& values() { return data_; }
+  const FloatBuffer& values() const { return data_; }
+  std::vector<float> to_vector() const { return {data_.begin(), data_.end()}; }
   float& operator[](std::int64_t i) { return data_[static_cast<std::size_t>(i)]; }
   float operator[](std::int64_t i) const { return data_[static_cast<std::size_t>(i)]; }
 
@@ -45,7 +57,7 @@ class Tensor {
 
  private:
   std::vector<std::int64_t> shape_;
-  std::vector<float> data_;
+  FloatBuffer data_;
 };
 
 // "(a, b, c)" as PyTorch prints shapes.

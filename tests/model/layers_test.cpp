@@ -41,7 +41,7 @@ TEST(Conv2d, StridedPicksEveryOtherPixel) {
   Conv2d conv({1, 1, 2, 2, 0, 1, PadMode::Zeros, false}, Tensor({1, 1, 2, 2}, {1, 0, 0, 0}), {});
   Tensor y = conv.forward(counting(1, 4, 4));
   ASSERT_EQ(y.shape(), (std::vector<std::int64_t>{1, 1, 2, 2}));
-  EXPECT_EQ(y.values(), (std::vector<float>{1, 3, 9, 11}));
+  EXPECT_EQ(y.to_vector(), (std::vector<float>{1, 3, 9, 11}));
 }
 
 TEST(Conv2d, StridedThreeByThreeOutputSize) {
@@ -51,14 +51,14 @@ TEST(Conv2d, StridedThreeByThreeOutputSize) {
   Conv2d conv({1, 1, 3, 2, 1, 1, PadMode::Zeros, false}, k, {});
   Tensor y = conv.forward(counting(1, 5, 5));
   ASSERT_EQ(y.shape(), (std::vector<std::int64_t>{1, 1, 3, 3}));
-  EXPECT_EQ(y.values(), (std::vector<float>{1, 3, 5, 11, 13, 15, 21, 23, 25}));
+  EXPECT_EQ(y.to_vector(), (std::vector<float>{1, 3, 5, 11, 13, 15, 21, 23, 25}));
 }
 
 TEST(Conv2d, DepthwiseScalesEachChannel) {
   Conv2d conv({2, 2, 1, 1, 0, 2, PadMode::Zeros, true}, Tensor({2, 1, 1, 1}, {2, 3}),
               {0.5f, -1.0f});
   Tensor y = conv.forward(counting(2, 1, 2));  // channel 0: 1 2, channel 1: 3 4
-  EXPECT_EQ(y.values(), (std::vector<float>{2.5f, 4.5f, 8.0f, 11.0f}));
+  EXPECT_EQ(y.to_vector(), (std::vector<float>{2.5f, 4.5f, 8.0f, 11.0f}));
 }
 
 TEST(Conv2d, GroupsOfTwoInputsEach) {
@@ -68,7 +68,7 @@ TEST(Conv2d, GroupsOfTwoInputsEach) {
   Tensor x = Tensor::map(4, 1, 1);
   x.values() = {1, 2, 3, 4};
   Tensor y = conv.forward(x);
-  EXPECT_EQ(y.values(), (std::vector<float>{1 + 20, 300 + 4000}));
+  EXPECT_EQ(y.to_vector(), (std::vector<float>{1 + 20, 300 + 4000}));
 }
 
 TEST(Conv2d, ReflectPadding) {
@@ -82,7 +82,7 @@ TEST(Conv2d, ReflectPadding) {
 TEST(Layout, ReflectPad) {
   Tensor y = reflect_pad(counting(1, 2, 3), 1);  // [[1 2 3] [4 5 6]]
   ASSERT_EQ(y.shape(), (std::vector<std::int64_t>{1, 1, 4, 5}));
-  EXPECT_EQ(y.values(),
+  EXPECT_EQ(y.to_vector(),
             (std::vector<float>{5, 4, 5, 6, 5, 2, 1, 2, 3, 2, 5, 4, 5, 6, 5, 2, 1, 2, 3, 2}));
   EXPECT_THROW(reflect_pad(counting(1, 2, 3), 2), ModelError);  // pad must be < size
 }
@@ -95,7 +95,7 @@ TEST(ConvTranspose2d, TwoByTwoStrideTwo) {
   x.values() = {1, 2};
   Tensor y = up.forward(x);
   ASSERT_EQ(y.shape(), (std::vector<std::int64_t>{1, 1, 2, 4}));
-  EXPECT_EQ(y.values(), (std::vector<float>{1.5f, 2.5f, 2.5f, 4.5f, 3.5f, 4.5f, 6.5f, 8.5f}));
+  EXPECT_EQ(y.to_vector(), (std::vector<float>{1.5f, 2.5f, 2.5f, 4.5f, 3.5f, 4.5f, 6.5f, 8.5f}));
 }
 
 TEST(ConvTranspose2d, SumsOverInputChannels) {
@@ -103,7 +103,7 @@ TEST(ConvTranspose2d, SumsOverInputChannels) {
   ConvTranspose2d up(2, Tensor({2, 1, 2, 2}, {1, 1, 1, 1, 10, 10, 10, 10}), {});
   Tensor x = Tensor::map(2, 1, 1);
   x.values() = {3, 4};
-  EXPECT_EQ(up.forward(x).values(), (std::vector<float>{43, 43, 43, 43}));
+  EXPECT_EQ(up.forward(x).to_vector(), (std::vector<float>{43, 43, 43, 43}));
 }
 
 TEST(BatchNorm, FoldsIntoConvolution) {
@@ -120,7 +120,7 @@ TEST(BatchNorm, FoldsIntoConvolution) {
   // The same BN after a transposed conv (weight 2, bias 1): every output 12.5.
   ConvTranspose2d up(2, Tensor({1, 1, 2, 2}, 2.0f), {1.0f});
   up.fold(bn);
-  EXPECT_EQ(up.forward(x).values(), (std::vector<float>{12.5f, 12.5f, 12.5f, 12.5f}));
+  EXPECT_EQ(up.forward(x).to_vector(), (std::vector<float>{12.5f, 12.5f, 12.5f, 12.5f}));
 }
 
 TEST(BatchNorm, LargeEpsAsTdcnetUses) {
@@ -165,35 +165,35 @@ TEST(Activations, PyTorchDefinitions) {
 TEST(Pooling, AveragesAndMaxima) {
   const Tensor x = counting(1, 3, 3);  // 1..9
   // 2x2 ceil mode: cut windows average their valid elements.
-  EXPECT_EQ(avg_pool2_ceil(x).values(), (std::vector<float>{3, 4.5f, 7.5f, 9}));
-  EXPECT_EQ(adaptive_avg_pool(x, 1, 1).values(), (std::vector<float>{5}));
+  EXPECT_EQ(avg_pool2_ceil(x).to_vector(), (std::vector<float>{3, 4.5f, 7.5f, 9}));
+  EXPECT_EQ(adaptive_avg_pool(x, 1, 1).to_vector(), (std::vector<float>{5}));
   // Adaptive 3 -> 2 bins overlap: rows [0, 2) and [1, 3).
-  EXPECT_EQ(adaptive_avg_pool(x, 2, 2).values(), (std::vector<float>{3, 4, 6, 7}));
-  EXPECT_EQ(avg_pool(counting(1, 2, 2), 2).values(), (std::vector<float>{2.5f}));
+  EXPECT_EQ(adaptive_avg_pool(x, 2, 2).to_vector(), (std::vector<float>{3, 4, 6, 7}));
+  EXPECT_EQ(avg_pool(counting(1, 2, 2), 2).to_vector(), (std::vector<float>{2.5f}));
   // MaxPool 3x3 stride 2 pad 1 on 4x4 1..16.
-  EXPECT_EQ(max_pool(counting(1, 4, 4), 3, 2, 1).values(), (std::vector<float>{6, 8, 14, 16}));
+  EXPECT_EQ(max_pool(counting(1, 4, 4), 3, 2, 1).to_vector(), (std::vector<float>{6, 8, 14, 16}));
   EXPECT_EQ(global_avg_pool(counting(2, 1, 2)), (std::vector<float>{1.5f, 3.5f}));
   const Tensor two = counting(2, 1, 2);  // [1 2], [3 4]
-  EXPECT_EQ(channel_mean(two).values(), (std::vector<float>{2, 3}));
-  EXPECT_EQ(channel_max(two).values(), (std::vector<float>{3, 4}));
+  EXPECT_EQ(channel_mean(two).to_vector(), (std::vector<float>{2, 3}));
+  EXPECT_EQ(channel_max(two).to_vector(), (std::vector<float>{3, 4}));
 }
 
 TEST(Layout, InterleaveRepeatShuffleConcat) {
   const Tensor a = counting(2, 1, 1);  // 1, 2
   Tensor b = Tensor::map(2, 1, 1);
   b.values() = {10, 20};
-  EXPECT_EQ(interleave_channels(a, b).values(), (std::vector<float>{1, 10, 2, 20}));
-  EXPECT_EQ(repeat_channels(a, 2).values(), (std::vector<float>{1, 2, 1, 2}));
-  EXPECT_EQ(concat_channels({&a, &b}).values(), (std::vector<float>{1, 2, 10, 20}));
+  EXPECT_EQ(interleave_channels(a, b).to_vector(), (std::vector<float>{1, 10, 2, 20}));
+  EXPECT_EQ(repeat_channels(a, 2).to_vector(), (std::vector<float>{1, 2, 1, 2}));
+  EXPECT_EQ(concat_channels({&a, &b}).to_vector(), (std::vector<float>{1, 2, 10, 20}));
   const Tensor shuffled = pixel_shuffle(counting(4, 1, 1), 2);
   ASSERT_EQ(shuffled.shape(), (std::vector<std::int64_t>{1, 1, 2, 2}));
-  EXPECT_EQ(shuffled.values(), (std::vector<float>{1, 2, 3, 4}));
-  EXPECT_EQ(nearest_half(counting(1, 4, 4)).values(), (std::vector<float>{1, 3, 9, 11}));
+  EXPECT_EQ(shuffled.to_vector(), (std::vector<float>{1, 2, 3, 4}));
+  EXPECT_EQ(nearest_half(counting(1, 4, 4)).to_vector(), (std::vector<float>{1, 3, 9, 11}));
   const Tensor padded = zero_pad_to(counting(1, 1, 2), 2, 3);
-  EXPECT_EQ(padded.values(), (std::vector<float>{1, 2, 0, 0, 0, 0}));
-  EXPECT_EQ(crop(padded, 1, 2).values(), (std::vector<float>{1, 2}));
+  EXPECT_EQ(padded.to_vector(), (std::vector<float>{1, 2, 0, 0, 0, 0}));
+  EXPECT_EQ(crop(padded, 1, 2).to_vector(), (std::vector<float>{1, 2}));
   const Tensor round_trip = from_tokens(to_tokens(counting(2, 2, 3)), 2, 3);
-  EXPECT_EQ(round_trip.values(), counting(2, 2, 3).values());
+  EXPECT_EQ(round_trip.to_vector(), counting(2, 2, 3).to_vector());
 }
 
 TEST(PatchMerging, GatherOrderAndOddPadding) {

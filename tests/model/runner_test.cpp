@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "model/attention.h"
+#include "model/buffer_pool.h"
 #include "model/conv.h"
 #include "model/forward_stats.h"
 #include "model/linear.h"
@@ -73,6 +74,40 @@ TEST(RunnerConv, WinogradSizedLayerWithResidualAndReluMatchesPlainLoops) {
   EXPECT_LE(max_abs_diff(y, want), 1e-4);
 }
 
+TEST(RunnerConv, WinogradSizedLeakyReluEpilogueAppliedAfterTheKernel) {
+  // oneDNN's Winograd kernels take no LeakyReLU post-op: the runner applies it (and the
+  // residual) in a pass of its own; both orders of activation and residual.
+  const Tensor x = random_tensor({1, 48, 36, 40}, 20), wt = random_tensor({48, 48, 3, 3}, 21);
+  const Tensor res = random_tensor({1, 48, 36, 40}, 22);
+  std::vector<float> b(48, -0.05f);
+  Conv2d conv({48, 48, 3, 1, 1, 1, PadMode::Zeros, true}, wt, b);
+  const Tensor plain = reference_conv(x, wt, b, 1, 1);
+  auto leaky = [](float v) { return v > 0 ? v : 0.01f * v; };
+  Tensor after = plain, before = plain, act_only = plain;
+  for (std::int64_t i = 0; i < plain.size(); ++i) {
+    after[i] = leaky(plain[i]) + res[i];
+    before[i] = leaky(plain[i] + res[i]);
+    act_only[i] = leaky(plain[i]);
+  }
+  EXPECT_LE(max_abs_diff(conv.forward(x, Activation::LeakyReLU, &res, true), after), 1e-4);
+  EXPECT_LE(max_abs_diff(conv.forward(x, Activation::LeakyReLU, &res, false), before), 1e-4);
+  EXPECT_LE(max_abs_diff(conv.forward(x, Activation::LeakyReLU), act_only), 1e-4);
+}
+
+TEST(RunnerConv, FewOutputChannelsDirectPathMatchesPlainLoops) {
+  // The depth head's 64 -> 1 3x3 shape (direct loop, not oneDNN), also with 2 outputs and
+  // a 5x5 kernel with padding 2, with ReLU.
+  for (const auto& [out, k] : {std::pair<std::int64_t, std::int64_t>{1, 3}, {2, 5}}) {
+    const Tensor x = random_tensor({1, 7, 13, 17}, 23), wt = random_tensor({out, 7, k, k}, 24);
+    std::vector<float> b(static_cast<std::size_t>(out), 0.1f);
+    Conv2d conv({7, out, k, 1, k / 2, 1, PadMode::Zeros, true}, wt, b);
+    Tensor want = reference_conv(x, wt, b, 1, k / 2);
+    EXPECT_LE(max_abs_diff(conv.forward(x), want), 1e-5) << out << " outputs, " << k << "x" << k;
+    for (std::int64_t i = 0; i < want.size(); ++i) want[i] = std::max(0.0f, want[i]);
+    EXPECT_LE(max_abs_diff(conv.forward(x, Activation::ReLU), want), 1e-5);
+  }
+}
+
 TEST(RunnerConv, LeakyReluThenResidualAndStridedConv) {
   const Tensor x = random_tensor({1, 5, 9, 11}, 4), wt = random_tensor({6, 5, 3, 3}, 5);
   std::vector<float> b(6, 0.25f);
@@ -124,14 +159,21 @@ TEST(RunnerConv, TransposedConvMatchesScatteredTaps) {
       }
 }
 
-TEST(RunnerAttention, MaskedWindowsMatchPlainSoftmax) {
-  const std::int64_t heads = 2, group = 4, windows = 3, c = 8, d = c / heads;
-  const Tensor qkv_t = random_tensor({windows * group, 3 * c}, 12);
+// attend() against a double-precision softmax, with a relative position bias and a mask that
+// hides token 1 from token 0 in window 1 (the shifted-window mask's -100).
+void check_attention(std::int64_t heads, std::int64_t group, std::int64_t windows, std::int64_t c,
+                     bool with_bias, std::uint32_t seed) {
+  SCOPED_TRACE(::testing::Message()
+               << heads << " heads, groups of " << group << ", " << c << " channels");
+  const std::int64_t d = c / heads;
+  const Tensor qkv_t = random_tensor({windows * group, 3 * c}, seed);
   const Matrix qkv = ConstMatrixMap(qkv_t.data(), windows * group, 3 * c);
-  const Tensor bias_t = random_tensor({heads, group, group}, 13);
-  std::vector<float> bias(bias_t.values()), mask(static_cast<std::size_t>(windows * 16), 0.0f);
-  mask[16 + 1] = -100.0f;  // window 1: token 0 may not see token 1
+  const Tensor bias_t = random_tensor({heads, group, group}, seed + 1);
+  std::vector<float> bias = with_bias ? bias_t.to_vector() : std::vector<float>{};
+  std::vector<float> mask(static_cast<std::size_t>(windows * group * group), 0.0f);
+  if (windows > 1) mask[static_cast<std::size_t>(group * group + 1)] = -100.0f;
   const Matrix out = attend(qkv, heads, group, bias, mask);
+  double worst = 0.0;
   for (std::int64_t g = 0; g < windows; ++g)
     for (std::int64_t h = 0; h < heads; ++h)
       for (std::int64_t i = 0; i < group; ++i) {
@@ -143,7 +185,7 @@ TEST(RunnerAttention, MaskedWindowsMatchPlainSoftmax) {
             dot += qkv(g * group + i, h * d + t) * qkv(g * group + j, c + h * d + t);
           s[static_cast<std::size_t>(j)] =
               dot / std::sqrt(static_cast<double>(d)) +
-              bias[static_cast<std::size_t>((h * group + i) * group + j)] +
+              (with_bias ? bias[static_cast<std::size_t>((h * group + i) * group + j)] : 0.0) +
               mask[static_cast<std::size_t>((g * group + i) * group + j)];
           mx = std::max(mx, s[static_cast<std::size_t>(j)]);
         }
@@ -152,9 +194,19 @@ TEST(RunnerAttention, MaskedWindowsMatchPlainSoftmax) {
           double acc = 0.0;
           for (std::int64_t j = 0; j < group; ++j)
             acc += s[static_cast<std::size_t>(j)] / sum * qkv(g * group + j, 2 * c + h * d + t);
-          EXPECT_NEAR(out(g * group + i, h * d + t), acc, 1e-5);
+          worst = std::max(worst, std::fabs(out(g * group + i, h * d + t) - acc));
         }
       }
+  EXPECT_LE(worst, 1e-5);
+}
+
+TEST(RunnerAttention, MaskedWindowsMatchPlainSoftmax) {
+  check_attention(2, 4, 3, 8, true, 12);      // head width 4: batched oneDNN kernel
+  check_attention(3, 49, 4, 24, true, 30);    // Swin's 7x7 windows, head width 8: fused kernel
+  check_attention(2, 20, 3, 32, true, 40);    // width 16, groups not a multiple of 16
+  check_attention(2, 7, 5, 64, false, 50);    // width 32, no bias
+  check_attention(1, 33, 2, 64, true, 60);    // width 64
+  check_attention(1, 1100, 1, 8, false, 70);  // one group beyond the fused kernel's limit
 }
 
 TEST(RunnerStats, ConvFlopAndCallsAreCounted) {
@@ -178,7 +230,7 @@ std::filesystem::path golden(const std::string& name) {
 
 bool bit_identical(const Tensor& a, const Tensor& b) {
   return a.shape() == b.shape() &&
-         std::equal(a.values().begin(), a.values().end(), b.values().begin(),
+         std::equal(a.data(), a.data() + a.size(), b.data(),
                     [](float x, float y) { return std::memcmp(&x, &y, sizeof(float)) == 0; });
 }
 
@@ -206,3 +258,31 @@ TEST(RunnerModel, SameThreadCountGivesBitIdenticalOutputAcrossCallsAndThreads) {
 
 }  // namespace
 }  // namespace hdc::model
+
+TEST(RunnerBufferPool, ReusesBuffersOfTheSameSizeAndHoldsNoMoreThanItsPeak) {
+  using hdc::model::pool_acquire;
+  using hdc::model::pool_counters;
+  using hdc::model::pool_release;
+  const std::size_t big = 3u << 20, other = 5u << 20;
+  hdc::model::pool_trim();  // the pool is process-wide: start from no idle buffers
+  void* a = pool_acquire(big);
+  std::memset(a, 1, big);  // writable
+  pool_release(a, big);
+  const auto before = pool_counters();
+  void* b = pool_acquire(big);  // the idle buffer of the same size comes back
+  EXPECT_EQ(b, a);
+  EXPECT_EQ(pool_counters().reuses, before.reuses + 1);
+  pool_release(b, big);
+  // A request of another size that would push the pool past its high water mark frees idle
+  // buffers first; whatever happens, the pool never holds idle more than it had in use.
+  void* c = pool_acquire(other);
+  std::memset(c, 2, other);
+  pool_release(c, other);
+  EXPECT_LE(pool_counters().idle_bytes, other + big);
+  // Small requests bypass the pool but are still 64-byte aligned.
+  void* s = pool_acquire(100);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(s) % 64, 0u);
+  pool_release(s, 100);
+  hdc::model::pool_trim();
+  EXPECT_EQ(pool_counters().idle_bytes, 0u);
+}

@@ -63,6 +63,47 @@ TEST(UpstreamParity, TdcNet) { upstream_parity("tdcnet", "tdcnet-golden"); }
 
 TEST(UpstreamParity, DfNet) { upstream_parity("dfnet", "dfnet-golden"); }
 
+// The optional bf16 path on the upstream TDCNet weights and their real ClearGrasp frame: its
+// error against upstream's float32 output, in metres (reported; bounded loosely, as bf16 keeps
+// 8 mantissa bits), and it must differ from fp32 at all (else it did not run in bf16).
+TEST(UpstreamParity, TdcNetBf16ErrorIsSmallAndReported) {
+  if (!hdc::model::bf16_supported()) GTEST_SKIP() << "this CPU has no native bf16 arithmetic";
+  const auto dir = hdc::test::shared_fixture("tdcnet-golden");
+  if (!dir) GTEST_SKIP() << "shared fixture tdcnet-golden is absent (../shared/fixtures)";
+  hdc::test::TempDir tmp;
+  convert("tdcnet", *dir / "state_dict.pth", tmp / "tdcnet.h5");
+  Model m = Model::load(tmp / "tdcnet.h5");
+  m.set_threads(2);
+  const io::NpyArray rgb = io::read_npy(*dir / "rgb.npy"), depth = io::read_npy(*dir / "depth.npy");
+  const io::NpyArray ref = io::read_npy(*dir / "pred.npy");
+  const Tensor rgb_t(rgb.shape, rgb.data), depth_t(depth.shape, depth.data);
+  const std::vector<float> fp32 = m.forward(rgb_t, depth_t).to_vector();
+  m.set_precision(hdc::model::Precision::BF16);
+  const std::vector<float> bf16 = m.forward(rgb_t, depth_t).to_vector();
+  ASSERT_EQ(bf16.size(), ref.data.size());
+  double mean = 0.0;
+  for (std::size_t i = 0; i < bf16.size(); ++i) mean += std::fabs(bf16[i] - ref.data[i]);
+  mean /= static_cast<double>(bf16.size());
+  const double worst = max_abs_diff(bf16, ref.data);
+  std::cout << "tdcnet-golden bf16: max |diff| vs upstream fp32 = " << worst
+            << " m, mean |diff| = " << mean << " m\n";
+  EXPECT_LE(worst, 0.02);
+  EXPECT_LE(mean, 0.002);
+  EXPECT_GT(max_abs_diff(bf16, fp32), 0.0);
+}
+
+TEST(Precision, NamesParseAndUnknownOnesAreRefused) {
+  EXPECT_EQ(hdc::model::parse_precision("bf16"), hdc::model::Precision::BF16);
+  EXPECT_EQ(hdc::model::parse_precision("fp32"), hdc::model::Precision::F32);
+  EXPECT_STREQ(hdc::model::precision_name(hdc::model::Precision::BF16), "bf16");
+  try {
+    hdc::model::parse_precision("fp16");
+    FAIL() << "fp16 accepted";
+  } catch (const hdc::model::ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("fp16"), std::string::npos) << e.what();
+  }
+}
+
 TEST(FullWidthGoldens, MatchPyTorchReference) {
   hdc::test::TempDir tmp;
   std::string log;
@@ -80,7 +121,7 @@ TEST(FullWidthGoldens, MatchPyTorchReference) {
     m.set_threads(2);
     const auto g = read_tensor_group(entry.path(), "/golden");
     const double diff =
-        max_abs_diff(m.forward(g.at("rgb"), g.at("depth")).values(), g.at("pred").values());
+        max_abs_diff(m.forward(g.at("rgb"), g.at("depth")).to_vector(), g.at("pred").to_vector());
     std::cout << entry.path().filename().string() << " (full width): max |diff| = " << diff
               << " m\n";
     EXPECT_LE(diff, 1e-4) << entry.path();
@@ -127,7 +168,7 @@ TEST(RunModelCommand, ImageInputsAndPngOutput) {
   EXPECT_EQ(ours.shape, (std::vector<std::int64_t>{1, h, w}));
   // Float rounding of the /255 and depth-scale conversions only; a wrong channel order or scale
   // would be off by centimetres or more.
-  EXPECT_LE(max_abs_diff(ours.data, expected.values()), 1e-5);
+  EXPECT_LE(max_abs_diff(ours.data, expected.to_vector()), 1e-5);
 }
 
 TEST(RunModelCommand, ErrorsAreOneLine) {

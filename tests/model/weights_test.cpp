@@ -285,7 +285,7 @@ TEST(ModelInput, NanDepthIsAHole) {
   zero[100] = 0.0f;
   Tensor nan = zero;
   nan[100] = std::nanf("");
-  EXPECT_EQ(m.forward(rgb, zero).values(), m.forward(rgb, nan).values());
+  EXPECT_EQ(m.forward(rgb, zero).to_vector(), m.forward(rgb, nan).to_vector());
 }
 
 }  // namespace
