@@ -166,6 +166,12 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
       ->capture_default_str()
       ->check(CLI::Range(0, 1024))
       ->group(group);
+  app.add_option("--precision", args->precision,
+                 "Precision of the models' convolutions and linear layers: fp32, or bf16 on CPUs "
+                 "with native bf16 (AVX512-BF16/AMX; ~1 mm max error on TDCNet's ClearGrasp frame)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"fp32", "bf16"}))
+      ->group(group);
   app.add_option("--shard", args->shard,
                  "Evaluate shard K of N (K/N): every N-th frame of the selection from the K-th; "
                  "combine the shards' OUTDIRs with `hdc-eval merge`")
@@ -218,12 +224,14 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
   nlohmann::json method_list = nlohmann::json::array();
   std::vector<std::string> kept;
   for (const auto& [name, file] : models) {
-    ModelMethod m = make_model_method(name, file, protocol, args.threads);
+    ModelMethod m = make_model_method(name, file, protocol, args.threads,
+                                      model::parse_precision(args.precision));
     provenance.weights[name] = m.provenance;
     method_list.push_back({{"name", name},
                            {"kind", "model"},
                            {"source", m.predictor->source()},
-                           {"sha256", m.provenance.sha256}});
+                           {"sha256", m.provenance.sha256},
+                           {"precision", m.provenance.precision}});
     kept.push_back(name);
     methods.push_back(std::move(m.predictor));
   }

@@ -27,6 +27,7 @@ struct EvaluationArgs {
   std::filesystem::path exclude;
   std::string on_error = "fail";
   int threads = 0;
+  std::string precision = "fp32";  // of the models: fp32 | bf16
   std::filesystem::path out;
   std::string shard;  // "K/N", empty = the whole selection
   bool save_predictions = false;

@@ -107,14 +107,17 @@ std::string file_sha256(const std::filesystem::path& file) {
 }
 
 ModelMethod make_model_method(const std::string& name, const std::filesystem::path& weights,
-                              const metrics::Protocol& protocol, int threads) {
+                              const metrics::Protocol& protocol, int threads,
+                              model::Precision precision) {
   model::Model m = model::Model::load(weights);
+  m.set_precision(precision);
   ModelMethod method;
   method.provenance.file = std::filesystem::absolute(weights).lexically_normal().string();
   method.provenance.sha256 = file_sha256(weights);
   method.provenance.arch = m.arch();
   method.provenance.smfm = m.config().value("smfm", false);
   method.provenance.btmfm = m.config().value("btmfm", false);
+  method.provenance.precision = model::precision_name(precision);
   method.predictor = std::make_unique<ModelPredictor>(name, std::move(m), protocol, threads);
   return method;
 }

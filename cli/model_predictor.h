@@ -8,6 +8,7 @@
 
 #include "metrics/predictor.h"
 #include "metrics/provenance.h"
+#include "model/precision.h"
 
 namespace hdc::cli {
 
@@ -22,8 +23,10 @@ struct ModelMethod {
 // (prepare_input_depth); one forward pass with `threads` threads; the (H, W) output in metres
 // is the prediction (the loop resizes it to the scoring size). Inference runs one frame at a
 // time (the runner parallelises inside a frame) while other frames decode and score.
+// `precision` as in model::Model::set_precision (BF16 without CPU support: model::ModelError).
 ModelMethod make_model_method(const std::string& name, const std::filesystem::path& weights,
-                              const metrics::Protocol& protocol, int threads);
+                              const metrics::Protocol& protocol, int threads,
+                              model::Precision precision = model::Precision::F32);
 
 // Hex SHA-256 of a file (throws io::IoError naming it).
 std::string file_sha256(const std::filesystem::path& file);

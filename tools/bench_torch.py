@@ -3,7 +3,7 @@
 
   /usr/bin/python3 tools/bench_torch.py --weights FILE.h5|FILE.pth [--arch tdcnet|hdcnet|dfnet]
       [--height 240 --width 320] [--threads 2] [--repeat 10] [--warmup 2] [--profile]
-      [--compare HDC_EVAL_EXE [--rounds 3]]
+      [--compare HDC_EVAL_EXE [--rounds 3] [--precision fp32|bf16]]
 
 FILE.h5 is a weights format v1 file (built into the reference model through tools/hdc_models,
 as the C++ runner reads it); FILE.pth a PyTorch checkpoint (needs --arch, converted in memory as
@@ -15,7 +15,8 @@ this process), and what was measured; --profile adds the time per operator (top 
 
 --compare runs `HDC_EVAL_EXE bench` on the same weights, size and thread count in alternating
 rounds with this process's timed runs (the machine's load then hits both sides alike) and prints
-{"torch": {...}, "hdc": {...}, "ratio_median": hdc/torch, "ratio_min": ...}.
+{"torch": {...}, "hdc": {...}, "ratio_median": hdc/torch, "ratio_min": ...}; --precision bf16
+runs the hdc-eval side in bf16 (its "vs_fp32" error is in its JSON), PyTorch stays fp32.
 """
 import argparse
 import json
@@ -122,6 +123,8 @@ def main(argv=None) -> int:
     ap.add_argument("--compare", metavar="HDC_EVAL_EXE", default=None,
                     help="alternate with `HDC_EVAL_EXE bench` on the same weights and input")
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds for --compare")
+    ap.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
+                    help="precision of the hdc-eval side of --compare (PyTorch stays fp32)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     model, arch = load(args)
@@ -138,7 +141,8 @@ def main(argv=None) -> int:
         if args.compare:
             cmd = [args.compare, "bench", "--weights", args.weights, "--width", str(args.width),
                    "--height", str(args.height), "--threads", str(args.threads), "--iters",
-                   str(args.repeat), "--warmup", str(args.warmup), "--format", "json"]
+                   str(args.repeat), "--warmup", str(args.warmup), "--format", "json",
+                   "--precision", args.precision]
             out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
             hdc_runs.append(json.loads(out))
     flop_prof = profiler_flop(model, rgb, depth)

@@ -39,11 +39,8 @@ std::string quoted_command_line(int argc, const char* const* argv) {
 }
 
 nlohmann::json to_json(const WeightsProvenance& w) {
-  return {{"file", w.file},
-          {"sha256", w.sha256},
-          {"arch", w.arch},
-          {"smfm", w.smfm},
-          {"btmfm", w.btmfm}};
+  return {{"file", w.file}, {"sha256", w.sha256}, {"arch", w.arch},
+          {"smfm", w.smfm}, {"btmfm", w.btmfm},   {"precision", w.precision}};
 }
 
 WeightsProvenance weights_provenance_from_json(const nlohmann::json& j) {
@@ -53,6 +50,7 @@ WeightsProvenance weights_provenance_from_json(const nlohmann::json& j) {
   w.arch = j.at("arch").get<std::string>();
   w.smfm = j.at("smfm").get<bool>();
   w.btmfm = j.at("btmfm").get<bool>();
+  w.precision = j.value("precision", "fp32");  // absent before the bf16 path existed
   return w;
 }
 

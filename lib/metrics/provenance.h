@@ -14,6 +14,7 @@ struct WeightsProvenance {
   std::string arch;
   bool smfm = false;
   bool btmfm = false;
+  std::string precision = "fp32";  // the runner's precision for this model: fp32 | bf16
 };
 
 struct Provenance {

@@ -3,4 +3,4 @@ hdc_add_gtest(hdc_cli_tests
   LIBS hdc_io)
 hdc_add_gtest(hdc_main_job_tests
   SOURCES main_job_test.cpp
-  LIBS hdc_io nlohmann_json::nlohmann_json)
+  LIBS hdc_io hdc_model nlohmann_json::nlohmann_json)

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "io/prediction_store.h"
+#include "model/precision.h"
 #include "support/test_support.h"
 
 namespace {
@@ -270,6 +271,33 @@ TEST_F(MainJobE2E, ThreeShardsMergeToTheSingleRun) {
     EXPECT_EQ(read_text(merged / name), read_text(whole / name)) << name;
   expect_same_predictions(merged / "predictions.h5", whole / "predictions.h5", "hdcnet",
                           frame_ids(whole));
+}
+
+TEST_F(MainJobE2E, Bf16PrecisionIsRecordedAndStaysCloseToFp32) {
+  if (!hdc::model::bf16_supported()) GTEST_SKIP() << "this CPU has no native bf16 arithmetic";
+  const std::string args = "--weights hdcnet=" + weights(kBoth) + " --threads 2 --no-report";
+  const fs::path fp32 = scratch("fp32"), bf16 = scratch("bf16");
+  std::string log;
+  ASSERT_EQ(run_command(command("small", args, fp32), &log), 0) << log;
+  ASSERT_EQ(run_command(command("small", args + " --precision bf16", bf16), &log), 0) << log;
+  const nlohmann::json prov = nlohmann::json::parse(read_text(bf16 / "summary.json"))["provenance"];
+  EXPECT_EQ(prov.at("weights").at("hdcnet").at("precision"), "bf16");
+  const nlohmann::json prov32 =
+      nlohmann::json::parse(read_text(fp32 / "summary.json"))["provenance"];
+  EXPECT_EQ(prov32.at("weights").at("hdcnet").at("precision"), "fp32");
+  const auto a = hdc::io::PredictionSource::open(fp32 / "predictions.h5", "hdcnet");
+  const auto b = hdc::io::PredictionSource::open(bf16 / "predictions.h5", "hdcnet");
+  double worst = 0.0;
+  for (const auto& id : frame_ids(fp32))
+    worst = std::max(worst, cv::norm(a->read(id), b->read(id), cv::NORM_INF));
+  EXPECT_GT(worst, 0.0) << "bf16 gave the fp32 predictions bit for bit: it did not run";
+  EXPECT_LT(worst, 0.02);
+  const double rmse32 = summary_without_provenance(fp32)["methods"]["hdcnet"]["metrics"]["rmse"],
+               rmse16 = summary_without_provenance(bf16)["methods"]["hdcnet"]["metrics"]["rmse"];
+  EXPECT_NEAR(rmse16, rmse32, 2e-3);
+  // The run's fingerprint has it: a partial run is resumed only at the same precision.
+  const nlohmann::json run = nlohmann::json::parse(read_text(bf16 / "run.json"));
+  EXPECT_NE(run.dump().find("\"precision\":\"bf16\""), std::string::npos) << run.dump();
 }
 
 TEST_F(MainJobE2E, AblateChecksFlagsAndWritesTableThree) {
