@@ -174,14 +174,22 @@ Pool& pool() {
 
 }  // namespace
 
+// Under AddressSanitizer every buffer comes from operator new, so that reads past a tensor's end
+// are caught (memory the pool maps itself, or hands out again, is not watched).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kBypass = true;
+#else
+constexpr bool kBypass = false;
+#endif
+
 void* pool_acquire(std::size_t bytes, PoolPages pages) {
-  if (bytes < kPoolMinBytes) return ::operator new(bytes, std::align_val_t(kAlign));
+  if (kBypass || bytes < kPoolMinBytes) return ::operator new(bytes, std::align_val_t(kAlign));
   return pool().acquire(bytes, pages == PoolPages::Huge);
 }
 
 void pool_release(void* p, std::size_t bytes) noexcept {
   if (!p) return;
-  if (bytes < kPoolMinBytes) {
+  if (kBypass || bytes < kPoolMinBytes) {
     ::operator delete(p, std::align_val_t(kAlign));
     return;
   }

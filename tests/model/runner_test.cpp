@@ -260,6 +260,9 @@ TEST(RunnerModel, SameThreadCountGivesBitIdenticalOutputAcrossCallsAndThreads) {
 }  // namespace hdc::model
 
 TEST(RunnerBufferPool, ReusesBuffersOfTheSameSizeAndHoldsNoMoreThanItsPeak) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "under AddressSanitizer the pool hands every request to operator new";
+#endif
   using hdc::model::pool_acquire;
   using hdc::model::pool_counters;
   using hdc::model::pool_release;
