@@ -155,6 +155,12 @@ void apply_epilogue(float* dst, std::int64_t n, const Epilogue& e) {
   const float* r = e.residual;
   const bool before = r && !e.residual_after_act, after = r && e.residual_after_act;
   parallel_for(n, 1 << 16, [&](std::int64_t begin, std::int64_t end) {
+    // UpSampleBn's case (LeakyReLU, then the block's input added) in one pass.
+    if (after && e.act == Activation::LeakyReLU) {
+      for (std::int64_t i = begin; i < end; ++i)
+        dst[i] = (dst[i] > 0.0f ? dst[i] : 0.01f * dst[i]) + r[i];
+      return;
+    }
     if (before)
       for (std::int64_t i = begin; i < end; ++i) dst[i] += r[i];
     if (e.act == Activation::LeakyReLU)
