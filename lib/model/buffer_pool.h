@@ -17,9 +17,9 @@ namespace hdc::model {
 inline constexpr std::size_t kPoolMinBytes = 64 * 1024;
 
 // Huge: buffers of >= 2 MB newly taken from the system are marked for transparent huge pages
-// (faulted in 2 MB at a time: about half the page faults of a forward pass). For buffers written
-// in full, as feature maps are; a scratch buffer of which each call touches only a part would be
-// committed in 2 MB pieces, hence Small for those.
+// (faulted in 2 MB at a time; with feature maps and kernel temporaries so marked, a forward pass
+// takes ~45 % fewer page faults). Meant for buffers written (nearly) in full, as both are: any
+// touched 2 MB piece is committed whole. Small: plain 4 KB pages, for sparsely used buffers.
 enum class PoolPages { Huge, Small };
 
 // 64-byte aligned, uninitialised; never nullptr (throws std::bad_alloc).

@@ -41,12 +41,13 @@ dnnl::stream& thread_stream() {
 // scratchpad, attention scores), carved into 64-byte aligned parts. It comes from the model's
 // buffer pool and goes back to it when the call ends: the same layer finds it again in the next
 // pass, and while other layers run it does not sit idle inside a thread's private buffer (it
-// was the largest block live at the peak of a pass).
+// was the largest block live at the peak of a pass). Sized for this call and written nearly in
+// full, so huge pages suit it.
 class Workspace {
  public:
   explicit Workspace(std::initializer_list<std::size_t> sizes) {
     for (std::size_t s : sizes) total_ += (s + 63) / 64 * 64;
-    base_ = total_ ? static_cast<char*>(pool_acquire(total_, PoolPages::Small)) : nullptr;
+    base_ = total_ ? static_cast<char*>(pool_acquire(total_, PoolPages::Huge)) : nullptr;
     char* p = base_;
     for (std::size_t s : sizes) {
       parts_.push_back(s ? p : nullptr);

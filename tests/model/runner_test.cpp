@@ -282,6 +282,13 @@ TEST(RunnerBufferPool, ReusesBuffersOfTheSameSizeAndHoldsNoMoreThanItsPeak) {
   std::memset(c, 2, other);
   pool_release(c, other);
   EXPECT_LE(pool_counters().idle_bytes, other + big);
+  // Plain-page buffers are pooled apart from huge-page ones.
+  void* plain = pool_acquire(big, hdc::model::PoolPages::Small);
+  EXPECT_NE(plain, a);
+  std::memset(plain, 3, big);
+  pool_release(plain, big);
+  EXPECT_EQ(pool_acquire(big, hdc::model::PoolPages::Small), plain);
+  pool_release(plain, big);
   // Small requests bypass the pool but are still 64-byte aligned.
   void* s = pool_acquire(100);
   EXPECT_EQ(reinterpret_cast<std::uintptr_t>(s) % 64, 0u);
