@@ -73,6 +73,7 @@ endif()
 # and "reports/...".
 set(HDC_INCLUDE_DIRS ${CMAKE_SOURCE_DIR}/lib ${CMAKE_SOURCE_DIR})
 
+add_subdirectory(lib/core)
 add_subdirectory(lib/io)
 add_subdirectory(lib/metrics)
 add_subdirectory(lib/calib)

@@ -120,7 +120,7 @@ void run_bench(const BenchOptions& o) {
   j["peak_rss_mb"] = peak_rss_mb();
   j["peak_rss_after_load_mb"] = loaded_rss_mb;
   {
-    const model::PoolCounters pc = model::pool_counters();
+    const BufferPool::Counters pc = model::buffer_pool().counters();
     j["pool"] = {{"system_allocs", pc.system_allocs},
                  {"reuses", pc.reuses},
                  {"idle_mb", pc.idle_bytes / 1048576.0}};

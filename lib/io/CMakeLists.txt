@@ -15,6 +15,6 @@ add_library(hdc_io STATIC
   prediction_store.cpp
 )
 target_include_directories(hdc_io PUBLIC ${HDC_INCLUDE_DIRS})
-target_link_libraries(hdc_io PUBLIC opencv_core opencv_imgproc Eigen3::Eigen
+target_link_libraries(hdc_io PUBLIC hdc_core opencv_core opencv_imgproc Eigen3::Eigen
   PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdf5::hdf5 TBB::tbb
   PkgConfig::LIBDEFLATE)

@@ -37,13 +37,14 @@ inline float exp_nonpositive(float x) {
 // One (head, group) of n rows of width D (a compile-time constant), computed transposed so
 // that every inner loop runs over the queries i, padded to np (a multiple of 16) lanes: scores
 // st[j][i] = k_j . q_i, softmax down each column, out^T[c][i] = sum_j v_j[c] st[j][i]. Padded
-// query lanes are zeros and never written out. add (n, n) is bias + mask in natural (i, j)
-// order or nullptr. q/k/v rows are `stride` apart; scratch holds (2 D + n + 2) np floats.
+// query lanes are zeros and never written out. bias and mask (n, n), natural (i, j) order, may
+// each be nullptr. q/k/v rows are `stride` apart; scratch holds (2 D + n + 2) np floats.
 template <int D>
 __attribute__((always_inline)) inline void attend_group(
     const float* __restrict q, const float* __restrict k, const float* __restrict v,
-    std::int64_t stride, std::int64_t n, std::int64_t np, float scale, const float* __restrict add,
-    float* __restrict out, std::int64_t out_stride, float* __restrict scratch) {
+    std::int64_t stride, std::int64_t n, std::int64_t np, float scale, const float* __restrict bias,
+    const float* __restrict mask, float* __restrict out, std::int64_t out_stride,
+    float* __restrict scratch) {
   float* __restrict qt = scratch;      // (D, np)
   float* __restrict ot = qt + D * np;  // (D, np)
   float* __restrict st = ot + D * np;  // (n, np)
@@ -66,7 +67,10 @@ __attribute__((always_inline)) inline void attend_group(
       for (std::int64_t i = 0; i < np; ++i) row[i] += kc * qc[i];
     }
   }
-  if (add)
+  if (bias && mask)
+    for (std::int64_t i = 0; i < n; ++i)
+      for (std::int64_t j = 0; j < n; ++j) st[j * np + i] += bias[i * n + j] + mask[i * n + j];
+  else if (const float* add = bias ? bias : mask)
     for (std::int64_t i = 0; i < n; ++i)
       for (std::int64_t j = 0; j < n; ++j) st[j * np + i] += add[i * n + j];
   for (std::int64_t i = 0; i < np; ++i) mx[i] = st[i];
@@ -103,31 +107,24 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void attend_groups(
     float scale, const float* bias, const float* mask, float* out, std::int64_t begin,
     std::int64_t end, float* scratch) {
   const std::int64_t d = c / heads, stride = 3 * c, np = (n + 15) / 16 * 16;
-  float* add = scratch;  // (n, n): bias + mask of the current item
-  float* work = add + n * n;
   for (std::int64_t t = begin; t < end; ++t) {
     const std::int64_t h = t / groups, g = t % groups;
     const float* base = qkv + g * n * stride + h * d;
     const float* b = bias ? bias + h * n * n : nullptr;
     const float* m = mask ? mask + g * n * n : nullptr;
-    const float* a = b ? b : m;
-    if (b && m) {
-      for (std::int64_t i = 0; i < n * n; ++i) add[i] = b[i] + m[i];
-      a = add;
-    }
     float* o = out + g * n * c + h * d;
     switch (d) {
       case 8:
-        attend_group<8>(base, base + c, base + 2 * c, stride, n, np, scale, a, o, c, work);
+        attend_group<8>(base, base + c, base + 2 * c, stride, n, np, scale, b, m, o, c, scratch);
         break;
       case 16:
-        attend_group<16>(base, base + c, base + 2 * c, stride, n, np, scale, a, o, c, work);
+        attend_group<16>(base, base + c, base + 2 * c, stride, n, np, scale, b, m, o, c, scratch);
         break;
       case 32:
-        attend_group<32>(base, base + c, base + 2 * c, stride, n, np, scale, a, o, c, work);
+        attend_group<32>(base, base + c, base + 2 * c, stride, n, np, scale, b, m, o, c, scratch);
         break;
       default:
-        attend_group<64>(base, base + c, base + 2 * c, stride, n, np, scale, a, o, c, work);
+        attend_group<64>(base, base + c, base + 2 * c, stride, n, np, scale, b, m, o, c, scratch);
         break;
     }
   }
@@ -150,7 +147,7 @@ void fused_attention(const float* qkv, std::int64_t rows, std::int64_t c, std::i
   parallel_for(heads * groups, grain, [&](std::int64_t begin, std::int64_t end) {
     thread_local std::vector<float> scratch;
     const std::int64_t np = (n + 15) / 16 * 16;
-    scratch.resize(static_cast<std::size_t>(n * n + (2 * d + n + 2) * np));
+    scratch.resize(static_cast<std::size_t>((2 * d + n + 2) * np));
     attend_groups(qkv, c, heads, n, groups, scale, bias, mask, out, begin, end, scratch.data());
   });
 }

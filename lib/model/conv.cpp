@@ -47,6 +47,18 @@ Conv2d Conv2d::load(WeightSource& w, const std::string& prefix, ConvSpec spec) {
 
 void Conv2d::fold(const BatchNorm& bn) { kernel_.fold(bn.scale, bn.shift); }
 
+const char* Conv2d::timer_kind() const {
+  return spec_.groups > 1    ? "conv_grouped"
+         : spec_.kernel == 1 ? "conv1x1"
+         : spec_.kernel == 3 ? "conv3x3"
+                             : "conv_other";
+}
+
+double Conv2d::flop(std::int64_t ho, std::int64_t wo) const {
+  const std::int64_t k = spec_.kernel;
+  return 2.0 * static_cast<double>(spec_.out) * (spec_.in / spec_.groups) * k * k * ho * wo;
+}
+
 Tensor Conv2d::forward(const Tensor& input, Activation act, const Tensor* residual,
                        bool residual_after_act) const {
   if (input.rank() != 4 || input.dim(0) != 1 || input.channels() != spec_.in)
@@ -58,12 +70,7 @@ Tensor Conv2d::forward(const Tensor& input, Activation act, const Tensor* residu
   if (ho <= 0 || wo <= 0)
     throw ModelError("conv2d: input " + shape_string(input.shape()) + " is smaller than the " +
                      std::to_string(k) + "x" + std::to_string(k) + " kernel");
-  const char* kind = spec_.groups > 1 ? "conv_grouped"
-                     : k == 1         ? "conv1x1"
-                     : k == 3         ? "conv3x3"
-                                      : "conv_other";
-  const LayerTimer timer(
-      kind, 2.0 * static_cast<double>(spec_.out) * (spec_.in / spec_.groups) * k * k * ho * wo);
+  const LayerTimer timer(timer_kind(), flop(ho, wo));
   const Tensor* xp = &input;
   Tensor padded;
   if (spec_.pad_mode == PadMode::Reflect && spec_.padding > 0) {
@@ -80,20 +87,15 @@ Tensor Conv2d::forward(const Tensor& input, Activation act, const Tensor* residu
 Tensor Conv2d::forward(Tensor&& x, Activation act, const Tensor* residual,
                        bool residual_after_act) const {
   const onednn::Epilogue e{act, residual ? residual->data() : nullptr, residual_after_act};
-  const bool same_shape = x.rank() == 4 && x.dim(0) == 1 && x.channels() == spec_.in &&
-                          spec_.in == spec_.out && spec_.stride == 1 &&
-                          2 * spec_.padding == spec_.kernel - 1 &&
-                          (spec_.pad_mode == PadMode::Zeros || spec_.padding == 0);
-  if (!same_shape || (residual && residual->data() == x.data()) ||
-      !kernel_.can_run_in_place(x.height(), x.width(), e))
+  // The kernel decides whether the shapes allow it (output shape = input shape, a blocked copy
+  // of the input made first); reflect padding makes a padded copy anyway.
+  const bool usable = x.rank() == 4 && x.dim(0) == 1 && x.channels() == spec_.in &&
+                      (spec_.pad_mode == PadMode::Zeros || spec_.padding == 0) &&
+                      !(residual && residual->data() == x.data());
+  if (!usable || !kernel_.can_run_in_place(x.height(), x.width(), e))
     return forward(static_cast<const Tensor&>(x), act, residual, residual_after_act);
   check_residual("conv2d", residual, x);
-  const std::int64_t k = spec_.kernel;
-  const LayerTimer timer(
-      k == 1   ? "conv1x1"
-      : k == 3 ? "conv3x3"
-               : "conv_other",
-      2.0 * static_cast<double>(spec_.out) * spec_.in * k * k * x.height() * x.width());
+  const LayerTimer timer(timer_kind(), flop(x.height(), x.width()));
   kernel_.run_in_place(x.data(), x.height(), x.width(), e);
   return std::move(x);
 }

@@ -43,6 +43,8 @@ class Conv2d {
   const ConvSpec& spec() const { return spec_; }
 
  private:
+  const char* timer_kind() const;                       // "conv3x3", ... (forward_stats.h)
+  double flop(std::int64_t ho, std::int64_t wo) const;  // for an ho x wo output
   ConvSpec spec_;
   onednn::Conv kernel_;  // holds the (folded) weights
 };

@@ -47,14 +47,14 @@ class Workspace {
  public:
   explicit Workspace(std::initializer_list<std::size_t> sizes) {
     for (std::size_t s : sizes) total_ += (s + 63) / 64 * 64;
-    base_ = total_ ? static_cast<char*>(pool_acquire(total_, PoolPages::Huge)) : nullptr;
+    base_ = total_ ? static_cast<char*>(buffer_pool().acquire(total_)) : nullptr;
     char* p = base_;
     for (std::size_t s : sizes) {
       parts_.push_back(s ? p : nullptr);
       p += (s + 63) / 64 * 64;
     }
   }
-  ~Workspace() { pool_release(base_, total_); }
+  ~Workspace() { buffer_pool().release(base_, total_); }
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
   void* operator[](std::size_t i) const { return parts_[i]; }
@@ -151,27 +151,41 @@ memory reordered_weights(const memory::desc& user, const float* data, const memo
   return dst;
 }
 
-// dst = act(dst [+ residual]) [+ residual] over n values, in parallel pieces.
+// dst = act(dst [+ residual]) [+ residual] over n values, in parallel pieces; one pass over
+// memory for the activations Winograd layers defer (None, ReLU, LeakyReLU), apply() otherwise.
+template <class Act>
+void epilogue_pass(float* dst, const float* r, bool before, bool after, std::int64_t begin,
+                   std::int64_t end, Act act) {
+  for (std::int64_t i = begin; i < end; ++i) {
+    float v = dst[i];
+    if (before) v += r[i];
+    v = act(v);
+    if (after) v += r[i];
+    dst[i] = v;
+  }
+}
+
 void apply_epilogue(float* dst, std::int64_t n, const Epilogue& e) {
   const float* r = e.residual;
   const bool before = r && !e.residual_after_act, after = r && e.residual_after_act;
   parallel_for(n, 1 << 16, [&](std::int64_t begin, std::int64_t end) {
-    // UpSampleBn's case (LeakyReLU, then the block's input added) in one pass.
-    if (after && e.act == Activation::LeakyReLU) {
-      for (std::int64_t i = begin; i < end; ++i)
-        dst[i] = (dst[i] > 0.0f ? dst[i] : 0.01f * dst[i]) + r[i];
-      return;
+    switch (e.act) {
+      case Activation::None:
+        epilogue_pass(dst, r, before, after, begin, end, [](float v) { return v; });
+        break;
+      case Activation::ReLU:
+        epilogue_pass(dst, r, before, after, begin, end,
+                      [](float v) { return v > 0.0f ? v : 0.0f; });
+        break;
+      case Activation::LeakyReLU:
+        epilogue_pass(dst, r, before, after, begin, end,
+                      [](float v) { return v > 0.0f ? v : 0.01f * v; });
+        break;
+      default:
+        epilogue_pass(dst, r, before, false, begin, end, [](float v) { return v; });
+        apply(e.act, dst + begin, end - begin);
+        if (after) epilogue_pass(dst, r, false, true, begin, end, [](float v) { return v; });
     }
-    if (before)
-      for (std::int64_t i = begin; i < end; ++i) dst[i] += r[i];
-    if (e.act == Activation::LeakyReLU)
-      for (std::int64_t i = begin; i < end; ++i) dst[i] = dst[i] > 0.0f ? dst[i] : 0.01f * dst[i];
-    else if (e.act == Activation::ReLU)
-      for (std::int64_t i = begin; i < end; ++i) dst[i] = dst[i] > 0.0f ? dst[i] : 0.0f;
-    else if (e.act != Activation::None)
-      apply(e.act, dst + begin, end - begin);
-    if (after)
-      for (std::int64_t i = begin; i < end; ++i) dst[i] += r[i];
   });
 }
 
@@ -365,6 +379,7 @@ memory bias_memory(const std::vector<float>& bias) {
 
 namespace hdc::model {
 
+// Declared in model/precision.h; defined here, the one file that includes dnnl.hpp.
 bool bf16_supported() {
   static const bool supported = [] {
     const dnnl::cpu_isa isa = dnnl::get_effective_cpu_isa();

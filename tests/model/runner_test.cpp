@@ -10,7 +10,6 @@
 #include <thread>
 
 #include "model/attention.h"
-#include "model/buffer_pool.h"
 #include "model/conv.h"
 #include "model/forward_stats.h"
 #include "model/linear.h"
@@ -92,6 +91,27 @@ TEST(RunnerConv, WinogradSizedLeakyReluEpilogueAppliedAfterTheKernel) {
   EXPECT_LE(max_abs_diff(conv.forward(x, Activation::LeakyReLU, &res, true), after), 1e-4);
   EXPECT_LE(max_abs_diff(conv.forward(x, Activation::LeakyReLU, &res, false), before), 1e-4);
   EXPECT_LE(max_abs_diff(conv.forward(x, Activation::LeakyReLU), act_only), 1e-4);
+}
+
+TEST(RunnerConv, InputNoLongerNeededTakesTheOutput) {
+  // Conv2d::forward(Tensor&&): same values as the copying call, written over the input's
+  // buffer (the kernel reads a blocked copy of its input first); with a residual after the
+  // activation, as UpSampleBn's second convolution.
+  const Tensor x = random_tensor({1, 48, 36, 40}, 25), wt = random_tensor({48, 48, 3, 3}, 26);
+  const Tensor res = random_tensor({1, 48, 36, 40}, 27);
+  Conv2d conv({48, 48, 3, 1, 1, 1, PadMode::Zeros, true}, wt, std::vector<float>(48, 0.1f));
+  const Tensor want = conv.forward(x, Activation::LeakyReLU, &res, true);
+  Tensor input = x;
+  const float* buffer = input.data();
+  const Tensor got = conv.forward(std::move(input), Activation::LeakyReLU, &res, true);
+  EXPECT_EQ(got.data(), buffer);
+  EXPECT_EQ(max_abs_diff(got, want), 0.0);
+  // A shape change (48 -> 24 channels) cannot write over the input: the copying path runs.
+  Conv2d narrow({48, 24, 3, 1, 1, 1, PadMode::Zeros, true}, random_tensor({24, 48, 3, 3}, 28), {});
+  Tensor kept = x;
+  const Tensor y = narrow.forward(std::move(kept));
+  EXPECT_EQ(y.channels(), 24);
+  EXPECT_LE(max_abs_diff(y, narrow.forward(x)), 0.0);
 }
 
 TEST(RunnerConv, FewOutputChannelsDirectPathMatchesPlainLoops) {
@@ -258,41 +278,3 @@ TEST(RunnerModel, SameThreadCountGivesBitIdenticalOutputAcrossCallsAndThreads) {
 
 }  // namespace
 }  // namespace hdc::model
-
-TEST(RunnerBufferPool, ReusesBuffersOfTheSameSizeAndHoldsNoMoreThanItsPeak) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "under AddressSanitizer the pool hands every request to operator new";
-#endif
-  using hdc::model::pool_acquire;
-  using hdc::model::pool_counters;
-  using hdc::model::pool_release;
-  const std::size_t big = 3u << 20, other = 5u << 20;
-  hdc::model::pool_trim();  // the pool is process-wide: start from no idle buffers
-  void* a = pool_acquire(big);
-  std::memset(a, 1, big);  // writable
-  pool_release(a, big);
-  const auto before = pool_counters();
-  void* b = pool_acquire(big);  // the idle buffer of the same size comes back
-  EXPECT_EQ(b, a);
-  EXPECT_EQ(pool_counters().reuses, before.reuses + 1);
-  pool_release(b, big);
-  // A request of another size that would push the pool past its high water mark frees idle
-  // buffers first; whatever happens, the pool never holds idle more than it had in use.
-  void* c = pool_acquire(other);
-  std::memset(c, 2, other);
-  pool_release(c, other);
-  EXPECT_LE(pool_counters().idle_bytes, other + big);
-  // Plain-page buffers are pooled apart from huge-page ones.
-  void* plain = pool_acquire(big, hdc::model::PoolPages::Small);
-  EXPECT_NE(plain, a);
-  std::memset(plain, 3, big);
-  pool_release(plain, big);
-  EXPECT_EQ(pool_acquire(big, hdc::model::PoolPages::Small), plain);
-  pool_release(plain, big);
-  // Small requests bypass the pool but are still 64-byte aligned.
-  void* s = pool_acquire(100);
-  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(s) % 64, 0u);
-  pool_release(s, 100);
-  hdc::model::pool_trim();
-  EXPECT_EQ(pool_counters().idle_bytes, 0u);
-}

@@ -1,0 +1,3 @@
+hdc_add_gtest(hdc_core_tests
+  SOURCES buffer_pool_test.cpp
+  LIBS hdc_core)
