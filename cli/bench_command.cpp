@@ -28,6 +28,7 @@ struct BenchOptions {
   std::string format = "text";
   std::string precision = "fp32";
   bool profile = false;
+  bool no_memory_plan = false;
 };
 
 // rgb = 0.5 + 0.5 sin(0.05 x + 0.07 y + c); depth = 0.5 + 0.3 y/H + 0.1 cos(0.03 x) with a
@@ -60,6 +61,13 @@ double cpu_seconds() {
 
 // VmHWM of /proc/self/status: this process's peak resident memory. (getrusage's ru_maxrss also
 // counts the pre-exec image of a process started by a large parent, e.g. bench_torch.py.)
+// Minor page faults of this process so far (getrusage).
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+
 double peak_rss_mb() {
   std::ifstream status("/proc/self/status");
   std::string line;
@@ -79,6 +87,7 @@ double median(std::vector<double> v) {
 void run_bench(const BenchOptions& o) {
   model::Model m = model::Model::load(o.weights);
   m.set_threads(o.threads);
+  if (o.no_memory_plan) m.set_memory_planning(false);
   const double loaded_rss_mb = peak_rss_mb();
   model::Tensor rgb, depth;
   bench_input(o.height, o.width, rgb, depth);
@@ -99,6 +108,7 @@ void run_bench(const BenchOptions& o) {
 
   model::ForwardStats profile;
   std::vector<double> wall, cpu;
+  const long faults_before = minor_faults();
   for (int i = 0; i < o.iters; ++i) {
     const double c0 = cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
@@ -106,6 +116,8 @@ void run_bench(const BenchOptions& o) {
     wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     cpu.push_back(cpu_seconds() - c0);
   }
+  const double faults_per_pass =
+      static_cast<double>(minor_faults() - faults_before) / static_cast<double>(o.iters);
   const double med = median(wall), gflop = counted.total_flop() / 1e9;
   double wall_total = 0.0;
   for (double t : wall) wall_total += t;
@@ -119,6 +131,16 @@ void run_bench(const BenchOptions& o) {
   j["gflops_per_s"] = gflop / med;
   j["peak_rss_mb"] = peak_rss_mb();
   j["peak_rss_after_load_mb"] = loaded_rss_mb;
+  j["page_faults_per_pass"] = faults_per_pass;
+  {
+    const model::MemoryPlanStats ms = m.memory_stats();
+    j["arena_mb"] = static_cast<double>(ms.arena_bytes) / 1048576.0;
+    j["memory_plan"] = {{"plans", ms.plans},
+                        {"peak_live_mb", static_cast<double>(ms.peak_live_bytes) / 1048576.0},
+                        {"buffers_from_arena", ms.last_from_arena},
+                        {"buffers_from_pool", ms.last_from_pool},
+                        {"replans", ms.replans}};
+  }
   {
     const BufferPool::Counters pc = model::buffer_pool().counters();
     j["pool"] = {{"system_allocs", pc.system_allocs},
@@ -167,7 +189,8 @@ void run_bench(const BenchOptions& o) {
             << ", " << o.threads << " threads, " << o.iters << " runs: median " << med << " s, min "
             << j["min_s"].get<double>() << " s, cpu " << j["cpu_s"].get<double>() << " s\n"
             << std::setprecision(2) << gflop << " GFLOP, " << gflop / med << " GFLOP/s, peak RSS "
-            << j["peak_rss_mb"].get<double>() << " MB\n";
+            << j["peak_rss_mb"].get<double>() << " MB, arena " << j["arena_mb"].get<double>()
+            << " MB, " << std::setprecision(1) << faults_per_pass << " page faults per pass\n";
   if (j.contains("vs_fp32"))
     std::cout << std::setprecision(6) << j["precision"].get<std::string>()
               << " vs fp32 output: max |diff| " << j["vs_fp32"]["max_abs_m"].get<double>()
@@ -202,6 +225,8 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--format", opts->format, "text or json")->check(CLI::IsMember({"text", "json"}));
   cmd->add_flag("--profile", opts->profile, "time per layer kind over the timed runs");
+  cmd->add_flag("--no-memory-plan", opts->no_memory_plan,
+                "buffers from the pool in every pass instead of a planned arena (for comparison)");
   cmd->add_option("--precision", opts->precision,
                   "fp32, or bf16 (convolutions and linear layers on the CPU's bf16 units; its "
                   "error against the fp32 output is reported)")

@@ -3,10 +3,21 @@
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "cli/commands.h"
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // This program's choice, not the libraries' (an application embedding them keeps its own malloc
+  // settings): blocks of 256 KB and more go to mmap and back to the system when freed. With
+  // glibc's sliding threshold they would stay in the heap once freed (a model's plain weights,
+  // dropped after packing, and decoded images), +33 MB peak for a TDCNet bench.
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 256 * 1024);
+#endif
   CLI::App app{
       "hdc-eval: dataset tooling and evaluation for depth completion of transparent objects"};
   app.set_version_flag("--version", std::string(HDC_EVAL_VERSION) + " (" + HDC_GIT_COMMIT + ")");

@@ -14,10 +14,12 @@ add_library(hdc_model STATIC
   hdcnet.cpp
   layout.cpp
   linear.cpp
+  memory_plan.cpp
   mamba.cpp
   model.cpp
   onednn.cpp
   parallel.cpp
+  pass_memory.cpp
   pooling.cpp
   precision.cpp
   resnet.cpp

@@ -10,7 +10,7 @@
 namespace hdc::model {
 
 Matrix attend(const Matrix& qkv, std::int64_t heads, std::int64_t group,
-              const std::vector<float>& bias, const std::vector<float>& mask) {
+              std::span<const float> bias, std::span<const float> mask) {
   const std::int64_t rows = qkv.rows(), c = qkv.cols() / 3;
   if (heads < 1 || group < 1 || qkv.cols() != 3 * c || c % heads || rows % group)
     throw ModelError("attention: qkv " + std::to_string(rows) + "x" + std::to_string(qkv.cols()) +
@@ -66,7 +66,7 @@ WindowAttention::WindowAttention(WeightSource& w, const std::string& prefix, std
           table[index[static_cast<std::size_t>(ij)] * heads + h];
 }
 
-Matrix WindowAttention::forward(const Matrix& windows, const std::vector<float>& mask) const {
+Matrix WindowAttention::forward(const Matrix& windows, std::span<const float> mask) const {
   return proj_.forward(attend(qkv_.forward(windows), heads_, tokens_, bias_, mask));
 }
 

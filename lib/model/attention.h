@@ -2,6 +2,7 @@
 // shifted-window mask) and plain multi-head self-attention (nn.MultiheadAttention).
 #pragma once
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -13,7 +14,7 @@ namespace hdc::model {
 // rows (a window). qkv (rows, 3C) holds [q | k | v], head h in columns [h*d, (h+1)*d) of each.
 // bias: (heads, group, group) or empty; mask: (rows/group, group, group) or empty.
 Matrix attend(const Matrix& qkv, std::int64_t heads, std::int64_t group,
-              const std::vector<float>& bias, const std::vector<float>& mask);
+              std::span<const float> bias, std::span<const float> mask);
 
 // Swin WindowAttention: qkv (with bias) -> attention with relative position bias -> proj.
 class WindowAttention {
@@ -22,7 +23,7 @@ class WindowAttention {
   WindowAttention(WeightSource& w, const std::string& prefix, std::int64_t dim, std::int64_t heads,
                   std::int64_t window);
   // windows: (num_windows * window^2, dim), window after window; mask as in attend().
-  Matrix forward(const Matrix& windows, const std::vector<float>& mask) const;
+  Matrix forward(const Matrix& windows, std::span<const float> mask) const;
 
  private:
   std::int64_t heads_ = 1, tokens_ = 1;

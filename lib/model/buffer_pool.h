@@ -16,6 +16,11 @@ namespace hdc::model {
 // The runner's pool (blocks below 64 KB come from operator new, not pooled).
 BufferPool& buffer_pool();
 
+// What the runner's storage calls: a buffer from the current pass's arena where a planned pass
+// runs on this thread (model/pass_memory.h), from buffer_pool() otherwise.
+void* acquire_buffer(std::size_t bytes);
+void release_buffer(void* p, std::size_t bytes) noexcept;
+
 // std::allocator replacement for std::vector: pooled storage, and value-initialisation without
 // arguments (vector(n), resize(n)) leaves floats uninitialised, as the maps are written before
 // they are read; vector(n, 0.0f) still fills.
@@ -25,8 +30,8 @@ struct PoolAllocator {
   PoolAllocator() noexcept = default;
   template <class U>
   PoolAllocator(const PoolAllocator<U>&) noexcept {}
-  T* allocate(std::size_t n) { return static_cast<T*>(buffer_pool().acquire(n * sizeof(T))); }
-  void deallocate(T* p, std::size_t n) noexcept { buffer_pool().release(p, n * sizeof(T)); }
+  T* allocate(std::size_t n) { return static_cast<T*>(acquire_buffer(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t n) noexcept { release_buffer(p, n * sizeof(T)); }
   template <class U, class... Args>
   void construct(U* p, Args&&... args) {
     if constexpr (sizeof...(Args) == 0)

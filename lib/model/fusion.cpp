@@ -29,7 +29,7 @@ Tensor ChannelExcitation::forward(const Tensor& x) const {
   Matrix s(1, total);
   Eigen::Index at = 0;
   for (const Matrix& m : parts) {
-    s.middleCols(at, m.cols()) = m;
+    s.middleCols(at, m.cols()) = m.eigen();
     at += m.cols();
   }
   Matrix e = excite_.forward(s);

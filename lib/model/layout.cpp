@@ -126,7 +126,7 @@ Matrix to_tokens(const Tensor& x) {
   require_map(x, "to_tokens");
   const std::int64_t c = x.channels(), hw = x.height() * x.width();
   Matrix m(hw, c);
-  m = Eigen::Map<const Matrix>(x.data(), c, hw).transpose();
+  m.eigen() = ConstMatrixMap(x.data(), c, hw).transpose();
   return m;
 }
 
@@ -135,7 +135,7 @@ Tensor from_tokens(const Matrix& tokens, std::int64_t h, std::int64_t w) {
     throw ModelError("from_tokens: " + std::to_string(tokens.rows()) + " tokens for a " +
                      std::to_string(h) + "x" + std::to_string(w) + " map");
   Tensor out = Tensor::uninitialized_map(tokens.cols(), h, w);
-  Eigen::Map<Matrix>(out.data(), tokens.cols(), h * w) = tokens.transpose();
+  MatrixMap(out.data(), tokens.cols(), h * w) = tokens.transpose();
   return out;
 }
 

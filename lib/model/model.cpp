@@ -1,15 +1,13 @@
 #include "model/model.h"
 
+#include <omp.h>
 #include <cmath>
-#include <mutex>
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 
 #include "model/dfnet.h"
 #include "model/hdcnet.h"
 #include "model/onednn.h"
 #include "model/parallel.h"
+#include "model/pass_memory.h"
 #include "model/weight_source.h"
 
 namespace hdc::model {
@@ -18,28 +16,10 @@ Model::~Model() = default;
 Model::Model(Model&&) noexcept = default;
 Model& Model::operator=(Model&&) noexcept = default;
 
-namespace {
-
-// The runner's feature maps are large (up to ~20 MB at 240x320) and short-lived. glibc raises its
-// mmap threshold after each such free, after which they come from the heap, which then only
-// grows (fragmentation: +15 % peak RSS per forward pass measured). A fixed threshold keeps them
-// in mmap'd blocks that go back to the system on free.
-void keep_large_blocks_out_of_the_heap() {
-#if defined(__GLIBC__)
-  static std::once_flag once;
-  std::call_once(once, [] {
-    mallopt(M_MMAP_THRESHOLD, 256 * 1024);
-    mallopt(M_TRIM_THRESHOLD, 256 * 1024);
-  });
-#endif
-}
-
-}  // namespace
-
 Model Model::load(const std::filesystem::path& weights) {
-  keep_large_blocks_out_of_the_heap();
   WeightsFile file = read_weights_file(weights);
   Model m;
+  m.plans_ = std::make_unique<MemoryPlans>();
   m.path_ = weights;
   m.arch_ = file.arch;
   m.config_ = file.config;
@@ -60,6 +40,8 @@ void Model::set_precision(Precision p) {
     throw ModelError("precision bf16: this CPU has no native bf16 arithmetic (AVX512-BF16 or AMX)");
   precision_ = p;
 }
+
+MemoryPlanStats Model::memory_stats() const { return plans_->stats(); }
 
 Tensor Model::forward(const Tensor& rgb, const Tensor& depth) const {
   return forward(rgb, depth, nullptr);
@@ -90,7 +72,12 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats
   run_with_threads(threads_, [&] {
     const ForwardStatsScope scope(stats);
     const PrecisionScope precision(precision_);
-    out = network_->forward(rgb, depth);
+    if (!plan_memory_) {
+      out = network_->forward(rgb, depth);
+      return;
+    }
+    const MemoryPlans::Key key{h, w, omp_get_max_threads(), static_cast<std::int64_t>(precision_)};
+    out = plans_->run<Tensor>(key, [&] { return network_->forward(rgb, depth); });
   });
   return out.reshaped({1, h, w});
 }

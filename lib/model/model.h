@@ -16,11 +16,13 @@
 
 #include "model/error.h"
 #include "model/forward_stats.h"
+#include "model/memory_plan.h"
 #include "model/precision.h"
 #include "model/tensor.h"
 
 namespace hdc::model {
 
+class MemoryPlans;
 class Network;
 
 class Model {
@@ -40,6 +42,12 @@ class Model {
   // a CPU without native bf16 arithmetic is a ModelError.
   void set_precision(Precision p);
   Precision precision() const { return precision_; }
+  // Memory planning (model/memory_plan.h): the first pass at an input size records its buffers,
+  // later passes take them from a planned arena (no allocation, no page fault). On by default
+  // (off under AddressSanitizer, which then sees every buffer apart); results are bit-identical
+  // either way.
+  void set_memory_planning(bool on) { plan_memory_ = on; }
+  MemoryPlanStats memory_stats() const;
 
   // rgb: (1, 3, H, W) or (3, H, W), values in [0, 1]; depth: (1, H, W), (H, W) or (1, 1, H, W),
   // metres, 0 or NaN = no depth (NaN/inf are treated as holes). Returns (1, H, W) metres.
@@ -57,6 +65,12 @@ class Model {
   std::unique_ptr<Network> network_;
   int threads_ = 0;
   Precision precision_ = Precision::F32;
+  std::unique_ptr<MemoryPlans> plans_;
+#if defined(__SANITIZE_ADDRESS__)
+  bool plan_memory_ = false;
+#else
+  bool plan_memory_ = true;
+#endif
 };
 
 }  // namespace hdc::model

@@ -47,14 +47,14 @@ class Workspace {
  public:
   explicit Workspace(std::initializer_list<std::size_t> sizes) {
     for (std::size_t s : sizes) total_ += (s + 63) / 64 * 64;
-    base_ = total_ ? static_cast<char*>(buffer_pool().acquire(total_)) : nullptr;
+    base_ = total_ ? static_cast<char*>(acquire_buffer(total_)) : nullptr;
     char* p = base_;
     for (std::size_t s : sizes) {
       parts_.push_back(s ? p : nullptr);
       p += (s + 63) / 64 * 64;
     }
   }
-  ~Workspace() { buffer_pool().release(base_, total_); }
+  ~Workspace() { release_buffer(base_, total_); }
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
   void* operator[](std::size_t i) const { return parts_[i]; }

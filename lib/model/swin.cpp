@@ -23,15 +23,15 @@ void SwinBlock::forward(Matrix& x, std::int64_t h, std::int64_t w) const {
   // Padded tokens are zeros after the norm, as F.pad does in the reference.
   const std::int64_t hp = (h + window_ - 1) / window_ * window_;
   const std::int64_t wp = (w + window_ - 1) / window_ * window_;
-  const std::vector<std::int64_t> pos = window_positions(hp, wp, window_, shift_);
+  const IndexBuffer pos = window_positions(hp, wp, window_, shift_);
   Matrix windows = Matrix::Zero(hp * wp, c);
   for (std::int64_t r = 0; r < hp * wp; ++r) {
     const std::int64_t y = pos[static_cast<std::size_t>(r)] / wp,
                        xx = pos[static_cast<std::size_t>(r)] % wp;
     if (y < h && xx < w) windows.row(r) = normed.row(y * w + xx);
   }
-  const std::vector<float> mask =
-      shift_ > 0 ? shifted_window_mask(hp, wp, window_, shift_) : std::vector<float>{};
+  const FloatBuffer mask =
+      shift_ > 0 ? shifted_window_mask(hp, wp, window_, shift_) : FloatBuffer{};
   const Matrix attended = attn_.forward(windows, mask);
   for (std::int64_t r = 0; r < hp * wp; ++r) {
     const std::int64_t y = pos[static_cast<std::size_t>(r)] / wp,

@@ -12,9 +12,9 @@ int region(std::int64_t i, std::int64_t n, std::int64_t window, std::int64_t shi
 
 }  // namespace
 
-std::vector<std::int64_t> window_positions(std::int64_t hp, std::int64_t wp, std::int64_t window,
-                                           std::int64_t shift) {
-  std::vector<std::int64_t> pos;
+IndexBuffer window_positions(std::int64_t hp, std::int64_t wp, std::int64_t window,
+                             std::int64_t shift) {
+  IndexBuffer pos;
   pos.reserve(static_cast<std::size_t>(hp * wp));
   for (std::int64_t wy = 0; wy < hp / window; ++wy)
     for (std::int64_t wx = 0; wx < wp / window; ++wx)
@@ -27,10 +27,10 @@ std::vector<std::int64_t> window_positions(std::int64_t hp, std::int64_t wp, std
   return pos;
 }
 
-std::vector<float> shifted_window_mask(std::int64_t hp, std::int64_t wp, std::int64_t window,
-                                       std::int64_t shift) {
+FloatBuffer shifted_window_mask(std::int64_t hp, std::int64_t wp, std::int64_t window,
+                                std::int64_t shift) {
   const std::int64_t n = window * window, nw = (hp / window) * (wp / window);
-  std::vector<float> mask(static_cast<std::size_t>(nw * n * n), 0.0f);
+  FloatBuffer mask(static_cast<std::size_t>(nw * n * n), 0.0f);
   std::vector<int> label(static_cast<std::size_t>(n));
   std::int64_t w = 0;
   for (std::int64_t wy = 0; wy < hp / window; ++wy)

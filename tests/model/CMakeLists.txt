@@ -5,6 +5,11 @@ hdc_add_gtest(hdc_model_tests
     runner_test.cpp
   LIBS hdc_model hdf5::hdf5)
 
+# Its own program: it replaces operator new to count the allocations of a planned pass.
+hdc_add_gtest(hdc_model_memory_plan_tests
+  SOURCES memory_plan_test.cpp
+  LIBS hdc_model hdf5::hdf5)
+
 # Parity with the upstream PyTorch code (converter + runner on the shared fixtures), the
 # full-width goldens made at test time, and the run-model command; these drive python/torch.
 hdc_add_gtest(hdc_model_python_tests

@@ -223,9 +223,10 @@ TEST(Attention, SoftmaxWeightedValues) {
   EXPECT_NEAR(out(0, 0), 10 * p + 20 * (1 - p), 1e-5);
   EXPECT_NEAR(out(1, 0), 15, 1e-5);
   // A -100 mask entry removes key 1 for query 0; a bias shifts the scores.
-  Matrix masked = attend(qkv, 1, 2, {}, {0, -100, 0, 0});
+  const std::vector<float> hide_key_1{0, -100, 0, 0}, bias_query_0{1, 0, 0, 0};
+  Matrix masked = attend(qkv, 1, 2, {}, hide_key_1);
   EXPECT_NEAR(masked(0, 0), 10, 1e-4);
-  Matrix biased = attend(qkv, 1, 2, {1, 0, 0, 0}, {});  // query 0 scores [2, 2]
+  Matrix biased = attend(qkv, 1, 2, bias_query_0, {});  // query 0 scores [2, 2]
   EXPECT_NEAR(biased(0, 0), 15, 1e-5);
 }
 

@@ -10,7 +10,7 @@ namespace {
 
 TEST(SwinWindow, PartitionWithoutShift) {
   // Windows in row-major order, tokens row-major inside: window 1 is the top-right 2x2 block.
-  const std::vector<std::int64_t> pos = window_positions(4, 4, 2, 0);
+  const IndexBuffer pos = window_positions(4, 4, 2, 0);
   ASSERT_EQ(pos.size(), 16u);
   EXPECT_EQ(std::vector<std::int64_t>(pos.begin(), pos.begin() + 8),
             (std::vector<std::int64_t>{0, 1, 4, 5, 2, 3, 6, 7}));
@@ -19,7 +19,7 @@ TEST(SwinWindow, PartitionWithoutShift) {
 TEST(SwinWindow, PartitionAfterCyclicShift) {
   // torch.roll(x, (-1, -1)): the shifted grid at (y, x) holds the original token at
   // ((y + 1) % 4, (x + 1) % 4).
-  const std::vector<std::int64_t> pos = window_positions(4, 4, 2, 1);
+  const IndexBuffer pos = window_positions(4, 4, 2, 1);
   EXPECT_EQ(std::vector<std::int64_t>(pos.begin(), pos.begin() + 4),
             (std::vector<std::int64_t>{5, 6, 9, 10}));
   // Last window (shifted rows/cols 2-3) wraps around to original rows/cols 3 and 0.
@@ -29,7 +29,7 @@ TEST(SwinWindow, PartitionAfterCyclicShift) {
 
 TEST(SwinWindow, ShiftedWindowMask) {
   // Regions of each axis (n 4, window 2, shift 1): [0, 2) -> 0, [2, 3) -> 1, [3, 4) -> 2.
-  const std::vector<float> mask = shifted_window_mask(4, 4, 2, 1);
+  const FloatBuffer mask = shifted_window_mask(4, 4, 2, 1);
   ASSERT_EQ(mask.size(), 4u * 4u * 4u);
   auto at = [&](int w, int i, int j) {
     return mask[static_cast<std::size_t>((w * 4 + i) * 4 + j)];

@@ -1,0 +1,210 @@
+// The forward pass's memory plan: the planner's layout against brute-force live sets, one plan per
+// input size, no allocation in a planned pass, and the same output with and without the arena.
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <random>
+#include <thread>
+
+#include "model/buffer_pool.h"
+#include "model/memory_plan.h"
+#include "model/model.h"
+#include "model/weights_file.h"
+#include "support/test_support.h"
+
+// Counts the large allocations made through operator new while counting is on (the buffers a
+// planned pass must not make; small ones, such as shape vectors, come from the heap's free lists).
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> large_news{0};
+constexpr std::size_t kLarge = 64u << 10;
+void note(std::size_t n) {
+  if (counting.load(std::memory_order_relaxed) && n >= kLarge) large_news.fetch_add(1);
+}
+}  // namespace
+
+void* operator new(std::size_t n) {
+  note(n);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t n, std::align_val_t a) {
+  note(n);
+  const std::size_t al = static_cast<std::size_t>(a);
+  if (void* p = std::aligned_alloc(al, (std::max<std::size_t>(n, 1) + al - 1) / al * al)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace hdc::model {
+namespace {
+
+// Random trace: requests of random sizes acquired and released in a random interleaving, a few
+// never released (outputs).
+AllocationTrace random_trace(unsigned seed, int requests) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<std::size_t> size(1, 5u << 20);
+  AllocationTrace t;
+  std::vector<std::size_t> held;
+  for (int i = 0; i < requests; ++i) {
+    held.push_back(t.add_acquire(size(rng)));
+    while (!held.empty() && rng() % 3 == 0) {
+      const std::size_t k = rng() % held.size();
+      t.add_release(held[k]);
+      held.erase(held.begin() + static_cast<std::ptrdiff_t>(k));
+    }
+  }
+  for (std::size_t k = 0; k + 2 < held.size(); ++k) t.add_release(held[k]);
+  return t;
+}
+
+std::size_t rounded(std::size_t b) { return (b + 63) / 64 * 64; }
+
+TEST(MemoryPlan, NoTwoLiveBuffersOverlapAndPeakIsTheLargestLiveSet) {
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const AllocationTrace trace = random_trace(seed, 200);
+    const MemoryPlan plan = plan_memory(trace);
+    // Brute force: replay the events with the planned offsets.
+    std::vector<std::size_t> live;
+    std::size_t bytes = 0, peak = 0;
+    std::vector<bool> released(trace.sizes.size(), false);
+    for (const auto& e : trace.events)
+      if (!e.acquire) released[e.request] = true;
+    for (const auto& e : trace.events) {
+      const std::size_t r = e.request;
+      if (!released[r]) {
+        EXPECT_EQ(plan.offsets[r], MemoryPlan::kUnplanned)
+            << "request " << r << " outlives the pass";
+        continue;
+      }
+      if (!e.acquire) {
+        live.erase(std::find(live.begin(), live.end(), r));
+        bytes -= rounded(trace.sizes[r]);
+        continue;
+      }
+      const std::size_t a = plan.offsets[r], size = rounded(trace.sizes[r]);
+      ASSERT_NE(a, MemoryPlan::kUnplanned);
+      EXPECT_EQ(a % 64, 0u);
+      EXPECT_LE(a + size, plan.arena_bytes);
+      for (std::size_t o : live) {
+        const std::size_t b = plan.offsets[o], osize = rounded(trace.sizes[o]);
+        EXPECT_TRUE(a + size <= b || b + osize <= a)
+            << "seed " << seed << ": requests " << r << " and " << o << " overlap";
+      }
+      live.push_back(r);
+      bytes += size;
+      peak = std::max(peak, bytes);
+    }
+    EXPECT_EQ(plan.peak_live_bytes, peak) << "seed " << seed;
+    EXPECT_GE(plan.arena_bytes, plan.peak_live_bytes);
+  }
+}
+
+TEST(MemoryPlan, ChainOfLayersNeedsExactlyItsLargestLivePair) {
+  // x0 -> x1 -> x2 -> x3: each layer reads one map and writes the next, then the input goes.
+  AllocationTrace t;
+  const std::size_t sizes[] = {4u << 20, 8u << 20, 2u << 20, 6u << 20};
+  std::size_t prev = t.add_acquire(sizes[0]);
+  for (int i = 1; i < 4; ++i) {
+    const std::size_t next = t.add_acquire(sizes[i]);
+    t.add_release(prev);
+    prev = next;
+  }
+  t.add_release(prev);
+  const MemoryPlan plan = plan_memory(t);
+  EXPECT_EQ(plan.peak_live_bytes, (8u + 4u) << 20);
+  EXPECT_EQ(plan.arena_bytes, plan.peak_live_bytes);
+}
+
+std::filesystem::path golden(const std::string& name) {
+  return hdc::test::source_dir() / "tests" / "model" / "golden" / name;
+}
+
+bool bit_identical(const Tensor& a, const Tensor& b) {
+  return a.shape() == b.shape() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+
+TEST(MemoryPlan, PlannedPassAllocatesNothingAndMatchesTheUnplannedOutput) {
+  for (const char* name : {"hdcnet-smfm1-btmfm1-240x320.h5", "dfnet-250x333.h5"}) {
+    const std::filesystem::path path = golden(name);
+    ASSERT_TRUE(std::filesystem::exists(path)) << path;
+    const auto g = read_tensor_group(path, "/golden");
+    Model plain = Model::load(path);
+    plain.set_threads(2);
+    plain.set_memory_planning(false);
+    const Tensor want = plain.forward(g.at("rgb"), g.at("depth"));
+
+    Model m = Model::load(path);
+    m.set_threads(2);
+    m.set_memory_planning(true);
+    EXPECT_TRUE(bit_identical(m.forward(g.at("rgb"), g.at("depth")), want))
+        << name << " (recording)";
+    EXPECT_EQ(m.memory_stats().plans, 1u);
+    EXPECT_TRUE(bit_identical(m.forward(g.at("rgb"), g.at("depth")), want))
+        << name << " (first replay)";
+
+    const std::size_t system_allocs = buffer_pool().counters().system_allocs;
+    const long faults = minor_faults();
+    large_news = 0;
+    counting = true;
+    const Tensor again = m.forward(g.at("rgb"), g.at("depth"));
+    counting = false;
+    const long faulted = minor_faults() - faults;
+    EXPECT_TRUE(bit_identical(again, want)) << name;
+#if !defined(__SANITIZE_ADDRESS__)  // there every pooled buffer (the output too) is an operator new
+    EXPECT_EQ(large_news.load(), 0) << name << ": large operator new calls in a planned pass";
+#endif
+    EXPECT_EQ(buffer_pool().counters().system_allocs, system_allocs) << name;
+    const MemoryPlanStats s = m.memory_stats();
+    EXPECT_GT(s.last_from_arena, 10u) << name;
+    EXPECT_LE(s.last_from_pool, 2u) << name << ": only the output leaves the arena";
+    EXPECT_EQ(s.replans, 0u) << name;
+    EXPECT_GE(s.arena_bytes, s.peak_live_bytes);
+#if !defined(__SANITIZE_ADDRESS__)
+    EXPECT_LT(faulted, 100) << name << ": page faults in a planned pass";
+#endif
+  }
+}
+
+TEST(MemoryPlan, TwoInputSizesKeepTwoPlansAndConcurrentCallersGetArenasOfTheirOwn) {
+  const auto a = read_tensor_group(golden("hdcnet-smfm0-btmfm0-240x320.h5"), "/golden");
+  const auto b = read_tensor_group(golden("hdcnet-smfm0-btmfm0-250x333.h5"), "/golden");
+  Model m = Model::load(golden("hdcnet-smfm0-btmfm0-240x320.h5"));
+  m.set_threads(1);
+  m.set_memory_planning(true);
+  const Tensor pa = m.forward(a.at("rgb"), a.at("depth"));
+  const Tensor pb = m.forward(b.at("rgb"), b.at("depth"));
+  EXPECT_EQ(m.memory_stats().plans, 2u);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_TRUE(bit_identical(m.forward(a.at("rgb"), a.at("depth")), pa));
+    EXPECT_TRUE(bit_identical(m.forward(b.at("rgb"), b.at("depth")), pb));
+  }
+  EXPECT_EQ(m.memory_stats().plans, 2u);
+  EXPECT_EQ(m.memory_stats().replans, 0u);
+
+  std::vector<Tensor> results(3);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < results.size(); ++i)
+    threads.emplace_back([&, i] { results[i] = m.forward(a.at("rgb"), a.at("depth")); });
+  for (std::thread& t : threads) t.join();
+  for (const Tensor& r : results) EXPECT_TRUE(bit_identical(r, pa));
+  EXPECT_EQ(m.memory_stats().replans, 0u);
+}
+
+}  // namespace
+}  // namespace hdc::model
