@@ -9,7 +9,7 @@ PACKAGES=(
   libceres-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev libtbb-dev libdeflate-dev
   libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev
   libssl-dev
-  python3 python3-numpy python3-torch python3-h5py python3-opencv
+  python3 python3-numpy python3-torch python3-h5py python3-opencv python3-onnx
   chromium
 )
 

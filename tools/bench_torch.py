@@ -3,7 +3,8 @@
 
   /usr/bin/python3 tools/bench_torch.py --weights FILE.h5|FILE.pth [--arch tdcnet|hdcnet|dfnet]
       [--height 240 --width 320] [--threads 2] [--repeat 10] [--warmup 2] [--profile]
-      [--compare HDC_EVAL_EXE [--rounds 3] [--precision fp32|bf16]]
+      [--compare HDC_EVAL_EXE [--rounds 3] [--precision fp32|bf16]
+       [--onnx FILE.onnx [--ort-prefix NPM_PREFIX]]]
 
 FILE.h5 is a weights format v1 file (built into the reference model through tools/hdc_models,
 as the C++ runner reads it); FILE.pth a PyTorch checkpoint (needs --arch, converted in memory as
@@ -17,6 +18,10 @@ this process), and what was measured; --profile adds the time per operator (top 
 rounds with this process's timed runs (the machine's load then hits both sides alike) and prints
 {"torch": {...}, "hdc": {...}, "ratio_median": hdc/torch, "ratio_min": ...}; --precision bf16
 runs the hdc-eval side in bf16 (its "vs_fp32" error is in its JSON), PyTorch stays fp32.
+--onnx adds ONNX Runtime (tools/bench_onnxruntime.mjs on the export of the same weights, made by
+tools/export_onnx.py) to every round: the output then also has "ort", "ratio_vs_ort_median",
+"ratio_vs_ort_min" (hdc / ort) and "ratio_ort_vs_torch_median". Every comparison prints "cpu": the
+CPU model and the flags that decide the kernels (avx2, avx512f, avx512_bf16, amx_*).
 """
 import argparse
 import json
@@ -84,6 +89,48 @@ def bench_input(h: int, w: int):
             torch.from_numpy(depth.astype(np.float32)[None]))
 
 
+def cpu_info() -> dict:
+    """lscpu's model name and the flags that decide which kernels run."""
+    info = {"model": "unknown", "flags": []}
+    try:
+        text = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return info
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() == "Model name":
+            info["model"] = value.strip()
+        elif key.strip() == "Flags":
+            have = value.split()
+            info["flags"] = [f for f in have if f in ("avx2", "fma", "avx512f", "avx512_bf16", "avx512_vnni")
+                             or f.startswith("amx")]
+    info["cores"] = os.cpu_count()
+    return info
+
+
+def ort_run(args, iters: int) -> dict:
+    node = [os.environ.get("NODE", "node"), os.path.join(os.path.dirname(os.path.abspath(__file__)),
+            "bench_onnxruntime.mjs"), "--model", args.onnx, "--threads", str(args.threads), "--iters", str(iters),
+            "--warmup", str(args.warmup)]
+    if args.ort_prefix:
+        node += ["--prefix", args.ort_prefix]
+    run = subprocess.run(node, capture_output=True, text=True)
+    if run.returncode != 0:
+        raise SystemExit(f"bench_torch: error: ONNX Runtime bench failed: {run.stderr.strip()}")
+    return json.loads(run.stdout)
+
+
+def merged_runs(runs: list) -> dict:
+    """One JSON for several rounds of an external bench: medians and minima over every pass."""
+    times = [t for r in runs for t in r["times_s"]]
+    out = dict(runs[-1])
+    out.update({"median_s": statistics.median(times), "min_s": min(times),
+                "cpu_s": statistics.median([r["cpu_s"] for r in runs]),
+                "peak_rss_mb": max(r["peak_rss_mb"] for r in runs), "iters": len(times)})
+    del out["times_s"]
+    return out
+
+
 def cpu_seconds() -> float:
     u = resource.getrusage(resource.RUSAGE_SELF)
     return u.ru_utime + u.ru_stime
@@ -125,6 +172,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds for --compare")
     ap.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
                     help="precision of the hdc-eval side of --compare (PyTorch stays fp32)")
+    ap.add_argument("--onnx", default=None, help="with --compare: also ONNX Runtime on this export")
+    ap.add_argument("--ort-prefix", default=os.environ.get("HDC_ORT_PREFIX"),
+                    help="npm prefix holding onnxruntime-node (default $HDC_ORT_PREFIX)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     model, arch = load(args)
@@ -133,7 +183,9 @@ def main(argv=None) -> int:
     with torch.no_grad():
         for _ in range(args.warmup):
             model(rgb, depth)
-    times, cpus, hdc_runs = [], [], []
+    if args.onnx and not args.compare:
+        raise SystemExit("bench_torch: error: --onnx needs --compare HDC_EVAL_EXE")
+    times, cpus, hdc_runs, ort_runs = [], [], [], []
     for _ in range(max(1, args.rounds if args.compare else 1)):
         wall, cpu = timed_runs(model, rgb, depth, args.repeat)
         times += wall
@@ -145,6 +197,8 @@ def main(argv=None) -> int:
                    "--precision", args.precision]
             out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
             hdc_runs.append(json.loads(out))
+            if args.onnx:
+                ort_runs.append(ort_run(args, args.repeat))
     flop_prof = profiler_flop(model, rgb, depth)
     flop = flop_prof + conv_transpose_flop(model, rgb, depth)
     median = statistics.median(times)
@@ -169,18 +223,19 @@ def main(argv=None) -> int:
     if not args.compare:
         print(json.dumps(result))
         return 0
-    hdc_times = [t for r in hdc_runs for t in r["times_s"]]
-    hdc = dict(hdc_runs[-1])
-    hdc.update({"median_s": statistics.median(hdc_times), "min_s": min(hdc_times),
-                "cpu_s": statistics.median([r["cpu_s"] for r in hdc_runs]),
-                "peak_rss_mb": max(r["peak_rss_mb"] for r in hdc_runs)})
+    hdc = merged_runs(hdc_runs)
     hdc["gflops_per_s"] = hdc["gflop"] / hdc["median_s"]
-    hdc["iters"] = len(hdc_times)
-    del hdc["times_s"]
-    print(json.dumps({"torch": result, "hdc": hdc,
-                      "ratio_median": hdc["median_s"] / result["median_s"],
-                      "ratio_min": hdc["min_s"] / result["min_s"],
-                      "ratio_cpu": hdc["cpu_s"] / result["cpu_s"]}))
+    report = {"cpu": cpu_info(), "torch": result, "hdc": hdc,
+              "ratio_median": hdc["median_s"] / result["median_s"],
+              "ratio_min": hdc["min_s"] / result["min_s"],
+              "ratio_cpu": hdc["cpu_s"] / result["cpu_s"]}
+    if ort_runs:
+        ort = merged_runs(ort_runs)
+        ort["own_peak_rss_mb"] = ort["peak_rss_mb"] - ort["node_baseline_rss_mb"]
+        report.update({"ort": ort, "ratio_vs_ort_median": hdc["median_s"] / ort["median_s"],
+                       "ratio_vs_ort_min": hdc["min_s"] / ort["min_s"],
+                       "ratio_ort_vs_torch_median": ort["median_s"] / result["median_s"]})
+    print(json.dumps(report))
     return 0
 
 

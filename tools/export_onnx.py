@@ -10,7 +10,7 @@ size (inputs `rgb` (1,3,H,W) in [0,1] and `depth` (1,H,W) metres, output `pred` 
 Runtime then runs that size. The export is checked on the bench input (the synthetic RGB-D
 pattern of `hdc-eval bench`): with ONNX Runtime (tools/bench_onnxruntime.mjs under --ort-prefix,
 default $HDC_ORT_PREFIX) against the PyTorch reference module, printed as `max_abs_ort_vs_torch`
-(metres); `max_abs_trace_vs_torch` is the traced graph re-run in torch. --save-io DIR keeps
+(metres). --save-io DIR keeps
 rgb.npy, depth.npy and pred.npy (the reference output) of that input.
 
 Rewrites needed for torch 1.13's exporter, each exact for the sizes it applies to:
@@ -86,16 +86,17 @@ def export(weights: str, out: str, height: int, width: int, opset: int, save_io:
     rgb, depth = bench_input(height, width)
     with torch.no_grad():
         ref = model(rgb, depth)
-        with _EvenAvgPool(), _ConstantShiftMask(), warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            traced = torch.jit.trace(model, (rgb, depth), check_trace=False)
-            tmp = out + ".tmp"
-            torch.onnx.export(traced, (rgb, depth), tmp, input_names=["rgb", "depth"], output_names=["pred"],
-                              opset_version=opset, do_constant_folding=True)
-        again = traced(rgb, depth)
+    # Traced with autograd on: under no_grad nn.MultiheadAttention (BTMFM) takes its fused fast
+    # path, an operator ONNX does not have.
+    with _EvenAvgPool(), _ConstantShiftMask(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        traced = torch.jit.trace(model, (rgb, depth), check_trace=False)
+        tmp = out + ".tmp"
+        torch.onnx.export(traced, (rgb, depth), tmp, input_names=["rgb", "depth"], output_names=["pred"],
+                          opset_version=opset, do_constant_folding=True)
     os.replace(tmp, out)
     result = {"arch": wf.arch, "onnx": out, "height": height, "width": width, "opset": opset,
-              "max_abs_trace_vs_torch": float((again - ref).abs().max()), "onnx_mb": os.path.getsize(out) / 2**20}
+              "onnx_mb": os.path.getsize(out) / 2**20}
     if save_io:
         os.makedirs(save_io, exist_ok=True)
         np.save(os.path.join(save_io, "rgb.npy"), rgb.numpy())

@@ -23,6 +23,7 @@ add_library(hdc_model STATIC
   pooling.cpp
   precision.cpp
   resnet.cpp
+  small_matmul.cpp
   swin.cpp
   swin_window.cpp
   tensor.cpp

@@ -9,6 +9,7 @@
 #include <dnnl.hpp>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -17,6 +18,7 @@
 #include "model/error.h"
 #include "model/parallel.h"
 #include "model/precision.h"
+#include "model/small_matmul.h"
 
 namespace hdc::model::onednn {
 namespace {
@@ -653,6 +655,8 @@ struct Matmul::Impl {
   PlainWeights weight{{}};
   std::vector<float> bias;
   PrimitiveCache cache;
+  // float32 passes of few-channel layers (model/small_matmul.h); bf16 ones stay on oneDNN.
+  std::optional<SmallMatmul> small;
 };
 
 Matmul::Matmul(std::int64_t in, std::int64_t out, const float* weight, const float* bias)
@@ -661,11 +665,20 @@ Matmul::Matmul(std::int64_t in, std::int64_t out, const float* weight, const flo
   impl_->out = out;
   impl_->weight = PlainWeights(std::vector<float>(weight, weight + in * out));
   if (bias) impl_->bias.assign(bias, bias + out);
+  if (SmallMatmul::suits(in, out)) impl_->small.emplace(in, out, weight, bias);
 }
 
 void Matmul::run(const float* x, std::int64_t rows, float* y, const Epilogue& e) const {
   const Impl& m = *impl_;
   const SerialIfSmall serial(2.0 * rows * m.in * m.out);
+  if (m.small && current_precision() == Precision::F32 && !e.residual) {
+    m.small->run(x, rows, y);
+    if (e.act != Activation::None)
+      parallel_for(rows * m.out, 1 << 15, [&](std::int64_t begin, std::int64_t end) {
+        apply(e.act, y + begin, end - begin);
+      });
+    return;
+  }
   auto compiled = impl_->cache.get({rows, 0, omp_get_max_threads(), epilogue_code(e)}, [&] {
     Compiled c;
     const memory::desc user_src(dims({rows, m.in}), Dt::f32, Tag::ab);

@@ -10,6 +10,11 @@ hdc_add_gtest(hdc_model_memory_plan_tests
   SOURCES memory_plan_test.cpp
   LIBS hdc_model hdf5::hdf5)
 
+# Reads oneDNN's verbose trace of a pass (links oneDNN's C API for dnnl_set_verbose).
+hdc_add_gtest(hdc_model_weight_transform_tests
+  SOURCES weight_transform_test.cpp
+  LIBS hdc_model hdf5::hdf5 hdc_dnnl)
+
 # Parity with the upstream PyTorch code (converter + runner on the shared fixtures), the
 # full-width goldens made at test time, and the run-model command; these drive python/torch.
 hdc_add_gtest(hdc_model_python_tests

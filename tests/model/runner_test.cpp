@@ -229,6 +229,42 @@ TEST(RunnerAttention, MaskedWindowsMatchPlainSoftmax) {
   check_attention(1, 1100, 1, 8, false, 70);  // one group beyond the fused kernel's limit
 }
 
+// The direct few-channel matmul (model/small_matmul.h) and oneDNN's path (the same Linear shapes
+// with more channels) against a double-precision loop: the Swin stage-1 shapes (24 -> 72, 96 ->
+// 24), odd sizes, row counts that leave partial row blocks, with and without bias, with GELU.
+TEST(RunnerLinear, FewChannelLayersMatchPlainProducts) {
+  struct Shape {
+    std::int64_t rows, in, out;
+    bool bias;
+    Activation act;
+  };
+  for (const Shape& s :
+       {Shape{20286, 24, 72, true, Activation::None}, Shape{1001, 96, 24, true, Activation::None},
+        Shape{7, 5, 3, false, Activation::None}, Shape{517, 24, 96, true, Activation::GELU},
+        Shape{130, 33, 40, true, Activation::ReLU},  // oneDNN
+        Shape{3, 1, 1, true, Activation::None}}) {
+    SCOPED_TRACE(::testing::Message() << s.rows << "x" << s.in << " -> " << s.out);
+    const Tensor w = random_tensor({s.out, s.in}, 11);
+    const Tensor b = random_tensor({s.out}, 12);
+    const Tensor xt = random_tensor({s.rows, s.in}, 13);
+    const Linear fc(w, s.bias ? b.to_vector() : std::vector<float>{});
+    const Matrix x = ConstMatrixMap(xt.data(), s.rows, s.in);
+    const Matrix y = fc.forward(x, s.act);
+    ASSERT_EQ(y.rows(), s.rows);
+    ASSERT_EQ(y.cols(), s.out);
+    double worst = 0.0;
+    for (std::int64_t r = 0; r < s.rows; ++r)
+      for (std::int64_t o = 0; o < s.out; ++o) {
+        double acc = s.bias ? b[o] : 0.0;
+        for (std::int64_t k = 0; k < s.in; ++k)
+          acc += static_cast<double>(xt[r * s.in + k]) * w[o * s.in + k];
+        const double want = activate(s.act, static_cast<float>(acc));
+        worst = std::max(worst, std::fabs(want - y(r, o)));
+      }
+    EXPECT_LT(worst, 1e-5);
+  }
+}
+
 TEST(RunnerStats, ConvFlopAndCallsAreCounted) {
   Conv2d conv({4, 6, 3, 1, 1, 1, PadMode::Zeros, true}, random_tensor({6, 4, 3, 3}, 14), {});
   ForwardStats stats;
