@@ -14,6 +14,7 @@ add_executable(hdc-eval
   merge_command.cpp
   ablate_command.cpp
   compare_command.cpp
+  protocols_command.cpp
 )
 target_include_directories(hdc-eval PRIVATE ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc-eval PRIVATE

@@ -17,6 +17,7 @@ void add_bench_command(CLI::App& app);
 void add_merge_command(CLI::App& app);
 void add_ablate_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
+void add_protocols_command(CLI::App& app);
 // The main job's options and run (no subcommand, --dataset given), cli/evaluate_command.cpp.
 void add_evaluate_options(CLI::App& app);
 

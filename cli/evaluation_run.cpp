@@ -35,7 +35,14 @@ metrics::Protocol build_protocol(const EvaluationArgs& args) {
     p.input_max_depth = args.max_depth;
     if (transcg_like) p.gt_max_depth = args.max_depth;
   }
-  p.compat_empty_mask = args.compat;
+  if (args.compat) {
+    if (!args.empty_mask.empty() && args.empty_mask != "zero-error-full-delta")
+      throw std::runtime_error("--compat means --empty-mask zero-error-full-delta; --empty-mask " +
+                               args.empty_mask + " contradicts it");
+    p.empty_mask = metrics::EmptyMaskRule::kZeroErrorFullDelta;
+  }
+  if (!args.empty_mask.empty()) p.empty_mask = metrics::parse_empty_mask_rule(args.empty_mask);
+  if (!args.rgb_input.empty()) p.rgb_input = metrics::parse_rgb_input(args.rgb_input);
   metrics::validate(p);
   return p;
 }
@@ -59,7 +66,9 @@ std::string cell(const std::optional<metrics::MetricValues>& v, double metrics::
 }
 
 void print_summary(const metrics::EvaluationResult& result, std::ostream& out) {
-  out << "protocol " << result.protocol.name << ", " << result.frames.size() << " frames";
+  out << "protocol " << result.protocol.name << " (" << result.protocol.description
+      << "; empty-mask rule " << metrics::empty_mask_rule_name(result.protocol.empty_mask) << "), "
+      << result.frames.size() << " frames";
   if (result.shard_count > 1)
     out << " (shard " << result.shard_index + 1 << "/" << result.shard_count << " of "
         << result.selected << ")";
@@ -138,9 +147,21 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
                  "TransCG code uses 1.0; cleargrasp: input clamp, default 1.5)")
       ->check(CLI::Range(0.0, 100.0))
       ->group(group);
+  app.add_option("--empty-mask", args->empty_mask,
+                 "A frame with no scored pixel: exclude (left out, counted), zero-error-full-delta "
+                 "(error 0, deltas 100%), zero-error-zero-delta (error 0, deltas 0%: TDCNet's "
+                 "utils/metrics.py), nan (the mean becomes NaN, reported as null: TransCG's "
+                 "utils/metrics.py); default: the protocol's rule")
+      ->check(CLI::IsMember(metrics::empty_mask_rule_names()))
+      ->group(group);
   app.add_flag("--compat", args->compat,
-               "Official empty-mask behaviour: a frame with no scored pixel counts with error 0 "
-               "and thresholds 100% (default: excluded and counted)")
+               "Alias of --empty-mask zero-error-full-delta (the rule spec/protocols.md gives for "
+               "the official TransCG code; kept for existing scripts)")
+      ->group(group);
+  app.add_option("--rgb-input", args->rgb_input,
+                 "Model RGB input: u8-bilinear (8-bit resized, then /255), f32-bilinear (float32 "
+                 "first: TDCNet), f32-nearest (TransCG); default: the protocol's rule")
+      ->check(CLI::IsMember(metrics::rgb_input_names()))
       ->group(group);
   if (with_weights) {
     app.add_option("--weights", args->weights,

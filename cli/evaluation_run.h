@@ -20,7 +20,9 @@ struct EvaluationArgs {
   std::string protocol;
   double min_depth = -1.0;  // < 0: the protocol's default
   double max_depth = -1.0;
-  bool compat = false;
+  std::string empty_mask;  // empty: the protocol's rule (metrics::empty_mask_rule_names())
+  bool compat = false;     // alias of --empty-mask zero-error-full-delta
+  std::string rgb_input;   // empty: the protocol's rule (metrics::rgb_input_names())
   std::vector<std::string> weights;      // NAME=FILE.h5
   std::vector<std::string> predictions;  // NAME=PATH
   std::vector<std::string> methods;      // raw | inpaint

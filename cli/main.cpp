@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   hdc::cli::add_merge_command(app);
   hdc::cli::add_ablate_command(app);
   hdc::cli::add_compare_command(app);
+  hdc::cli::add_protocols_command(app);
   hdc::cli::add_evaluate_options(app);
 
   try {

@@ -19,6 +19,31 @@
 namespace hdc::cli {
 namespace {
 
+// The RGB at model input size as float32 in 0..255, by the protocol's rule: resizing the 8-bit
+// image rounds every interpolated value to an integer, resizing its float32 copy does not (up to
+// 0.5/255 per channel, 3.4e-4 m in TDCNet's predictions on TransCG frames).
+cv::Mat model_rgb(const cv::Mat& rgb8, int w, int h, metrics::RgbInput rule) {
+  cv::Mat out;
+  switch (rule) {
+    case metrics::RgbInput::kU8Bilinear: {
+      cv::Mat small;
+      cv::resize(rgb8, small, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+      small.convertTo(out, CV_32FC3);
+      break;
+    }
+    case metrics::RgbInput::kF32Bilinear: {
+      cv::Mat f;
+      rgb8.convertTo(f, CV_32FC3);
+      cv::resize(f, out, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+      break;
+    }
+    case metrics::RgbInput::kF32Nearest:
+      metrics::resize_nearest(rgb8, w, h).convertTo(out, CV_32FC3);
+      break;
+  }
+  return out;
+}
+
 class ModelPredictor final : public metrics::Predictor {
  public:
   ModelPredictor(std::string name, model::Model model, const metrics::Protocol& protocol,
@@ -41,18 +66,17 @@ class ModelPredictor final : public metrics::Predictor {
     const int w = protocol_.model_input_width, h = protocol_.model_input_height;
     if (frame.rgb.empty() || frame.rgb.type() != CV_8UC3)
       throw metrics::MetricsError("frame " + frame.id + ": model input needs 8-bit RGB");
-    cv::Mat rgb;
-    cv::resize(frame.rgb, rgb, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+    const cv::Mat rgb = model_rgb(frame.rgb, w, h, protocol_.rgb_input);
     const cv::Mat depth =
         metrics::prepare_input_depth(metrics::resize_nearest(frame.raw_depth, w, h), protocol_);
 
     model::Tensor rgb_t = model::Tensor::map(3, h, w);
     model::Tensor depth_t({1, h, w});
     for (int y = 0; y < h; ++y) {
-      const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(y);
+      const cv::Vec3f* p = rgb.ptr<cv::Vec3f>(y);
       const float* d = depth.ptr<float>(y);
       for (int x = 0; x < w; ++x) {
-        for (int c = 0; c < 3; ++c) rgb_t.at(c, y, x) = static_cast<float>(p[x][c]) / 255.0f;
+        for (int c = 0; c < 3; ++c) rgb_t.at(c, y, x) = p[x][c] / 255.0f;
         depth_t[static_cast<std::int64_t>(y) * w + x] = d[x];
       }
     }

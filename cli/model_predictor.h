@@ -18,7 +18,8 @@ struct ModelMethod {
 };
 
 // Loads `weights` (throws model::ModelError / io::IoError naming the file). Per frame: RGB
-// resized bilinearly (cv::INTER_LINEAR) to the protocol's model input size and divided by 255;
+// brought to the protocol's model input size by its rgb_input rule (8-bit bilinear, float32
+// bilinear or float32 nearest; cv::INTER_LINEAR) and divided by 255;
 // sensor depth resized with the floor nearest rule and prepared by the protocol
 // (prepare_input_depth); one forward pass with `threads` threads; the (H, W) output in metres
 // is the prediction (the loop resizes it to the scoring size). Inference runs one frame at a

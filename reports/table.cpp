@@ -147,6 +147,20 @@ ComparisonTable build_comparison_table(const std::vector<EvalRun>& runs,
     table.notes.push_back("Reported rows: numbers as printed in " + reported->paper_table +
                           " of the HDCNet paper (Xie et al.), each under the protocol of its own "
                           "paper; the source of every row is named in its row.");
+    // The paper protocol hdc-eval names for that table (datasets.md, "Protocol presets").
+    const std::string paper_protocol = reported_key == "transcg" ? "transcg" : "cleargrasp";
+    for (const auto& group : groups) {
+      const std::string measured = group.front()->protocol_name();
+      if (measured.rfind(paper_protocol, 0) == 0 && measured.find("-code") == std::string::npos &&
+          measured.find("-two-step") == std::string::npos)
+        continue;
+      table.notes.push_back(
+          "The reported rows come from another protocol than the measured "
+          "ones: measured under " +
+          measured + ", reported under the paper's " + paper_protocol +
+          " (`hdc-eval protocols --diff " + paper_protocol + " " + measured +
+          "` lists the differences).");
+    }
   }
   table.notes.push_back(kBoldRule);
   return table;

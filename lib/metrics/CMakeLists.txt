@@ -9,6 +9,7 @@ add_library(hdc_metrics STATIC
   output_writer.cpp
   predictor.cpp
   protocol.cpp
+  protocol_rules.cpp
   provenance.cpp
   run_journal.cpp
   scoring_reference.cpp

@@ -33,13 +33,22 @@ PixelSums PooledSums::total() const {
   return s;
 }
 
-void FrameMean::add(const std::optional<MetricValues>& v, bool compat_empty_mask) {
+void FrameMean::add(const std::optional<MetricValues>& v, EmptyMaskRule rule) {
   if (!v) {
     ++empty_;
-    if (!compat_empty_mask) return;
-    // Official behaviour: the 0/0 frame counts with error 0 and every threshold met.
+    switch (rule) {
+      case EmptyMaskRule::kExclude:
+        return;
+      case EmptyMaskRule::kZeroErrorFullDelta:  // error 0, every threshold met
+        for (int k = 3; k < 6; ++k) sums_[k].add(100.0);
+        break;
+      case EmptyMaskRule::kZeroErrorZeroDelta:  // sum / (0 + eps): all six values 0
+        break;
+      case EmptyMaskRule::kNan:  // 0/0: the whole mean becomes NaN upstream
+        nan_ = true;
+        break;
+    }
     ++frames_;
-    for (int k = 3; k < 6; ++k) sums_[k].add(100.0);
     return;
   }
   ++frames_;
@@ -54,18 +63,19 @@ void FrameMean::add(const std::optional<MetricValues>& v, bool compat_empty_mask
 void FrameMean::merge(const FrameMean& o) {
   frames_ += o.frames_;
   empty_ += o.empty_;
+  nan_ = nan_ || o.nan_;
   for (int k = 0; k < 6; ++k) sums_[k].merge(o.sums_[k]);
 }
 
 std::optional<MetricValues> FrameMean::mean() const {
-  if (frames_ == 0) return std::nullopt;
+  if (frames_ == 0 || nan_) return std::nullopt;
   const double n = static_cast<double>(frames_);
   return MetricValues{sums_[0].value() / n, sums_[1].value() / n, sums_[2].value() / n,
                       sums_[3].value() / n, sums_[4].value() / n, sums_[5].value() / n};
 }
 
 DatasetAccumulator::DatasetAccumulator(const Protocol& protocol)
-    : bin_edges_(protocol.depth_bin_edges), compat_empty_mask_(protocol.compat_empty_mask) {
+    : bin_edges_(protocol.depth_bin_edges), empty_mask_(protocol.empty_mask) {
   bins_.resize(bin_edges_.size() >= 2 ? bin_edges_.size() - 1 : 0);
 }
 
@@ -74,14 +84,14 @@ void DatasetAccumulator::add(const FrameScore& score) {
     throw MetricsError("DatasetAccumulator: frame score has " + std::to_string(score.bins.size()) +
                        " depth bins, protocol has " + std::to_string(bins_.size()));
   }
-  object_mean_.add(metric_values(score.object), compat_empty_mask_);
-  whole_mean_.add(metric_values(score.whole), compat_empty_mask_);
+  object_mean_.add(metric_values(score.object), empty_mask_);
+  whole_mean_.add(metric_values(score.whole), empty_mask_);
   object_pooled_.add(score.object);
   for (std::size_t k = 0; k < bins_.size(); ++k) bins_[k].add(score.bins[k]);
 }
 
 void DatasetAccumulator::merge(const DatasetAccumulator& o) {
-  if (o.bin_edges_ != bin_edges_ || o.compat_empty_mask_ != compat_empty_mask_) {
+  if (o.bin_edges_ != bin_edges_ || o.empty_mask_ != empty_mask_) {
     throw MetricsError("DatasetAccumulator: cannot merge results of different protocols");
   }
   object_mean_.merge(o.object_mean_);

@@ -33,15 +33,18 @@ class PooledSums {
 // Mean over frames of per-frame MetricValues for one pixel set, with the empty-set rule.
 class FrameMean {
  public:
-  void add(const std::optional<MetricValues>& frame_values, bool compat_empty_mask);
+  void add(const std::optional<MetricValues>& frame_values, EmptyMaskRule rule);
   void merge(const FrameMean& other);
   std::uint64_t frames() const { return frames_; }  // frames in the mean
   std::uint64_t empty() const { return empty_; }    // frames whose set was empty
-  std::optional<MetricValues> mean() const;         // nullopt when frames() == 0
+  // nullopt when frames() == 0, or under EmptyMaskRule::kNan when a frame was empty (the
+  // upstream mean is NaN; no NaN ever reaches an output).
+  std::optional<MetricValues> mean() const;
 
  private:
   std::uint64_t frames_ = 0;
   std::uint64_t empty_ = 0;
+  bool nan_ = false;
   std::array<CompensatedSum, 6> sums_;
 };
 
@@ -53,7 +56,8 @@ struct DepthBinSummary {
 };
 
 struct DatasetSummary {
-  std::uint64_t frames = 0;      // frames in the headline mean (compat: empty ones included)
+  std::uint64_t frames = 0;      // frames in the headline mean (empty ones included unless the
+                                 // protocol's empty-mask rule is `exclude`)
   std::uint64_t empty_mask = 0;  // frames whose object set was empty
   std::uint64_t whole_image_frames = 0;
   std::uint64_t whole_image_empty = 0;
@@ -76,7 +80,7 @@ class DatasetAccumulator {
 
  private:
   std::vector<double> bin_edges_;
-  bool compat_empty_mask_;
+  EmptyMaskRule empty_mask_;
   FrameMean object_mean_;
   FrameMean whole_mean_;
   PooledSums object_pooled_;

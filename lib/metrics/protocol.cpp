@@ -43,11 +43,101 @@ Protocol cleargrasp(std::string name, std::vector<std::string> frame_set, std::s
   return p;
 }
 
+// TDCNet test.py with configs/inference.yaml (repository XianghuiFan/TDCNet): the loader brings
+// every frame to 320x240, utils/metrics.py resizes again to 256x144; depth range 0..10 m;
+// epsilon denominators. Source of each rule: protocol_rules.cpp and datasets.md.
+Protocol tdcnet_code() {
+  Protocol p;
+  p.name = "tdcnet-code";
+  p.description =
+      "TDCNet code as shipped (test.py + configs/inference.yaml): nearest 320x240 then 256x144, "
+      "depth 0..10 m, M = mask AND GT >= 0.01 m AND GT > 0, empty set = error 0 / delta 0 %";
+  p.loader_width = 320;
+  p.loader_height = 240;
+  p.score_width = 256;
+  p.score_height = 144;
+  p.gt_min_depth = 0.0;
+  p.gt_max_depth = 10.0;
+  p.valid_gt_min = 0.01;
+  p.valid_gt_min_inclusive = true;
+  p.input_min_depth = 0.0;
+  p.input_max_depth = 10.0;
+  p.input_above_max = "zero";
+  p.rgb_input = RgbInput::kF32Bilinear;
+  p.empty_mask = EmptyMaskRule::kZeroErrorZeroDelta;
+  p.depth_bin_edges = {0.0, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 10.0};
+  return p;
+}
+
+// TransCG repository (Galaxies99/TransCG) as shipped for 320x240: datasets/transcg.py +
+// utils/data_preparation.py process_data/process_depth with the test section of
+// configs/320x240/train_transcg_val_transcg.yaml (depth 0..10 m, depth_norm 10), utils/metrics.py
+// MetricsRecorder (no resize, no epsilon in the denominators).
+Protocol transcg_code() {
+  Protocol p;
+  p.name = "transcg-code";
+  p.description =
+      "TransCG code as shipped (320x240 config): nearest 320x240, depth 0..10 m, M = mask AND "
+      "GT/10 >= 0.01 (GT >= 0.1 m), RGB nearest, an empty set makes the mean NaN";
+  p.score_width = 320;
+  p.score_height = 240;
+  p.gt_min_depth = 0.0;
+  p.gt_max_depth = 10.0;
+  p.valid_gt_min = 0.1;
+  p.valid_gt_min_inclusive = true;
+  p.input_min_depth = 0.0;
+  p.input_max_depth = 10.0;
+  p.input_above_max = "zero";
+  p.rgb_input = RgbInput::kF32Nearest;
+  p.empty_mask = EmptyMaskRule::kNan;
+  p.depth_bin_edges = {0.0, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 10.0};
+  return p;
+}
+
 }  // namespace
 
 std::vector<std::string> protocol_names() {
-  return {"transcg", "cleargrasp", "cleargrasp-real-test", "cleargrasp-real-val",
-          "cleargrasp-real"};
+  return {"transcg",
+          "cleargrasp",
+          "cleargrasp-real-test",
+          "cleargrasp-real-val",
+          "cleargrasp-real",
+          "tdcnet-code",
+          "transcg-code",
+          "cleargrasp-code",
+          "cleargrasp-two-step"};
+}
+
+std::vector<std::string> empty_mask_rule_names() {
+  return {"exclude", "zero-error-full-delta", "zero-error-zero-delta", "nan"};
+}
+
+std::string empty_mask_rule_name(EmptyMaskRule rule) {
+  return empty_mask_rule_names().at(static_cast<std::size_t>(rule));
+}
+
+EmptyMaskRule parse_empty_mask_rule(const std::string& name) {
+  const auto names = empty_mask_rule_names();
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (names[k] == name) return static_cast<EmptyMaskRule>(k);
+  throw MetricsError("unknown empty-mask rule '" + name +
+                     "' (known: exclude, zero-error-full-delta, zero-error-zero-delta, nan)");
+}
+
+std::vector<std::string> rgb_input_names() {
+  return {"u8-bilinear", "f32-bilinear", "f32-nearest"};
+}
+
+std::string rgb_input_name(RgbInput rule) {
+  return rgb_input_names().at(static_cast<std::size_t>(rule));
+}
+
+RgbInput parse_rgb_input(const std::string& name) {
+  const auto names = rgb_input_names();
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (names[k] == name) return static_cast<RgbInput>(k);
+  throw MetricsError("unknown RGB input rule '" + name +
+                     "' (known: u8-bilinear, f32-bilinear, f32-nearest)");
 }
 
 Protocol make_protocol(const std::string& name) {
@@ -65,6 +155,30 @@ Protocol make_protocol(const std::string& name) {
     return cleargrasp(name, {"real-test/d415", "real-test/d435", "real-val/d435"},
                       "frame set: real-test d415+d435 and real-val d435");
   }
+  if (name == "tdcnet-code") return tdcnet_code();
+  if (name == "transcg-code") return transcg_code();
+  if (name == "cleargrasp-code") {
+    // ClearGrasp eval_depth_completion.py: the same one-step 256x144 scoring; an empty pixel set
+    // gives torch's mean of nothing (NaN), which its dataset sum carries.
+    Protocol p = cleargrasp(name, {}, "ClearGrasp's own eval_depth_completion.py rules");
+    p.description =
+        "ClearGrasp eval_depth_completion.py as shipped: 256x144 nearest from the stored size, "
+        "NaN/Inf GT -> 0, M = GT > 0 AND mask, an empty set makes the mean NaN";
+    p.empty_mask = EmptyMaskRule::kNan;
+    return p;
+  }
+  if (name == "cleargrasp-two-step") {
+    // TransCG-family loaders (TDCNet datasets/cleargrasp.py) bring ClearGrasp frames to 320x240
+    // first; their metrics then resize to 256x144.
+    Protocol p =
+        cleargrasp(name, {}, "two-step resize 320x240 -> 256x144 (TransCG-family loaders)");
+    p.description =
+        "ClearGrasp scoring after a TransCG-family loader: nearest 320x240 then 256x144, NaN/Inf "
+        "GT -> 0, M = GT > 0 AND mask";
+    p.loader_width = 320;
+    p.loader_height = 240;
+    return p;
+  }
   std::string known;
   for (const auto& n : protocol_names()) known += (known.empty() ? "" : ", ") + n;
   throw MetricsError("unknown protocol '" + name + "' (known: " + known + ")");
@@ -80,6 +194,10 @@ void validate(const Protocol& p) {
   const std::string where = "protocol '" + p.name + "': ";
   if (p.score_width <= 0 || p.score_height <= 0) {
     throw MetricsError(where + "scoring size must be positive");
+  }
+  if (p.loader_width < 0 || p.loader_height < 0 ||
+      (p.loader_width == 0) != (p.loader_height == 0)) {
+    throw MetricsError(where + "loader size must be both 0 (none) or both positive");
   }
   if (p.model_input_width <= 0 || p.model_input_height <= 0) {
     throw MetricsError(where + "model input size must be positive");
@@ -108,6 +226,8 @@ void validate(const Protocol& p) {
 nlohmann::json to_json(const Protocol& p) {
   return {{"name", p.name},
           {"description", p.description},
+          {"loader_width", p.loader_width},
+          {"loader_height", p.loader_height},
           {"score_width", p.score_width},
           {"score_height", p.score_height},
           {"resize", "nearest (floor(x*W_src/W_dst))"},
@@ -120,7 +240,8 @@ nlohmann::json to_json(const Protocol& p) {
           {"input_above_max", p.input_above_max},
           {"model_input_width", p.model_input_width},
           {"model_input_height", p.model_input_height},
-          {"compat_empty_mask", p.compat_empty_mask},
+          {"rgb_input", rgb_input_name(p.rgb_input)},
+          {"empty_mask_rule", empty_mask_rule_name(p.empty_mask)},
           {"thresholds", p.thresholds},
           {"depth_bin_edges", p.depth_bin_edges},
           {"frame_set", p.frame_set},
@@ -133,6 +254,10 @@ Protocol protocol_from_json(const nlohmann::json& j) {
     Protocol p;
     p.name = j.at("name").get<std::string>();
     p.description = j.value("description", "");
+    // Fields added after the first release default to their one-step / paper values, so older
+    // summary.json and run.json files still read.
+    p.loader_width = j.value("loader_width", 0);
+    p.loader_height = j.value("loader_height", 0);
     p.score_width = j.at("score_width").get<int>();
     p.score_height = j.at("score_height").get<int>();
     p.gt_min_depth = j.at("gt_min_depth").get<double>();
@@ -144,7 +269,13 @@ Protocol protocol_from_json(const nlohmann::json& j) {
     p.input_above_max = j.at("input_above_max").get<std::string>();
     p.model_input_width = j.at("model_input_width").get<int>();
     p.model_input_height = j.at("model_input_height").get<int>();
-    p.compat_empty_mask = j.at("compat_empty_mask").get<bool>();
+    if (j.contains("empty_mask_rule")) {
+      p.empty_mask = parse_empty_mask_rule(j.at("empty_mask_rule").get<std::string>());
+    } else if (j.contains("compat_empty_mask")) {  // before empty_mask_rule existed
+      p.empty_mask = j.at("compat_empty_mask").get<bool>() ? EmptyMaskRule::kZeroErrorFullDelta
+                                                           : EmptyMaskRule::kExclude;
+    }
+    p.rgb_input = parse_rgb_input(j.value("rgb_input", std::string("u8-bilinear")));
     p.thresholds = j.at("thresholds").get<std::vector<double>>();
     p.depth_bin_edges = j.at("depth_bin_edges").get<std::vector<double>>();
     p.frame_set = j.at("frame_set").get<std::vector<std::string>>();

@@ -7,12 +7,33 @@
 
 namespace hdc::metrics {
 
+// A frame whose scored pixel set is empty:
+//   kExclude: left out of the means and counted (the paper protocols; our default);
+//   kZeroErrorFullDelta: counted with error 0 and every delta 100 % (the rule protocols.md
+//     gives for the official TransCG code; `--compat`);
+//   kZeroErrorZeroDelta: counted with error 0 and every delta 0 % (epsilon denominators,
+//     sum / (0 + 1e-8), as in TDCNet's utils/metrics.py);
+//   kNan: the frame's 0/0 is NaN and makes the dataset mean NaN (TransCG's utils/metrics.py,
+//     ClearGrasp's compute_errors); hdc-eval reports that mean as null and counts the frames.
+enum class EmptyMaskRule { kExclude, kZeroErrorFullDelta, kZeroErrorZeroDelta, kNan };
+
+// Model RGB input: kU8Bilinear resizes the 8-bit image bilinearly (cv::INTER_LINEAR), then
+// divides by 255; kF32Bilinear converts to float32 first, then resizes bilinearly, then divides
+// (TDCNet's loaders); kF32Nearest converts to float32 and resizes with the nearest rule (TransCG's
+// process_data). Bilinear on 8-bit data rounds every output to an integer; on float it does not.
+enum class RgbInput { kU8Bilinear, kF32Bilinear, kF32Nearest };
+
 // All fields are named and serialised into summary.json, so a table always says which protocol
 // produced it. See /work/shared/spec/protocols.md for where each value comes from.
 struct Protocol {
   std::string name;         // "transcg" | "cleargrasp" | "cleargrasp-real-test" | ...
   std::string description;  // one line for humans
 
+  // Loader resolution: where set (> 0), GT, mask, sensor depth and prediction are first
+  // resized to it with resize_nearest() (TransCG-family loaders bring every frame to their
+  // image_size before the metrics resize again), then to the scoring size. 0 = one step.
+  int loader_width = 0;
+  int loader_height = 0;
   // Scoring resolution: prediction, GT and mask are resized to it with resize_nearest().
   int score_width = 0;
   int score_height = 0;
@@ -35,11 +56,12 @@ struct Protocol {
   // Resolution the TransCG-family networks take as input (their output is then scored as above).
   int model_input_width = 320;
   int model_input_height = 240;
+  // How the 8-bit RGB becomes the model's [0, 1] input (rgb_input_names()).
+  RgbInput rgb_input = RgbInput::kU8Bilinear;
 
   // Headline metrics use M = object mask AND valid GT; whole-image metrics use M = valid GT.
-  // A frame whose M is empty is excluded from the means and counted, unless compat_empty_mask
-  // reproduces the official code: the frame then counts with error 0 and thresholds 100%.
-  bool compat_empty_mask = false;
+  // What a frame whose M is empty contributes to the means (empty_mask_rule_names()).
+  EmptyMaskRule empty_mask = EmptyMaskRule::kExclude;
 
   // delta thresholds (fixed by the papers) and GT-depth bins [lo, hi) of the per-bin breakdown
   // (pixel-pooled over the object set; the last bin includes its upper edge).
@@ -51,8 +73,17 @@ struct Protocol {
   std::vector<std::string> frame_set;
 };
 
-// Names accepted by make_protocol(), in a stable order.
+// Names accepted by make_protocol(), in a stable order: the paper protocols first, then the
+// presets that reproduce each upstream repository's code as shipped (`*-code`, ...).
 std::vector<std::string> protocol_names();
+
+// Names of the enum values as written in JSON and accepted on the command line.
+std::vector<std::string> empty_mask_rule_names();
+std::string empty_mask_rule_name(EmptyMaskRule rule);
+EmptyMaskRule parse_empty_mask_rule(const std::string& name);  // MetricsError if unknown
+std::vector<std::string> rgb_input_names();
+std::string rgb_input_name(RgbInput rule);
+RgbInput parse_rgb_input(const std::string& name);  // MetricsError if unknown
 
 // The named protocol with its published defaults. Throws MetricsError for an unknown name.
 Protocol make_protocol(const std::string& name);

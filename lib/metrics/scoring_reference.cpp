@@ -18,6 +18,14 @@ void require(const cv::Mat& m, int type, const std::string& part, const io::Fram
 
 }  // namespace
 
+cv::Mat resize_to_scoring_size(const cv::Mat& image, const Protocol& p) {
+  if (p.loader_width > 0 && !(image.cols == p.score_width && image.rows == p.score_height)) {
+    return resize_nearest(resize_nearest(image, p.loader_width, p.loader_height), p.score_width,
+                          p.score_height);
+  }
+  return resize_nearest(image, p.score_width, p.score_height);
+}
+
 cv::Mat prepare_input_depth(const cv::Mat& raw_depth, const Protocol& p) {
   if (raw_depth.type() != CV_32FC1) throw MetricsError("input depth must be CV_32FC1");
   cv::Mat out(raw_depth.size(), CV_32FC1);
@@ -47,8 +55,8 @@ ScoringReference prepare_reference(const io::Frame& frame, const Protocol& p) {
   const int w = p.score_width;
   const int h = p.score_height;
   ScoringReference ref;
-  const cv::Mat gt = resize_nearest(frame.gt_depth, w, h);
-  const cv::Mat mask = resize_nearest(frame.mask, w, h);
+  const cv::Mat gt = resize_to_scoring_size(frame.gt_depth, p);
+  const cv::Mat mask = resize_to_scoring_size(frame.mask, p);
   ref.mask = mask;
   ref.gt.create(h, w, CV_32FC1);
   ref.valid.create(h, w, CV_8UC1);
@@ -77,7 +85,7 @@ ScoringReference prepare_reference(const io::Frame& frame, const Protocol& p) {
   }
   if (!frame.raw_depth.empty()) {
     require(frame.raw_depth, CV_32FC1, "raw depth", frame);
-    ref.input_depth = prepare_input_depth(resize_nearest(frame.raw_depth, w, h), p);
+    ref.input_depth = prepare_input_depth(resize_to_scoring_size(frame.raw_depth, p), p);
   }
   return ref;
 }
@@ -91,7 +99,7 @@ cv::Mat prediction_at_scoring_size(const cv::Mat& prediction, const Protocol& p,
   } else if (pred.type() != CV_32FC1) {
     throw MetricsError("frame " + frame_id + ": prediction must be a single-channel float image");
   }
-  return resize_nearest(pred, p.score_width, p.score_height);
+  return resize_to_scoring_size(pred, p);
 }
 
 }  // namespace hdc::metrics

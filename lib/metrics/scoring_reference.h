@@ -17,7 +17,11 @@ struct ScoringReference {
   cv::Mat input_depth;  // CV_32FC1 metres: the prepared sensor depth (see prepare_input_depth)
 };
 
-// Resizes GT, mask and raw depth to the scoring size (resize_nearest), then applies the
+// The protocol's resize chain (resize_nearest): to the loader size first where the protocol has
+// one, then to the scoring size. An image already at the scoring size is returned as it is.
+cv::Mat resize_to_scoring_size(const cv::Mat& image, const Protocol& protocol);
+
+// Resizes GT, mask and raw depth to the scoring size (resize_to_scoring_size), then applies the
 // protocol: GT non-finite -> 0, outside [gt_min_depth, gt_max_depth] -> 0 (where set), valid =
 // GT >= / > valid_gt_min, object = valid AND mask > 0. Throws MetricsError naming the frame
 // when a part is missing or has the wrong type.
@@ -28,7 +32,8 @@ ScoringReference prepare_reference(const io::Frame& frame, const Protocol& proto
 cv::Mat prepare_input_depth(const cv::Mat& raw_depth, const Protocol& protocol);
 
 // A prediction (CV_32FC1 metres, any size; CV_64FC1 accepted and converted) resized to the
-// scoring size. Values are not altered: invalid ones are handled by score_frame().
+// scoring size (resize_to_scoring_size). Values are not altered: invalid ones are handled by
+// score_frame().
 cv::Mat prediction_at_scoring_size(const cv::Mat& prediction, const Protocol& protocol,
                                    const std::string& frame_id);
 

@@ -71,7 +71,7 @@ TEST(Accumulator, CompatCountsEmptyFramesAsPerfect) {
   // The official code: the empty frame counts with error 0 and thresholds 100%.
   // MAE = (0.1 + 0) / 2 = 0.05; d105 = (0 + 100) / 2 = 50; d110 = (100 + 100) / 2 = 100.
   Protocol p = make_protocol("transcg");
-  p.compat_empty_mask = true;
+  p.empty_mask = EmptyMaskRule::kZeroErrorFullDelta;
   DatasetAccumulator acc(p);
   acc.add(frame(sums(2, 0.02, 0.2, 0.2, 0, 2, 2), 6));
   acc.add(frame(PixelSums{}, 6));
@@ -82,6 +82,38 @@ TEST(Accumulator, CompatCountsEmptyFramesAsPerfect) {
   EXPECT_DOUBLE_EQ(s.metrics->rmse, 0.05);
   EXPECT_DOUBLE_EQ(s.metrics->d105, 50.0);
   EXPECT_DOUBLE_EQ(s.metrics->d110, 100.0);
+}
+
+TEST(Accumulator, EpsilonDenominatorsCountEmptyFramesAsZero) {
+  // TDCNet's utils/metrics.py: sum / (0 + 1e-8) = 0 for every metric, deltas included.
+  // MAE = (0.1 + 0) / 2; d110 = (100 + 0) / 2.
+  Protocol p = make_protocol("tdcnet-code");
+  EXPECT_EQ(p.empty_mask, EmptyMaskRule::kZeroErrorZeroDelta);
+  DatasetAccumulator acc(p);
+  acc.add(frame(sums(2, 0.02, 0.2, 0.2, 0, 2, 2), 8));
+  acc.add(frame(PixelSums{}, 8));
+  const DatasetSummary s = acc.summary();
+  EXPECT_EQ(s.frames, 2u);
+  EXPECT_EQ(s.empty_mask, 1u);
+  EXPECT_DOUBLE_EQ(s.metrics->mae, 0.05);
+  EXPECT_DOUBLE_EQ(s.metrics->d105, 0.0);
+  EXPECT_DOUBLE_EQ(s.metrics->d110, 50.0);
+}
+
+TEST(Accumulator, NanRuleReportsNullAndKeepsTheCount) {
+  // TransCG's utils/metrics.py: 0/0 = NaN and the dataset mean with it; we report null.
+  Protocol p = make_protocol("transcg-code");
+  DatasetAccumulator acc(p), other(p);
+  acc.add(frame(sums(2, 0.02, 0.2, 0.2, 0, 2, 2), 8));
+  EXPECT_TRUE(acc.summary().metrics.has_value());
+  other.add(frame(PixelSums{}, 8));
+  acc.merge(other);
+  const DatasetSummary s = acc.summary();
+  EXPECT_FALSE(s.metrics.has_value());
+  EXPECT_EQ(s.frames, 2u);
+  EXPECT_EQ(s.empty_mask, 1u);
+  EXPECT_TRUE(s.pooled.has_value());  // pixel-pooled values stay defined
+  EXPECT_THROW(acc.merge(DatasetAccumulator(make_protocol("transcg"))), MetricsError);
 }
 
 TEST(Accumulator, NoFrameGivesNullNotNaN) {

@@ -211,7 +211,7 @@ TEST(Evaluation, CompatCountsTheEmptyMaskFrame) {
   const MemoryDataset dataset(6, -1);
   EvaluationOptions o = options(1);
   const EvaluationResult strict = evaluate(dataset, methods(), o);
-  o.protocol.compat_empty_mask = true;
+  o.protocol.empty_mask = EmptyMaskRule::kZeroErrorFullDelta;
   const EvaluationResult compat = evaluate(dataset, methods(), o);
   const DatasetSummary& a = strict.methods[0].summary;
   const DatasetSummary& b = compat.methods[0].summary;

@@ -8,6 +8,7 @@
 #include "metrics/frame_metrics.h"
 #include "metrics/nearest_resize.h"
 #include "metrics/protocol.h"
+#include "metrics/protocol_rules.h"
 #include "metrics/scoring_reference.h"
 
 namespace hdc::metrics {
@@ -36,12 +37,106 @@ TEST(Protocol, JsonRoundTripKeepsEveryParameter) {
   Protocol p = make_protocol("transcg");
   p.gt_max_depth = 1.0;
   p.input_max_depth = 1.0;
-  p.compat_empty_mask = true;
+  p.empty_mask = EmptyMaskRule::kZeroErrorFullDelta;
+  p.rgb_input = RgbInput::kF32Bilinear;
+  p.loader_width = 640;
+  p.loader_height = 480;
   const nlohmann::json j = to_json(p);
   EXPECT_EQ(j.at("gt_max_depth").get<double>(), 1.0);
-  EXPECT_TRUE(j.at("compat_empty_mask").get<bool>());
+  EXPECT_EQ(j.at("empty_mask_rule").get<std::string>(), "zero-error-full-delta");
+  EXPECT_EQ(j.at("rgb_input").get<std::string>(), "f32-bilinear");
   const Protocol q = protocol_from_json(j);
   EXPECT_EQ(to_json(q), j);
+  for (const auto& name : protocol_names()) {
+    EXPECT_EQ(to_json(protocol_from_json(to_json(make_protocol(name)))),
+              to_json(make_protocol(name)));
+  }
+}
+
+TEST(Protocol, OlderJsonWithTheCompatFlagStillReads) {
+  nlohmann::json j = to_json(make_protocol("transcg"));
+  j.erase("empty_mask_rule");
+  j.erase("rgb_input");
+  j.erase("loader_width");
+  j.erase("loader_height");
+  j["compat_empty_mask"] = true;
+  const Protocol p = protocol_from_json(j);
+  EXPECT_EQ(p.empty_mask, EmptyMaskRule::kZeroErrorFullDelta);
+  EXPECT_EQ(p.rgb_input, RgbInput::kU8Bilinear);
+  EXPECT_EQ(p.loader_width, 0);
+  j["empty_mask_rule"] = "sometimes";
+  EXPECT_THROW(protocol_from_json(j), MetricsError);
+}
+
+TEST(Protocol, UpstreamPresetsHaveTheirRepositoriesRules) {
+  const Protocol t = make_protocol("tdcnet-code");
+  EXPECT_EQ(t.loader_width, 320);
+  EXPECT_EQ(t.loader_height, 240);
+  EXPECT_EQ(t.score_width, 256);
+  EXPECT_EQ(t.score_height, 144);
+  EXPECT_DOUBLE_EQ(t.gt_max_depth, 10.0);
+  EXPECT_DOUBLE_EQ(t.input_max_depth, 10.0);
+  EXPECT_EQ(t.empty_mask, EmptyMaskRule::kZeroErrorZeroDelta);
+  EXPECT_EQ(t.rgb_input, RgbInput::kF32Bilinear);
+  const Protocol g = make_protocol("transcg-code");
+  EXPECT_EQ(g.loader_width, 0);
+  EXPECT_EQ(g.score_width, 320);
+  EXPECT_DOUBLE_EQ(g.valid_gt_min, 0.1);
+  EXPECT_EQ(g.empty_mask, EmptyMaskRule::kNan);
+  EXPECT_EQ(g.rgb_input, RgbInput::kF32Nearest);
+  EXPECT_EQ(make_protocol("cleargrasp").loader_width, 0);  // one step: ClearGrasp's own script
+  EXPECT_EQ(make_protocol("cleargrasp-two-step").loader_width, 320);
+  EXPECT_EQ(make_protocol("cleargrasp-code").empty_mask, EmptyMaskRule::kNan);
+  // The paper protocols stay the defaults.
+  EXPECT_EQ(default_protocol_for("transcg"), "transcg");
+  EXPECT_EQ(make_protocol("transcg").empty_mask, EmptyMaskRule::kExclude);
+}
+
+TEST(ProtocolRules, EveryPresetRuleNamesItsSourceAndDiffsAreRuleByRule) {
+  for (const auto& name : protocol_names()) {
+    const auto rules = protocol_rules(make_protocol(name));
+    ASSERT_EQ(rules.size(), protocol_rule_keys().size()) << name;
+    for (const auto& r : rules) EXPECT_FALSE(r.source.empty()) << name << " " << r.key;
+  }
+  const auto a = protocol_rules(make_protocol("transcg"));
+  const auto b = protocol_rules(make_protocol("tdcnet-code"));
+  std::vector<std::string> differ;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k].value != b[k].value) differ.push_back(a[k].key);
+  EXPECT_EQ(differ, (std::vector<std::string>{"resize", "gt_range", "empty_mask", "input_depth",
+                                              "rgb_input"}));
+  // Taking every differing rule from the other preset gives its scoring parameters.
+  Protocol p = make_protocol("transcg");
+  for (const auto& key : differ) take_rule(p, make_protocol("tdcnet-code"), key);
+  p.name = "tdcnet-code";
+  p.description = make_protocol("tdcnet-code").description;
+  p.depth_bin_edges = make_protocol("tdcnet-code").depth_bin_edges;
+  EXPECT_EQ(to_json(p), to_json(make_protocol("tdcnet-code")));
+  // A rule changed on the command line says so instead of naming the preset's source.
+  Protocol changed = make_protocol("tdcnet-code");
+  changed.gt_max_depth = 1.5;
+  EXPECT_NE(protocol_rules(changed)[1].source.find("changed from the preset"), std::string::npos);
+  EXPECT_THROW(take_rule(p, p, "colour"), MetricsError);
+}
+
+TEST(ScoringReference, TwoStepResizeTakesTheLoadersPixels) {
+  // 1280 -> 320 -> 256 picks source column floor(floor(x * 1.25) * 4), not floor(x * 5).
+  cv::Mat gt(720, 1280, CV_32FC1);
+  for (int y = 0; y < gt.rows; ++y)
+    for (int x = 0; x < gt.cols; ++x) gt.at<float>(y, x) = 0.5f + 0.0001f * x + 0.00001f * y;
+  const Protocol two = make_protocol("cleargrasp-two-step");
+  const Protocol one = make_protocol("cleargrasp");
+  const cv::Mat a = resize_to_scoring_size(gt, two), b = resize_to_scoring_size(gt, one);
+  ASSERT_EQ(a.size(), cv::Size(256, 144));
+  for (int x : {1, 3, 255}) {
+    const int sx = (x * 320 / 256) * 4, sy = (7 * 240 / 144) * 3;
+    EXPECT_EQ(a.at<float>(7, x), gt.at<float>(sy, sx));
+    EXPECT_EQ(b.at<float>(7, x), gt.at<float>(7 * 5, x * 5));
+  }
+  EXPECT_GT(cv::norm(a, b, cv::NORM_INF), 0.0);
+  // A prediction already at the scoring size is not resized again.
+  const cv::Mat small(144, 256, CV_32FC1, cv::Scalar(1.0f));
+  EXPECT_EQ(resize_to_scoring_size(small, two).data, small.data);
 }
 
 TEST(Protocol, InconsistentParametersAreRejected) {

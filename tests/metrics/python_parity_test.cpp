@@ -36,6 +36,31 @@ TEST_F(PythonParity, TransCGWithOtherDepthRangeAndCompatMatchesNumpy) {
   ASSERT_EQ(reference_check("transcg", root(), out, &log), 0) << log;
 }
 
+TEST_F(PythonParity, TwoStepResizeProtocolMatchesNumpy) {
+  // reference_eval.py follows the protocol in summary.json, loader step included.
+  const auto out = scratch("parity-two-step");
+  std::string log;
+  ASSERT_EQ(evaluate("--protocol tdcnet-code --method raw --method inpaint --save-predictions", out,
+                     &log),
+            0)
+      << log;
+  ASSERT_EQ(reference_check("transcg", root(), out, &log), 0) << log;
+}
+
+// The same predictions under `transcg` and `tdcnet-code` against numpy implementations written
+// from the rules of each (tests/metrics/upstream_presets_reference.py), on frames built to hit
+// the empty-mask, depth-range and exact-threshold rules.
+TEST(UpstreamPresets, TransCGAndTDCNetCodeMatchTheirNumpyImplementations) {
+  TempDir dir;
+  std::string log;
+  const auto script = source_dir() / "tests/metrics/upstream_presets_reference.py";
+  const int rc = run_command(python3() + " " + quote(script) + " --hdc-eval " +
+                                 quote(hdc_eval_exe()) + " --workdir " + quote(dir.path()),
+                             &log);
+  ASSERT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("OK:"), std::string::npos) << log;
+}
+
 TEST(PythonParityReal, ClearGraspRealFramesMatchNumpy) {
   const auto root = shared_fixture("cleargrasp-sample");
   if (!root) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample not present";

@@ -86,10 +86,18 @@ def load_frame(dataset, root, frame_id):
             read_exr_depth(prefix + "-opaque-depth-img.exr"), read_mask(prefix + "-mask.png"))
 
 
-def prepare(p, raw, gt, mask):
+def to_score(p, a):
+    """The protocol's resize chain: the loader size first where it has one."""
     w, h = p["score_width"], p["score_height"]
-    gt = nearest(gt, w, h).astype(np.float32).copy()
-    mask = nearest(mask, w, h)
+    lw, lh = p.get("loader_width", 0), p.get("loader_height", 0)
+    if lw > 0 and a.shape[:2] != (h, w):
+        a = nearest(a, lw, lh)
+    return nearest(a, w, h)
+
+
+def prepare(p, raw, gt, mask):
+    gt = to_score(p, gt).astype(np.float32).copy()
+    mask = to_score(p, mask)
     gt[~np.isfinite(gt) | (gt < 0)] = 0
     lo, hi = np.float32(p["gt_min_depth"]), np.float32(p["gt_max_depth"])
     if lo > 0:
@@ -100,7 +108,7 @@ def prepare(p, raw, gt, mask):
     valid = (gt >= vmin) if p["valid_gt_min_inclusive"] else (gt > vmin)
     valid &= gt > 0
     obj = valid & (mask > 0)
-    d = nearest(raw, w, h).astype(np.float32).copy()
+    d = to_score(p, raw).astype(np.float32).copy()
     d[~np.isfinite(d) | (d < 0)] = 0
     d[d < np.float32(p["input_min_depth"])] = 0
     imax = np.float32(p["input_max_depth"])
@@ -131,7 +139,8 @@ def values(n, sq, ab, rl, w):
 def score_method(name, preds, frames, refs, p, summary, per_frame):
     th = p["thresholds"]
     edges = p["depth_bin_edges"]
-    compat = p["compat_empty_mask"]
+    rule = p["empty_mask_rule"]
+    empty_value = {"zero-error-full-delta": 100, "zero-error-zero-delta": 0}.get(rule)
     means = {"metrics": [], "whole_image": []}
     empty = 0
     pooled = {"n": 0, "sq": 0.0, "abs": 0.0, "rel": 0.0, "w": [0, 0, 0]}
@@ -173,9 +182,11 @@ def score_method(name, preds, frames, refs, p, summary, per_frame):
                         b["rel"] += (e / g[s]).sum()
                         b["w"] = [a + int((t["ratio"][s] < tt).sum()) for a, tt in zip(b["w"], th)]
             if v is None:
-                if compat:
-                    means[key].append({"rmse": 0, "rel": 0, "mae": 0, "d105": 100, "d110": 100,
-                                       "d125": 100})
+                if rule == "nan":
+                    means[key].append(None)
+                elif empty_value is not None:
+                    means[key].append({"rmse": 0, "rel": 0, "mae": 0, "d105": empty_value,
+                                       "d110": empty_value, "d125": empty_value})
                 continue
             means[key].append(v)
     m = summary["methods"][name]
@@ -185,7 +196,7 @@ def score_method(name, preds, frames, refs, p, summary, per_frame):
         check(f"{name} {key} frames", float(len(rows)),
               float(m["frames"] if key == "metrics" else m["whole_image_frames"]), 0, 0)
         for k in KEYS:
-            ours = sum(r[k] for r in rows) / len(rows) if rows else None
+            ours = sum(r[k] for r in rows) / len(rows) if rows and None not in rows else None
             theirs = m[key][k] if m[key] is not None else None
             check(f"{name} {key} {k}", ours, theirs)
     pv = values(pooled["n"], pooled["sq"], pooled["abs"], pooled["rel"], pooled["w"])
