@@ -10,7 +10,7 @@ and runs the PyTorch reference module (tools/hdc_models) on it. The saved predic
 to --tolerance metres; the same model on the 8-bit-resized input (hdc-eval's default rule) is
 printed beside it, to show the size of the effect.
 
-Usage: model_input_reference.py --hdc-eval EXE --weights FILE.h5 --workdir DIR [--tolerance 1e-5]
+Usage: model_input_reference.py --hdc-eval EXE --weights FILE.h5 --workdir DIR [--tolerance 1e-6]
 """
 import argparse
 import json
@@ -70,15 +70,14 @@ def main():
     ap.add_argument("--hdc-eval", required=True)
     ap.add_argument("--weights", required=True)
     ap.add_argument("--workdir", required=True)
-    ap.add_argument("--tolerance", type=float, default=1e-5)
+    ap.add_argument("--tolerance", type=float, default=1e-6)
     a = ap.parse_args()
     torch.set_num_threads(2)
     root = os.path.join(a.workdir, "transcg")
     subprocess.run([a.hdc_eval, "synth", "--layout", "transcg", "--scenes", "1", "--perspectives",
                     "1", "--out", root], check=True, capture_output=True)
     ids = frames_of(root)
-    model = load_model(a.weights)
-    model.eval()
+    model, _ = load_model(a.weights)  # eval mode
     failures = 0
     for protocol, rule in (("tdcnet-code", "f32-bilinear"), ("transcg-code", "f32-nearest")):
         out = os.path.join(a.workdir, protocol)

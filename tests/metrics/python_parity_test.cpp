@@ -61,6 +61,22 @@ TEST(UpstreamPresets, TransCGAndTDCNetCodeMatchTheirNumpyImplementations) {
   EXPECT_NE(log.find("OK:"), std::string::npos) << log;
 }
 
+// A model run inside the main job gets the input the upstream pipeline builds (float32 before the
+// bilinear resize for tdcnet-code, float32 nearest for transcg-code): its predictions equal the
+// PyTorch reference module's on that input to < 1e-6 m (tests/metrics/model_input_reference.py).
+TEST(UpstreamPresets, ModelInputFollowsEachPresetsPipeline) {
+  TempDir dir;
+  std::string log;
+  const auto script = source_dir() / "tests/metrics/model_input_reference.py";
+  const auto weights = source_dir() / "data/demo-weights/tdcnet-demo-smfm0-btmfm0.h5";
+  const int rc =
+      run_command(python3() + " " + quote(script) + " --hdc-eval " + quote(hdc_eval_exe()) +
+                      " --weights " + quote(weights) + " --workdir " + quote(dir.path()),
+                  &log);
+  ASSERT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("OK:"), std::string::npos) << log;
+}
+
 TEST(PythonParityReal, ClearGraspRealFramesMatchNumpy) {
   const auto root = shared_fixture("cleargrasp-sample");
   if (!root) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample not present";

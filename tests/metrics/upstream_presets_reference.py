@@ -138,7 +138,7 @@ def predictions(root, ids, crafted, out):
             p = np.where(g > 0, g * np.float32(1.01), 0).astype(np.float32)
         path = os.path.join(out, fid + ".npy")
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        np.save(path, p)
+        np.save(path, np.ascontiguousarray(p))
         preds[fid] = p
     return preds
 
@@ -165,7 +165,15 @@ def tdcnet_frame(raw, gt, mask, pred):
     m2 = nearest(m, 256, 144) & (g2 > 0)
     p2 = nearest(pred, 256, 144).astype(np.float64)
     sel = m2 & zero2
-    return sums(p2[sel], g2[sel], eps=1e-8)
+    out = sums(p2[sel], g2[sel], eps=1e-8)
+    # The thresholds as upstream evaluates them: float32 tensors, so gt + 1e-8 is gt itself
+    # above 0.25 m (half an ulp there exceeds 1e-8) and 0.625 / 0.5 stays exactly 1.25.
+    d32, g32 = p2[sel].astype(np.float32), g2[sel].astype(np.float32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.maximum(d32 / (g32 + np.float32(1e-8)), g32 / d32)
+    for k, t in zip(KEYS[3:], THRESHOLDS):
+        out[k] = 100.0 * int((ratio < np.float32(t)).sum()) / (sel.sum() + 1e-8)
+    return out
 
 
 def sums(d, g, eps):
