@@ -2,6 +2,7 @@
 // upstream repository's code), one protocol's rules with their upstream sources (--show), and
 // where two differ, rule by rule (--diff A B). With --dataset, --diff also measures each rule's
 // effect: it scores the given methods under A, then switches A's rules to B's one at a time.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -118,15 +119,20 @@ std::string number(const std::optional<metrics::MetricValues>& v, double metrics
   return buffer;
 }
 
-// Scores the methods under a, then under a with b's rules taken one at a time, and prints one
-// row per (step, method) with the change from the previous step.
+// Scores the methods under a, then under a with b's rules taken one at a time (in rule order, the
+// empty-mask rule last), and prints one row per (step, method) with the change from the step
+// before.
 void measure(const metrics::Protocol& a, const metrics::Protocol& b, const ProtocolsArgs& args,
              bool markdown, std::ostream& out) {
   const std::unique_ptr<io::Dataset> dataset = io::open_dataset(args.dataset);
   metrics::EvaluationOptions options;
   options.threads = args.threads;
   std::vector<std::pair<std::string, metrics::Protocol>> steps = {{"(" + a.name + ")", a}};
-  for (const std::string& key : differing_rules(a, b)) {
+  // The empty-mask rule goes last: under `nan` every later step would read NaN too.
+  std::vector<std::string> keys = differing_rules(a, b);
+  std::stable_partition(keys.begin(), keys.end(),
+                        [](const std::string& k) { return k != "empty_mask"; });
+  for (const std::string& key : keys) {
     metrics::Protocol next = steps.back().second;
     metrics::take_rule(next, b, key);
     steps.push_back({key, next});

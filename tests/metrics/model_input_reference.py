@@ -76,14 +76,15 @@ def main():
     root = os.path.join(a.workdir, "transcg")
     subprocess.run([a.hdc_eval, "synth", "--layout", "transcg", "--scenes", "1", "--perspectives",
                     "1", "--out", root], check=True, capture_output=True)
-    ids = frames_of(root)
+    ids = [f for f in frames_of(root) if f.endswith("/d435")]  # one frame keeps CI cheap
     model, _ = load_model(a.weights)  # eval mode
     failures = 0
     for protocol, rule in (("tdcnet-code", "f32-bilinear"), ("transcg-code", "f32-nearest")):
         out = os.path.join(a.workdir, protocol)
         r = subprocess.run([a.hdc_eval, "--dataset", "transcg", "--root", root, "--split", "all",
-                            "--protocol", protocol, "--weights", "demo=" + a.weights, "--threads",
-                            "2", "--no-report", "--out", out], capture_output=True, text=True)
+                            "--camera", "d435", "--protocol", protocol, "--weights",
+                            "demo=" + a.weights, "--threads", "2", "--no-report", "--out", out],
+                           capture_output=True, text=True)
         if r.returncode != 0:
             print(r.stdout + r.stderr)
             return 1

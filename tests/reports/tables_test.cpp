@@ -137,6 +137,24 @@ TEST(ReportsTables, ReportedRowsNameTheirSource) {
   EXPECT_THROW(build_comparison_table(run_a(), "nyu"), ReportsError);
 }
 
+TEST(ReportsTables, ReportedRowsFromAnotherProtocolAreSaidToBe) {
+  auto has_note = [](const ComparisonTable& t) {
+    for (const auto& n : t.notes)
+      if (n.find("come from another protocol") != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_FALSE(has_note(build_comparison_table(run_a(), "transcg")));  // both transcg
+  std::vector<EvalRun> runs = run_a();
+  runs[0].protocol["name"] = "tdcnet-code";
+  const ComparisonTable t = build_comparison_table(runs, "transcg");
+  ASSERT_TRUE(has_note(t));
+  const std::string md = table_to_markdown(t);
+  EXPECT_NE(md.find("measured under tdcnet-code, reported under the paper's transcg"),
+            std::string::npos)
+      << md;
+  EXPECT_TRUE(has_note(build_comparison_table(run_a(), "cleargrasp_real")));
+}
+
 TEST(ReportsTables, PaperNumbersMatchTheSpec) {
   const auto spec_path = hdc::test::source_dir() / "../shared/spec/paper-tables.json";
   if (!fs::exists(spec_path)) GTEST_SKIP() << "shared spec absent: " << spec_path;
