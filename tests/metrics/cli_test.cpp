@@ -40,6 +40,56 @@ TEST(MainJobCli, RequiresOutAndAMethod) {
   EXPECT_NE(out.find("hdc-eval: error: --out"), std::string::npos) << out;
 }
 
+TEST(ProtocolsCli, ListsPresetsShowsSourcesAndDiffsRuleByRule) {
+  std::string out;
+  ASSERT_EQ(run_command(hdc_eval_exe() + " protocols", &out), 0) << out;
+  for (const char* name : {"transcg", "cleargrasp", "tdcnet-code", "transcg-code",
+                           "cleargrasp-code", "cleargrasp-two-step"})
+    EXPECT_NE(out.find(name), std::string::npos) << name << "\n" << out;
+  ASSERT_EQ(run_command(hdc_eval_exe() + " protocols --show tdcnet-code", &out), 0) << out;
+  EXPECT_NE(out.find("utils/metrics.py"), std::string::npos) << out;
+  EXPECT_NE(out.find("configs/inference.yaml"), std::string::npos) << out;
+  ASSERT_EQ(run_command(hdc_eval_exe() + " protocols --diff transcg tdcnet-code", &out), 0) << out;
+  EXPECT_NE(out.find("nearest to 320x240, then to 256x144"), std::string::npos) << out;
+  EXPECT_NE(out.find("zero-error-zero-delta"), std::string::npos) << out;
+  EXPECT_EQ(out.find("valid_gt"), std::string::npos) << out;  // the same rule in both
+  ASSERT_EQ(run_command(hdc_eval_exe() + " protocols --diff cleargrasp cleargrasp", &out), 0);
+  EXPECT_NE(out.find("(none"), std::string::npos) << out;
+  EXPECT_NE(run_command(hdc_eval_exe() + " protocols --diff transcg nyu", &out), 0);
+}
+
+TEST_F(MainJob, DiffMeasuresEachRulesEffect) {
+  std::string out;
+  ASSERT_EQ(run_command(hdc_eval_exe() +
+                            " protocols --diff transcg tdcnet-code --format markdown "
+                            "--dataset transcg --split all --method raw --root " +
+                            quote(root()),
+                        &out),
+            0)
+      << out;
+  for (const char* step :
+       {"| 0 | (transcg) | raw |", "| 1 | `resize` | raw |", "| 5 | `empty_mask` | raw |"})
+    EXPECT_NE(out.find(step), std::string::npos) << step << "\n" << out;
+}
+
+TEST_F(MainJob, EmptyMaskRuleIsAProtocolParameterAndCompatItsAlias) {
+  std::string log;
+  ASSERT_EQ(evaluate("--method raw --compat", scratch("compat"), &log), 0) << log;
+  EXPECT_EQ(summary_of(scratch("compat")).at("protocol").at("empty_mask_rule"),
+            "zero-error-full-delta");
+  ASSERT_EQ(evaluate("--method raw --protocol tdcnet-code --empty-mask nan", scratch("nan"), &log),
+            0)
+      << log;
+  const auto s = summary_of(scratch("nan"));
+  EXPECT_EQ(s.at("protocol").at("name"), "tdcnet-code");
+  EXPECT_EQ(s.at("protocol").at("empty_mask_rule"), "nan");
+  EXPECT_NE(log.find("empty-mask rule nan"), std::string::npos) << log;
+  EXPECT_EQ(evaluate("--method raw --compat --empty-mask nan", scratch("both"), &log), 1);
+  EXPECT_NE(log.find("--compat means --empty-mask zero-error-full-delta"), std::string::npos)
+      << log;
+  EXPECT_NE(evaluate("--method raw --empty-mask sometimes", scratch("bad"), &log), 0);
+}
+
 TEST_F(MainJob, SubcommandsStillWork) {
   std::string out;
   EXPECT_EQ(
