@@ -42,6 +42,8 @@ metrics::Protocol build_protocol(const EvaluationArgs& args) {
     p.empty_mask = metrics::EmptyMaskRule::kZeroErrorFullDelta;
   }
   if (!args.empty_mask.empty()) p.empty_mask = metrics::parse_empty_mask_rule(args.empty_mask);
+  if (!args.failed_frame.empty())
+    p.failed_frame = metrics::parse_failed_frame_rule(args.failed_frame);
   if (!args.rgb_input.empty()) p.rgb_input = metrics::parse_rgb_input(args.rgb_input);
   metrics::validate(p);
   return p;
@@ -157,6 +159,11 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
   app.add_flag("--compat", args->compat,
                "Alias of --empty-mask zero-error-full-delta (the rule spec/protocols.md gives for "
                "the official TransCG code; kept for existing scripts)")
+      ->group(group);
+  app.add_option("--failed-frame", args->failed_frame,
+                 "A frame skipped for a method (--on-error skip): exclude (default of the paper "
+                 "protocols) or count-as-zero (ClearGrasp's eval script: error 0, deltas 0%)")
+      ->check(CLI::IsMember(metrics::failed_frame_rule_names()))
       ->group(group);
   app.add_option("--rgb-input", args->rgb_input,
                  "Model RGB input: u8-bilinear (8-bit resized, then /255), f32-bilinear (float32 "

@@ -20,9 +20,10 @@ struct EvaluationArgs {
   std::string protocol;
   double min_depth = -1.0;  // < 0: the protocol's default
   double max_depth = -1.0;
-  std::string empty_mask;  // empty: the protocol's rule (metrics::empty_mask_rule_names())
-  bool compat = false;     // alias of --empty-mask zero-error-full-delta
-  std::string rgb_input;   // empty: the protocol's rule (metrics::rgb_input_names())
+  std::string empty_mask;    // empty: the protocol's rule (metrics::empty_mask_rule_names())
+  bool compat = false;       // alias of --empty-mask zero-error-full-delta
+  std::string failed_frame;  // empty: the protocol's rule (metrics::failed_frame_rule_names())
+  std::string rgb_input;     // empty: the protocol's rule (metrics::rgb_input_names())
   std::vector<std::string> weights;      // NAME=FILE.h5
   std::vector<std::string> predictions;  // NAME=PATH
   std::vector<std::string> methods;      // raw | inpaint

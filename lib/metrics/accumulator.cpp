@@ -75,7 +75,9 @@ std::optional<MetricValues> FrameMean::mean() const {
 }
 
 DatasetAccumulator::DatasetAccumulator(const Protocol& protocol)
-    : bin_edges_(protocol.depth_bin_edges), empty_mask_(protocol.empty_mask) {
+    : bin_edges_(protocol.depth_bin_edges),
+      empty_mask_(protocol.empty_mask),
+      failed_frame_(protocol.failed_frame) {
   bins_.resize(bin_edges_.size() >= 2 ? bin_edges_.size() - 1 : 0);
 }
 
@@ -90,8 +92,15 @@ void DatasetAccumulator::add(const FrameScore& score) {
   for (std::size_t k = 0; k < bins_.size(); ++k) bins_[k].add(score.bins[k]);
 }
 
+void DatasetAccumulator::add_failed() {
+  if (failed_frame_ != FailedFrameRule::kCountAsZero) return;
+  object_mean_.add_zero();
+  whole_mean_.add_zero();
+}
+
 void DatasetAccumulator::merge(const DatasetAccumulator& o) {
-  if (o.bin_edges_ != bin_edges_ || o.empty_mask_ != empty_mask_) {
+  if (o.bin_edges_ != bin_edges_ || o.empty_mask_ != empty_mask_ ||
+      o.failed_frame_ != failed_frame_) {
     throw MetricsError("DatasetAccumulator: cannot merge results of different protocols");
   }
   object_mean_.merge(o.object_mean_);

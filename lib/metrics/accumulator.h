@@ -34,6 +34,8 @@ class PooledSums {
 class FrameMean {
  public:
   void add(const std::optional<MetricValues>& frame_values, EmptyMaskRule rule);
+  // A frame counted with every value 0 (FailedFrameRule::kCountAsZero).
+  void add_zero() { ++frames_; }
   void merge(const FrameMean& other);
   std::uint64_t frames() const { return frames_; }  // frames in the mean
   std::uint64_t empty() const { return empty_; }    // frames whose set was empty
@@ -74,6 +76,9 @@ class DatasetAccumulator {
   explicit DatasetAccumulator(const Protocol& protocol);
 
   void add(const FrameScore& score);
+  // A frame the method could not predict: nothing under FailedFrameRule::kExclude; a frame with
+  // every value 0 in both means under kCountAsZero (pooled sums and bins are unchanged).
+  void add_failed();
   // `other` must come from the same protocol (same bins, same empty-mask rule).
   void merge(const DatasetAccumulator& other);
   DatasetSummary summary() const;
@@ -81,6 +86,7 @@ class DatasetAccumulator {
  private:
   std::vector<double> bin_edges_;
   EmptyMaskRule empty_mask_;
+  FailedFrameRule failed_frame_;
   FrameMean object_mean_;
   FrameMean whole_mean_;
   PooledSums object_pooled_;

@@ -100,6 +100,7 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
       MethodFrameResult& m = f.methods[k];
       if (!m.score) {
         mr.skipped_frames.push_back({f.frame_id, std::move(m.error)});
+        mr.accumulator.add_failed();  // counts only under FailedFrameRule::kCountAsZero
         continue;
       }
       FrameOutcome& fo = mr.frames[i];

@@ -124,6 +124,19 @@ EmptyMaskRule parse_empty_mask_rule(const std::string& name) {
                      "' (known: exclude, zero-error-full-delta, zero-error-zero-delta, nan)");
 }
 
+std::vector<std::string> failed_frame_rule_names() { return {"exclude", "count-as-zero"}; }
+
+std::string failed_frame_rule_name(FailedFrameRule rule) {
+  return failed_frame_rule_names().at(static_cast<std::size_t>(rule));
+}
+
+FailedFrameRule parse_failed_frame_rule(const std::string& name) {
+  const auto names = failed_frame_rule_names();
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (names[k] == name) return static_cast<FailedFrameRule>(k);
+  throw MetricsError("unknown failed-frame rule '" + name + "' (known: exclude, count-as-zero)");
+}
+
 std::vector<std::string> rgb_input_names() {
   return {"u8-bilinear", "f32-bilinear", "f32-nearest"};
 }
@@ -163,8 +176,10 @@ Protocol make_protocol(const std::string& name) {
     Protocol p = cleargrasp(name, {}, "ClearGrasp's own eval_depth_completion.py rules");
     p.description =
         "ClearGrasp eval_depth_completion.py as shipped: 256x144 nearest from the stored size, "
-        "NaN/Inf GT -> 0, M = GT > 0 AND mask, an empty set makes the mean NaN";
+        "NaN/Inf GT -> 0, M = GT > 0 AND mask, an empty set makes the mean NaN, a skipped frame "
+        "counts as 0";
     p.empty_mask = EmptyMaskRule::kNan;
+    p.failed_frame = FailedFrameRule::kCountAsZero;
     return p;
   }
   if (name == "cleargrasp-two-step") {
@@ -242,6 +257,7 @@ nlohmann::json to_json(const Protocol& p) {
           {"model_input_height", p.model_input_height},
           {"rgb_input", rgb_input_name(p.rgb_input)},
           {"empty_mask_rule", empty_mask_rule_name(p.empty_mask)},
+          {"failed_frame_rule", failed_frame_rule_name(p.failed_frame)},
           {"thresholds", p.thresholds},
           {"depth_bin_edges", p.depth_bin_edges},
           {"frame_set", p.frame_set},
@@ -275,6 +291,7 @@ Protocol protocol_from_json(const nlohmann::json& j) {
       p.empty_mask = j.at("compat_empty_mask").get<bool>() ? EmptyMaskRule::kZeroErrorFullDelta
                                                            : EmptyMaskRule::kExclude;
     }
+    p.failed_frame = parse_failed_frame_rule(j.value("failed_frame_rule", std::string("exclude")));
     p.rgb_input = parse_rgb_input(j.value("rgb_input", std::string("u8-bilinear")));
     p.thresholds = j.at("thresholds").get<std::vector<double>>();
     p.depth_bin_edges = j.at("depth_bin_edges").get<std::vector<double>>();

@@ -23,6 +23,12 @@ enum class EmptyMaskRule { kExclude, kZeroErrorFullDelta, kZeroErrorZeroDelta, k
 // process_data). Bilinear on 8-bit data rounds every output to an integer; on float it does not.
 enum class RgbInput { kU8Bilinear, kF32Bilinear, kF32Nearest };
 
+// A frame a method could not predict (skipped with --on-error skip): kExclude leaves it out of
+// that method's means (it is listed and counted as skipped); kCountAsZero counts it with error 0
+// and deltas 0 %, as ClearGrasp's eval_depth_completion.py does (it skips a failed frame but
+// divides its sums by the number of all frames).
+enum class FailedFrameRule { kExclude, kCountAsZero };
+
 // All fields are named and serialised into summary.json, so a table always says which protocol
 // produced it. See /work/shared/spec/protocols.md for where each value comes from.
 struct Protocol {
@@ -62,6 +68,8 @@ struct Protocol {
   // Headline metrics use M = object mask AND valid GT; whole-image metrics use M = valid GT.
   // What a frame whose M is empty contributes to the means (empty_mask_rule_names()).
   EmptyMaskRule empty_mask = EmptyMaskRule::kExclude;
+  // What a frame skipped for a method contributes to its means (failed_frame_rule_names()).
+  FailedFrameRule failed_frame = FailedFrameRule::kExclude;
 
   // delta thresholds (fixed by the papers) and GT-depth bins [lo, hi) of the per-bin breakdown
   // (pixel-pooled over the object set; the last bin includes its upper edge).
@@ -81,6 +89,9 @@ std::vector<std::string> protocol_names();
 std::vector<std::string> empty_mask_rule_names();
 std::string empty_mask_rule_name(EmptyMaskRule rule);
 EmptyMaskRule parse_empty_mask_rule(const std::string& name);  // MetricsError if unknown
+std::vector<std::string> failed_frame_rule_names();
+std::string failed_frame_rule_name(FailedFrameRule rule);
+FailedFrameRule parse_failed_frame_rule(const std::string& name);  // MetricsError if unknown
 std::vector<std::string> rgb_input_names();
 std::string rgb_input_name(RgbInput rule);
 RgbInput parse_rgb_input(const std::string& name);  // MetricsError if unknown

@@ -46,6 +46,11 @@ std::string rule_value(const Protocol& p, const std::string& key) {
         return "nan: the dataset mean becomes NaN (reported as null)";
     }
   }
+  if (key == "failed_frame") {
+    return p.failed_frame == FailedFrameRule::kExclude
+               ? "exclude: a frame skipped for a method (--on-error skip) is left out, counted"
+               : "count-as-zero: a skipped frame counts with error 0 and deltas 0 %";
+  }
   if (key == "input_depth") {
     std::string r = "NaN/Inf/negative -> 0";
     if (p.input_min_depth > 0) r += "; < " + metres(p.input_min_depth) + " -> 0";
@@ -95,6 +100,7 @@ Sources transcg_sources() {
           {"gt_range", std::string(kPaperTransCG) + ": 0.3..1.5 m (the paper's commit)"},
           {"valid_gt", std::string(kPaperTransCG) + ": zero_mask GT >= 0.01 m"},
           {"empty_mask", "hdc-eval's rule (spec/protocols.md): never count a 0/0 frame"},
+          {"failed_frame", "hdc-eval's rule: a skipped frame is listed and counted, never scored"},
           {"input_depth", std::string(kPaperTransCG) + ": the same 0.3..1.5 m range"},
           {"model_input_size", "TransCG-family networks: 320x240"},
           {"rgb_input", "hdc-eval's default (spec/protocols.md, model input conventions)"},
@@ -107,6 +113,7 @@ Sources cleargrasp_sources() {
           {"gt_range", std::string(kPaperClearGrasp) + ": NaN/Inf GT -> 0"},
           {"valid_gt", std::string(kPaperClearGrasp) + ": M = GT > 0 AND mask"},
           {"empty_mask", "hdc-eval's rule (spec/protocols.md): never count a 0/0 frame"},
+          {"failed_frame", "hdc-eval's rule: a skipped frame is listed and counted, never scored"},
           {"input_depth",
            "spec/protocols.md: ClearGrasp input preparation (< 0.1 m -> 0, > 1.5 m "
            "clamped)"},
@@ -135,6 +142,9 @@ Sources tdcnet_code_sources() {
       {"empty_mask",
        "TDCNet utils/metrics.py Metrics.Masked*: sum / (count + epsilon 1e-8); "
        "MetricsRecorder._update_recorder_dict averages per-frame values"},
+      {"failed_frame",
+       "none upstream: test.py has no skipping (an unreadable frame stops the run); hdc-eval's "
+       "--on-error skip leaves it out"},
       {"input_depth", "utils/data_preparation.py process_depth on the raw depth, depth 0.0..10.0"},
       {"model_input_size", "TDCNet configs/inference.yaml image_size (320, 240)"},
       {"rgb_input",
@@ -168,6 +178,9 @@ Sources transcg_code_sources() {
           {"empty_mask",
            "TransCG utils/metrics.py Metrics.Masked*: sum / count without epsilon: 0/0 = NaN, and "
            "MetricsRecorder's running sum with it"},
+          {"failed_frame",
+           "none upstream: test.py has no skipping (an unreadable frame stops the run); hdc-eval's "
+           "--on-error skip leaves it out"},
           {"input_depth", "utils/data_preparation.py process_depth on the raw depth, 0.0..10.0 m"},
           {"model_input_size", "configs/320x240/*.yaml image_size (320, 240)"},
           {"rgb_input",
@@ -194,11 +207,13 @@ Sources cleargrasp_code_sources() {
   s["empty_mask"] =
       "api/depth_completion_api.py compute_errors: .mean() over an empty selection is NaN, "
       "which the script's running sums carry";
+  s["failed_frame"] =
+      "eval_depth_completion.py: a DepthCompletionError skips the frame (continue), but the "
+      "means divide the sums by len(rgb_file_list), all frames";
   s["thresholds"] = "compute_errors: max(gt / pred, pred / gt) < 1.05 / 1.10 / 1.25";
   s["frame_set"] =
-      "the folders in the config's files list; a frame whose depth completion fails is skipped "
-      "but the means divide by all frames (it counts as 0), values rounded (5 decimals per "
-      "frame, 3 / 2 for the means): not reproduced";
+      "the folders in the config's files list (values are rounded, 5 decimals per frame and 3 / "
+      "2 for the means: not reproduced)";
   return s;
 }
 
@@ -224,8 +239,8 @@ Sources sources_of(const std::string& preset) {
 }  // namespace
 
 std::vector<std::string> protocol_rule_keys() {
-  return {"resize",           "gt_range",  "valid_gt",   "empty_mask", "input_depth",
-          "model_input_size", "rgb_input", "thresholds", "frame_set"};
+  return {"resize",      "gt_range",         "valid_gt",  "empty_mask", "failed_frame",
+          "input_depth", "model_input_size", "rgb_input", "thresholds", "frame_set"};
 }
 
 std::vector<ProtocolRule> protocol_rules(const Protocol& p) {
@@ -261,6 +276,8 @@ void take_rule(Protocol& p, const Protocol& o, const std::string& key) {
     p.valid_gt_min_inclusive = o.valid_gt_min_inclusive;
   } else if (key == "empty_mask") {
     p.empty_mask = o.empty_mask;
+  } else if (key == "failed_frame") {
+    p.failed_frame = o.failed_frame;
   } else if (key == "input_depth") {
     p.input_min_depth = o.input_min_depth;
     p.input_max_depth = o.input_max_depth;

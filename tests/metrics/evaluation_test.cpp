@@ -194,6 +194,17 @@ TEST(Evaluation, MissingPredictionFailsOrIsSkippedForThatMethodOnly) {
             std::string::npos);
   EXPECT_EQ(r.methods[1].skipped_frames.size(), 0u);
   EXPECT_EQ(r.methods[0].summary.frames + 1, r.methods[1].summary.frames);
+  // ClearGrasp's eval script: the skipped frame stays in the denominator with every value 0.
+  o.protocol.failed_frame = FailedFrameRule::kCountAsZero;
+  const EvaluationResult z = evaluate(dataset, methods("scene1/2/d435"), o);
+  const DatasetSummary& a = r.methods[0].summary;
+  const DatasetSummary& b = z.methods[0].summary;
+  EXPECT_EQ(z.methods[0].skipped_frames.size(), 1u);
+  EXPECT_EQ(b.frames, a.frames + 1);
+  EXPECT_NEAR(b.metrics->mae, a.metrics->mae * a.frames / b.frames, 1e-15);
+  EXPECT_NEAR(b.metrics->d125, a.metrics->d125 * a.frames / b.frames, 1e-12);
+  EXPECT_EQ(b.pixels, a.pixels);  // pooled sums are not touched
+  EXPECT_EQ(z.methods[1].summary.frames, r.methods[1].summary.frames);
 }
 
 TEST(Evaluation, ExcludedFramesAreLeftOutAndCounted) {

@@ -38,6 +38,7 @@ TEST(Protocol, JsonRoundTripKeepsEveryParameter) {
   p.gt_max_depth = 1.0;
   p.input_max_depth = 1.0;
   p.empty_mask = EmptyMaskRule::kZeroErrorFullDelta;
+  p.failed_frame = FailedFrameRule::kCountAsZero;
   p.rgb_input = RgbInput::kF32Bilinear;
   p.loader_width = 640;
   p.loader_height = 480;
@@ -45,6 +46,7 @@ TEST(Protocol, JsonRoundTripKeepsEveryParameter) {
   EXPECT_EQ(j.at("gt_max_depth").get<double>(), 1.0);
   EXPECT_EQ(j.at("empty_mask_rule").get<std::string>(), "zero-error-full-delta");
   EXPECT_EQ(j.at("rgb_input").get<std::string>(), "f32-bilinear");
+  EXPECT_EQ(j.at("failed_frame_rule").get<std::string>(), "count-as-zero");
   const Protocol q = protocol_from_json(j);
   EXPECT_EQ(to_json(q), j);
   for (const auto& name : protocol_names()) {
@@ -57,6 +59,7 @@ TEST(Protocol, OlderJsonWithTheCompatFlagStillReads) {
   nlohmann::json j = to_json(make_protocol("transcg"));
   j.erase("empty_mask_rule");
   j.erase("rgb_input");
+  j.erase("failed_frame_rule");
   j.erase("loader_width");
   j.erase("loader_height");
   j["compat_empty_mask"] = true;
@@ -87,6 +90,8 @@ TEST(Protocol, UpstreamPresetsHaveTheirRepositoriesRules) {
   EXPECT_EQ(make_protocol("cleargrasp").loader_width, 0);  // one step: ClearGrasp's own script
   EXPECT_EQ(make_protocol("cleargrasp-two-step").loader_width, 320);
   EXPECT_EQ(make_protocol("cleargrasp-code").empty_mask, EmptyMaskRule::kNan);
+  EXPECT_EQ(make_protocol("cleargrasp-code").failed_frame, FailedFrameRule::kCountAsZero);
+  EXPECT_EQ(make_protocol("cleargrasp").failed_frame, FailedFrameRule::kExclude);
   // The paper protocols stay the defaults.
   EXPECT_EQ(default_protocol_for("transcg"), "transcg");
   EXPECT_EQ(make_protocol("transcg").empty_mask, EmptyMaskRule::kExclude);
