@@ -61,6 +61,29 @@ if(NOT HDC_PYTHON3)
   find_program(HDC_PYTHON3 NAMES python3 REQUIRED)
 endif()
 
+# The Python module (python/, pybind11) needs Debian's python3 development files and
+# pybind11-dev; without them (or in the sanitizer build, whose module could not be loaded by an
+# uninstrumented interpreter) it is left out.
+option(HDC_BUILD_PYTHON "Build the hdc_eval Python module when Python 3 and pybind11 are found" ON)
+option(HDC_REQUIRE_PYTHON "Fail the configuration when the Python module cannot be built" OFF)
+set(HDC_PYTHON_MODULE OFF)
+if(HDC_BUILD_PYTHON AND NOT HDC_SANITIZE)
+  set(Python3_EXECUTABLE ${HDC_PYTHON3})
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(HDC_PYTHON_MODULE ON)
+    # The static libraries are linked into the extension module (a shared object).
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  elseif(HDC_REQUIRE_PYTHON)
+    message(FATAL_ERROR "hdc_eval Python module: python3-dev and pybind11-dev are required")
+  else()
+    message(STATUS "hdc_eval Python module: not built (needs python3-dev and pybind11-dev)")
+  endif()
+endif()
+
 # Version and commit are baked into every report's provenance.
 execute_process(COMMAND git rev-parse --short=12 HEAD
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE HDC_GIT_COMMIT
@@ -85,4 +108,9 @@ if(HDC_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+# After tests/: its suite uses HDC_SHARED_DIR.
+if(HDC_PYTHON_MODULE)
+  add_subdirectory(python)
 endif()

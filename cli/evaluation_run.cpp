@@ -18,26 +18,16 @@
 #include "metrics/protocol.h"
 #include "metrics/provenance.h"
 #include "metrics/run_journal.h"
+#include "metrics/run_record.h"
 
 namespace hdc::cli {
 namespace fs = std::filesystem;
 namespace {
 
 metrics::Protocol build_protocol(const EvaluationArgs& args) {
-  metrics::Protocol p = metrics::make_protocol(
-      args.protocol.empty() ? metrics::default_protocol_for(args.dataset.dataset) : args.protocol);
-  const bool transcg_like = p.gt_max_depth > 0.0;
-  if (args.min_depth >= 0.0) {
-    p.input_min_depth = args.min_depth;
-    if (transcg_like) p.gt_min_depth = args.min_depth;
-  }
-  if (args.max_depth >= 0.0) {
-    p.input_max_depth = args.max_depth;
-    if (transcg_like) p.gt_max_depth = args.max_depth;
-  }
-  p.compat_empty_mask = args.compat;
-  metrics::validate(p);
-  return p;
+  return metrics::make_protocol(
+      args.protocol.empty() ? metrics::default_protocol_for(args.dataset.dataset) : args.protocol,
+      metrics::ProtocolOverrides{args.min_depth, args.max_depth, args.compat});
 }
 
 // "K/N" with 1 <= K <= N -> (K - 1, N).
@@ -204,18 +194,7 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
   if (args.out.empty()) throw std::runtime_error("--out is required with --dataset");
   metrics::Protocol protocol = build_protocol(args);
   // A protocol that names its frame set selects it; an explicit --subset must agree.
-  if (!protocol.frame_set.empty()) {
-    if (args.dataset.subsets.empty()) {
-      args.dataset.subsets = protocol.frame_set;
-    } else if (std::set<std::string>(args.dataset.subsets.begin(), args.dataset.subsets.end()) !=
-               std::set<std::string>(protocol.frame_set.begin(), protocol.frame_set.end())) {
-      throw std::runtime_error("protocol " + protocol.name +
-                               " defines its frame set; --subset disagrees with it");
-    }
-  } else if (args.dataset.dataset == "cleargrasp") {
-    protocol.frame_set =
-        args.dataset.subsets.empty() ? std::vector<std::string>{"all"} : args.dataset.subsets;
-  }
+  metrics::resolve_frame_set(protocol, args.dataset);
   const auto [shard_index, shard_count] = parse_shard(args.shard);
 
   // Methods: models first, then stored predictions, then the built-in baselines.
@@ -275,19 +254,9 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
 
   // Everything that decides the results: resuming is allowed only into the same run.
   const std::string root = fs::absolute(args.dataset.root).lexically_normal().string();
-  const nlohmann::json fingerprint = {
-      {"dataset",
-       {{"name", args.dataset.dataset},
-        {"root", root},
-        {"split", args.dataset.split},
-        {"camera", args.dataset.camera},
-        {"subsets", args.dataset.subsets}}},
-      {"protocol", metrics::to_json(protocol)},
-      {"methods", method_list},
-      {"kept_predictions", kept},
-      {"exclude", options.exclude},
-      {"on_error", args.on_error},
-      {"shard", {{"index", shard_index + 1}, {"count", shard_count}}}};
+  const nlohmann::json fingerprint =
+      metrics::run_fingerprint(args.dataset, protocol, method_list, kept, options.exclude,
+                               args.on_error, shard_index, shard_count);
 
   fs::create_directories(args.out);
   if (args.restart) fs::remove_all(args.out / ".hdc-partial");
@@ -333,10 +302,7 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
   provenance.command = command_line();
   nlohmann::json weights = nlohmann::json::object();
   for (const auto& [name, w] : provenance.weights) weights[name] = metrics::to_json(w);
-  journal.finish({{"selection",
-                   {{"selected", result.selected},
-                    {"excluded", result.excluded},
-                    {"unknown_excludes", result.unknown_excludes}}},
+  journal.finish({{"selection", metrics::run_selection(result)},
                   {"weights", weights},
                   {"report", {{"reported", report.reported}, {"ablation", report.ablation}}}});
   metrics::write_evaluation_outputs(result, provenance, args.out);

@@ -21,6 +21,7 @@
 #include "metrics/protocol.h"
 #include "metrics/provenance.h"
 #include "metrics/run_journal.h"
+#include "metrics/run_record.h"
 
 namespace hdc::cli {
 namespace fs = std::filesystem;
@@ -141,20 +142,15 @@ void run_merge(const std::vector<fs::path>& inputs, const fs::path& out, bool re
     }
     writer.finish();
   }
-  // In selection order, as a single run writes it.
   std::vector<const metrics::FrameResults*> order;
   for (const auto& f : frames) order.push_back(&f);
-  std::sort(order.begin(), order.end(),
-            [](const auto* a, const auto* b) { return a->position < b->position; });
-  std::string lines;
-  for (const auto* f : order) lines += metrics::to_json(*f).dump() + "\n";
-  io::write_file_atomically(out / "frame_scores.jsonl", lines);
   nlohmann::json run = first.run;
   run["fingerprint"]["shard"] = {{"index", 1}, {"count", 1}};
   nlohmann::json from = nlohmann::json::array();
   for (const auto& s : shards) from.push_back(fs::absolute(s.dir).lexically_normal().string());
   run["merged_from"] = from;
-  io::write_file_atomically(out / "run.json", run.dump(1) + "\n");
+  // In selection order, as a single run writes it.
+  metrics::write_run_record(out, std::move(order), run);
 
   metrics::Provenance provenance;
   provenance.hdc_eval_version = HDC_EVAL_VERSION;

@@ -3,17 +3,15 @@
 #include <openssl/evp.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <mutex>
-#include <opencv2/imgproc.hpp>
 #include <thread>
 #include <vector>
 
 #include "io/error.h"
-#include "metrics/error.h"
-#include "metrics/nearest_resize.h"
-#include "metrics/scoring_reference.h"
+#include "metrics/model_input.h"
 #include "model/model.h"
 
 namespace hdc::cli {
@@ -38,23 +36,14 @@ class ModelPredictor final : public metrics::Predictor {
   bool needs_rgb() const override { return true; }
 
   cv::Mat predict(const io::Frame& frame, const metrics::ScoringReference&) const override {
-    const int w = protocol_.model_input_width, h = protocol_.model_input_height;
-    if (frame.rgb.empty() || frame.rgb.type() != CV_8UC3)
-      throw metrics::MetricsError("frame " + frame.id + ": model input needs 8-bit RGB");
-    cv::Mat rgb;
-    cv::resize(frame.rgb, rgb, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
-    const cv::Mat depth =
-        metrics::prepare_input_depth(metrics::resize_nearest(frame.raw_depth, w, h), protocol_);
-
+    const metrics::ModelInput input = metrics::model_input(frame, protocol_);
+    const int w = input.width, h = input.height;
     model::Tensor rgb_t = model::Tensor::map(3, h, w);
+    std::copy(input.rgb.begin(), input.rgb.end(), rgb_t.data());
     model::Tensor depth_t({1, h, w});
     for (int y = 0; y < h; ++y) {
-      const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(y);
-      const float* d = depth.ptr<float>(y);
-      for (int x = 0; x < w; ++x) {
-        for (int c = 0; c < 3; ++c) rgb_t.at(c, y, x) = static_cast<float>(p[x][c]) / 255.0f;
-        depth_t[static_cast<std::int64_t>(y) * w + x] = d[x];
-      }
+      const float* d = input.depth.ptr<float>(y);
+      std::copy(d, d + w, depth_t.data() + static_cast<std::ptrdiff_t>(y) * w);
     }
     model::Tensor out;
     {

@@ -50,7 +50,7 @@ model::Tensor load_depth(const std::string& path, double scale) {
       throw io::IoError(path, "depth array must have shape (1, H, W) or (H, W)");
     return model::Tensor({1, s[s.size() - 2], s[s.size() - 1]}, std::move(a.data));
   }
-  const cv::Mat d = io::read_depth(path, scale);
+  const cv::Mat d = io::read_depth(path, io::DepthUnits(1.0 / scale));
   model::Tensor t({1, d.rows, d.cols});
   for (int y = 0; y < d.rows; ++y)
     for (int x = 0; x < d.cols; ++x)

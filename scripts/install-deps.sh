@@ -10,6 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev
   libssl-dev
   python3 python3-numpy python3-torch python3-h5py python3-opencv
+  python3-dev pybind11-dev python3-pybind11 python3-pytest python3-pil
   chromium
 )
 

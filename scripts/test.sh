@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 
 echo "== Release build"
-bash scripts/build.sh build -DHDC_WERROR=ON
+bash scripts/build.sh build -DHDC_WERROR=ON -DHDC_REQUIRE_PYTHON=ON
 echo "== Release tests"
 ctest --test-dir build --output-on-failure -j "$(nproc)" --timeout 900
 

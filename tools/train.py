@@ -8,6 +8,9 @@
 Defaults are the paper's settings: AdamW, lr 1e-3, batch 8, 40 epochs, 320x240 input (RGB
 bilinear /255, depth/GT/mask nearest, depth in metres). Loss: masked MSE over the object mask
 with GT >= 0.01 m, plus --normal-weight times the normal loss (shared/spec/protocols.md).
+--val-split validates after epochs with hdc_eval.Evaluator (the main job's readers, input
+preparation and scoring, so the numbers are what `hdc-eval --weights` gives) when the hdc_eval
+module is importable (PYTHONPATH=build/python).
 CKPT_DIR/last.pth is a training dict that tools/convert_checkpoint.py turns into a weights file.
 Deterministic on CPU for a --seed; --resume continues from CKPT_DIR/last.pth exactly.
 Exit status 0 on success, 1 on any error (one line on stderr).
@@ -99,6 +102,13 @@ def parser() -> argparse.ArgumentParser:
     o.add_argument("--seed", type=int, default=0)
     o.add_argument("--init-depth", type=float, default=0.8,
                    help="initial bias of the last conv (metres): keeps the final ReLU active at the start")
+    v = ap.add_argument_group("validation (with the hdc_eval module's readers and scoring, when importable)")
+    v.add_argument("--val-split", default=None,
+                   help="transcg: train|test|all; cleargrasp: subset(s), comma-separated, e.g. real-val/d435 "
+                        "(default: no validation)")
+    v.add_argument("--val-every", type=int, default=1, help="validate every N epochs (and after the last)")
+    v.add_argument("--val-frames", type=int, default=0, help="validate on the first N frames only (0 = all)")
+    v.add_argument("--val-out", default=None, help="write each validation's OUTDIR to VAL_OUT/epochN")
     r = ap.add_argument_group("run")
     r.add_argument("--out", required=True, help="checkpoint folder (CKPT_DIR/last.pth)")
     r.add_argument("--resume", action="store_true", help="continue from CKPT_DIR/last.pth if it exists")

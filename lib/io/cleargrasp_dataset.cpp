@@ -137,10 +137,11 @@ class ClearGraspDataset final : public Dataset {
     Intrinsics k = entry.intrinsics;
     try {
       if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
-      frame.gt_depth = read_depth(frame.sources.gt_depth, 1.0, &frame.gt_non_finite);
+      frame.gt_depth = read_depth(frame.sources.gt_depth, DepthUnits(1.0), &frame.gt_non_finite);
       frame.mask = read_mask(frame.sources.mask);
       if (entry.real) {
-        frame.raw_depth = read_depth(frame.sources.raw_depth, 1.0, &frame.raw_non_finite);
+        frame.raw_depth =
+            read_depth(frame.sources.raw_depth, DepthUnits(1.0), &frame.raw_non_finite);
       } else {
         // No sensor depth in the synthetic data: the protocol deletes the object pixels.
         frame.raw_depth = frame.gt_depth.clone();

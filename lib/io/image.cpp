@@ -3,6 +3,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
@@ -93,9 +94,16 @@ bool has_png_extension(const std::filesystem::path& path) {
          (ext[3] | 0x20) == 'g';
 }
 
-void check_depth_scale(double scale_to_metres, const std::filesystem::path& path) {
-  if (!(scale_to_metres > 0.0) || !std::isfinite(scale_to_metres))
-    throw IoError(path.string(), "invalid depth scale " + std::to_string(scale_to_metres));
+// Units usable as a float divisor: positive and finite in float.
+bool valid_units(DepthUnits units) {
+  const auto divisor = static_cast<float>(units.units_per_metre);
+  return divisor > 0.0f && std::isfinite(divisor);
+}
+
+void check_depth_units(DepthUnits units, const std::filesystem::path& path) {
+  if (!valid_units(units))
+    throw IoError(path.string(),
+                  "invalid depth units per metre " + std::to_string(units.units_per_metre));
 }
 
 // nonzero -> 255, in place (CV_8UC1).
@@ -124,12 +132,10 @@ cv::Mat read_rgb(const std::filesystem::path& path) {
   return rgb;
 }
 
-cv::Mat read_depth(const std::filesystem::path& path, double scale_to_metres,
-                   std::size_t* non_finite) {
-  // An invalid scale is reported by the OpenImageIO path (after the file's own problems).
-  if (cv::Mat depth; scale_to_metres > 0.0 && std::isfinite(scale_to_metres) &&
-                     has_png_extension(path) &&
-                     read_png_depth(path, static_cast<float>(scale_to_metres), depth)) {
+cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units, std::size_t* non_finite) {
+  // Invalid units are reported by the OpenImageIO path (after the file's own problems).
+  if (cv::Mat depth; valid_units(units) && has_png_extension(path) &&
+                     read_png_depth(path, static_cast<float>(units.units_per_metre), depth)) {
     if (non_finite) *non_finite = 0;
     return depth;
   }
@@ -142,10 +148,16 @@ cv::Mat read_depth(const std::filesystem::path& path, double scale_to_metres,
     if (spec.nchannels != 1)
       throw IoError(path.string(),
                     "expected a 1-channel 16-bit depth image, got " + describe(spec));
-    check_depth_scale(scale_to_metres, path);
+    check_depth_units(units, path);
     cv::Mat raw(spec.height, spec.width, CV_16UC1);
     read_channels(image, path, 0, 1, OIIO::TypeDesc::UINT16, raw);
-    raw.convertTo(depth, CV_32F, scale_to_metres);
+    // The same correctly rounded float division as the fast PNG path (not convertTo's multiply).
+    const auto divisor = static_cast<float>(units.units_per_metre);
+    for (int row = 0; row < raw.rows; ++row) {
+      const std::uint16_t* src = raw.ptr<std::uint16_t>(row);
+      float* dst = depth.ptr<float>(row);
+      for (int col = 0; col < raw.cols; ++col) dst[col] = static_cast<float>(src[col]) / divisor;
+    }
   } else if (basetype == OIIO::TypeDesc::HALF || basetype == OIIO::TypeDesc::FLOAT ||
              basetype == OIIO::TypeDesc::DOUBLE) {
     int channel = 0;

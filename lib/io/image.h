@@ -16,14 +16,26 @@ namespace hdc::io {
 // dropped). A grey or 16-bit file is an error.
 cv::Mat read_rgb(const std::filesystem::path& path);
 
+// How the integers of a 16-bit depth file map to metres: metres = float32(value) /
+// float32(units_per_metre), the correctly rounded float32 quotient. That is bit for bit what the
+// official loaders compute (np.array(Image.open(f), dtype=np.float32) / N; TransCG: N = 1000 for
+// the D435's millimetres, 4000 for the L515's quarter millimetres), which a multiplication by the
+// reciprocal is not (it is off by one ulp for some values). Explicit, so that a metres-per-unit
+// factor cannot be passed where a divisor is meant.
+struct DepthUnits {
+  constexpr explicit DepthUnits(double per_metre) : units_per_metre(per_metre) {}
+  double units_per_metre;
+};
+inline constexpr DepthUnits kMillimetres{1000.0};
+
 // Depth image -> CV_32FC1 metres, 0 = no depth.
-//  - 16-bit single-channel PNG (or other uint16 file): value * scale_to_metres (e.g. 0.001 for
-//    millimetres). An 8-bit file is an error ("8-bit image where 16-bit depth is expected").
-//  - Floating-point file (EXR half or float): channel R, else Y, else the first, stored in metres;
-//    `scale_to_metres` does not apply (float files store metres).
+//  - 16-bit single-channel PNG (or other uint16 file): value / units (see DepthUnits). An 8-bit
+//    file is an error ("8-bit image where 16-bit depth is expected").
+//  - Floating-point file (EXR half or float): channel R, else Y, else the first, stored in metres
+//    (as stored, float32); `units` does not apply (float files store metres).
 // Non-finite values (NaN, +-Inf) and negative values are "no depth" and become 0; the number of
 // non-finite pixels is stored in *non_finite when given (so callers can report it).
-cv::Mat read_depth(const std::filesystem::path& path, double scale_to_metres,
+cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units,
                    std::size_t* non_finite = nullptr);
 
 // 8-bit mask (first channel if several) -> CV_8UC1, nonzero -> 255. 16-bit/float is an error.

@@ -260,12 +260,13 @@ bool read_gray_png(const std::filesystem::path& path, int bit_depth, cv::Mat& ou
   return false;
 }
 
-bool read_png_depth(const std::filesystem::path& path, float scale, cv::Mat& metres) {
+bool read_png_depth(const std::filesystem::path& path, float units_per_metre, cv::Mat& metres) {
+  // A division, not a multiplication by the reciprocal: only the quotient is correctly rounded.
   return decode(path, 16, CV_32FC1, metres,
-                [scale](const unsigned char* src, uchar* dst, std::size_t n) {
+                [units_per_metre](const unsigned char* src, uchar* dst, std::size_t n) {
                   auto* d = reinterpret_cast<float*>(dst);
                   for (std::size_t x = 0; x < n; ++x)
-                    d[x] = static_cast<float>(sample16(src + 2 * x)) * scale;
+                    d[x] = static_cast<float>(sample16(src + 2 * x)) / units_per_metre;
                 });
 }
 

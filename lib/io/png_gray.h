@@ -18,10 +18,10 @@ namespace hdc::io {
 bool read_gray_png(const std::filesystem::path& path, int bit_depth, cv::Mat& out);
 
 // The same decoding fused with the conversions io/image.h applies:
-//  - a 16-bit grey PNG -> CV_32FC1 value * scale, in float arithmetic (bit-identical to
-//    cv::Mat::convertTo(CV_32F, scale) of the 16-bit image);
+//  - a 16-bit grey PNG -> CV_32FC1 float(value) / units_per_metre, one correctly rounded float
+//    division per pixel (io::DepthUnits: what numpy's float32 division gives);
 //  - an 8-bit grey PNG -> CV_8UC1 mask, nonzero -> 255.
-bool read_png_depth(const std::filesystem::path& path, float scale, cv::Mat& metres);
+bool read_png_depth(const std::filesystem::path& path, float units_per_metre, cv::Mat& metres);
 bool read_png_mask(const std::filesystem::path& path, cv::Mat& mask);
 
 }  // namespace hdc::io

@@ -107,7 +107,7 @@ class FolderSource final : public PredictionSource {
         return m.clone();
       }
       // PNG: uint16 millimetres; EXR: float metres (the scale does not apply to float files).
-      return read_depth(file, 0.001);
+      return read_depth(file, kMillimetres);
     } catch (const IoError& e) {
       if (!e.frame_id().empty()) throw;
       throw IoError(e.file(), e.problem(), id, e.field());

@@ -24,12 +24,12 @@ struct Camera {
   int index;             // file suffix: rgb1.png / rgb2.png
   std::string list_key;  // key of the scene metadata listing valid perspectives
   std::string intrinsics_file;
-  double metres_per_unit;
+  DepthUnits units;  // D435: millimetres, L515: quarter millimetres
 };
 
 const std::array<Camera, 2> kCameras = {{
-    {"d435", 1, "D435_valid_perspective_list", "1-camIntrinsics-D435.npy", 1.0 / 1000.0},
-    {"l515", 2, "L515_valid_perspective_list", "2-camIntrinsics-L515.npy", 1.0 / 4000.0},
+    {"d435", 1, "D435_valid_perspective_list", "1-camIntrinsics-D435.npy", DepthUnits(1000.0)},
+    {"l515", 2, "L515_valid_perspective_list", "2-camIntrinsics-L515.npy", DepthUnits(4000.0)},
 }};
 
 Intrinsics read_intrinsics_npy(const fs::path& path) {
@@ -117,9 +117,9 @@ class TransCgDataset final : public Dataset {
     try {
       if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
       frame.raw_depth =
-          read_depth(frame.sources.raw_depth, entry.camera->metres_per_unit, &frame.raw_non_finite);
+          read_depth(frame.sources.raw_depth, entry.camera->units, &frame.raw_non_finite);
       frame.gt_depth =
-          read_depth(frame.sources.gt_depth, entry.camera->metres_per_unit, &frame.gt_non_finite);
+          read_depth(frame.sources.gt_depth, entry.camera->units, &frame.gt_non_finite);
       frame.mask = read_mask(frame.sources.mask);
     } catch (const IoError& e) {
       throw IoError(e.file(), e.problem(), frame.id, e.field());

@@ -5,12 +5,14 @@ add_library(hdc_metrics STATIC
   evaluation.cpp
   frame_metrics.cpp
   frame_results.cpp
+  model_input.cpp
   nearest_resize.cpp
   output_writer.cpp
   predictor.cpp
   protocol.cpp
   provenance.cpp
   run_journal.cpp
+  run_record.cpp
   scoring_reference.cpp
 )
 target_include_directories(hdc_metrics PUBLIC ${HDC_INCLUDE_DIRS})

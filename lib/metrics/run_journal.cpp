@@ -13,6 +13,7 @@
 #include "io/error.h"
 #include "io/prediction_store.h"
 #include "metrics/error.h"
+#include "metrics/run_record.h"
 
 namespace hdc::metrics {
 namespace fs = std::filesystem;
@@ -275,15 +276,11 @@ void RunJournal::finish(const nlohmann::json& extra) {
     writer.finish();
   }
 
-  std::string lines;
-  for (const Entry* e : order) {
-    lines += to_json(e->frame).dump();
-    lines += '\n';
-  }
-  io::write_file_atomically(out_dir_ / kJournal, lines);
+  std::vector<const FrameResults*> frames;
+  for (const Entry* e : order) frames.push_back(&e->frame);
   nlohmann::json run = extra;
   run["fingerprint"] = fingerprint_;
-  io::write_file_atomically(out_dir_ / "run.json", run.dump(1) + "\n");
+  write_run_record(out_dir_, std::move(frames), run);
 }
 
 void RunJournal::close() {

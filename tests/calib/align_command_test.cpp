@@ -54,7 +54,7 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   // read back as mm it is 4x too far, i.e. the GT/raw scale is 0.25.
   const auto depth = data / "scene1" / "0" / "depth1.png";
   ASSERT_TRUE(std::filesystem::exists(depth)) << depth;
-  io::write_depth_png16(depth, io::read_depth(depth, 0.001), 4000.0);
+  io::write_depth_png16(depth, io::read_depth(depth, io::kMillimetres), 4000.0);
 
   const auto out = tmp / "align";
   ASSERT_EQ(hdc::test::run_command(hdc::test::hdc_eval_exe() + " align --dataset transcg --root " +

@@ -201,7 +201,7 @@ TEST_F(TransCgBadInput, NonFiniteDepthIsCountedNotLeaked) {
   depth.at<float>(5, 5) = -0.25f;
   write_depth_exr(dir / "nan.exr", depth);
   std::size_t bad = 0;
-  const cv::Mat read = read_depth(dir / "nan.exr", 1.0, &bad);
+  const cv::Mat read = read_depth(dir / "nan.exr", DepthUnits(1.0), &bad);
   EXPECT_EQ(bad, 2u);
   EXPECT_EQ(cv::countNonZero(read == 0), 3);
   EXPECT_EQ(cv::countNonZero(read != read), 0);

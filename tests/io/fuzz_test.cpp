@@ -74,11 +74,11 @@ TEST(Fuzz, ImageDecoders) {
   cv::randu(rgb, 0, 255);
   write_rgb(dir / "good.jpg", rgb);
   survive(mutations(bytes_of(dir / "good.png"), 1), dir / "f.png",
-          [&] { read_depth(dir / "f.png", 0.001); });
+          [&] { read_depth(dir / "f.png", kMillimetres); });
   survive(mutations(bytes_of(dir / "good.png"), 2), dir / "m.png",
           [&] { read_mask(dir / "m.png"); });
   survive(mutations(bytes_of(dir / "good.exr"), 3), dir / "f.exr",
-          [&] { read_depth(dir / "f.exr", 1.0); });
+          [&] { read_depth(dir / "f.exr", DepthUnits(1.0)); });
   survive(mutations(bytes_of(dir / "good.jpg"), 4), dir / "f.jpg",
           [&] { read_rgb(dir / "f.jpg"); });
 }

@@ -39,7 +39,7 @@ TEST(Image, Png16DepthRoundTripInUnits) {
   TempDir dir;
   const cv::Mat depth = ramp_depth(40, 30);
   write_depth_png16(dir / "d.png", depth, 4000.0);
-  const cv::Mat back = read_depth(dir / "d.png", 1.0 / 4000.0);
+  const cv::Mat back = read_depth(dir / "d.png", DepthUnits(4000.0));
   ASSERT_EQ(back.type(), CV_32FC1);
   ASSERT_EQ(back.size(), depth.size());
   // Independently decoded with OpenCV: the stored integers are round(metres * 4000).
@@ -61,8 +61,8 @@ TEST(Image, ExrDepthFloatExactHalfClose) {
   write_depth_exr(dir / "f.exr", depth, false);
   write_depth_exr(dir / "h.exr", depth, true);
   std::size_t bad_f = 99, bad_h = 99;
-  const cv::Mat f = read_depth(dir / "f.exr", 1.0, &bad_f);
-  const cv::Mat h = read_depth(dir / "h.exr", 1.0, &bad_h);
+  const cv::Mat f = read_depth(dir / "f.exr", DepthUnits(1.0), &bad_f);
+  const cv::Mat h = read_depth(dir / "h.exr", DepthUnits(1.0), &bad_h);
   EXPECT_EQ(bad_f, 2u);
   EXPECT_EQ(bad_h, 2u);
   for (int y = 0; y < 17; ++y)
@@ -102,17 +102,18 @@ TEST(Image, WrongKindsAreNamedErrors) {
   TempDir dir;
   const cv::Mat grey8(8, 8, CV_8UC1, cv::Scalar(7));
   cv::imwrite((dir / "grey8.png").string(), grey8);
-  expect_io_error([&] { read_depth(dir / "grey8.png", 0.001); }, dir / "grey8.png",
+  expect_io_error([&] { read_depth(dir / "grey8.png", kMillimetres); }, dir / "grey8.png",
                   "8-bit image where 16-bit depth is expected");
   expect_io_error([&] { read_rgb(dir / "grey8.png"); }, dir / "grey8.png", "expected an 8-bit RGB");
   const cv::Mat rgb16(8, 8, CV_16UC3, cv::Scalar(7, 8, 9));
   cv::imwrite((dir / "rgb16.png").string(), rgb16);
-  expect_io_error([&] { read_depth(dir / "rgb16.png", 0.001); }, dir / "rgb16.png",
+  expect_io_error([&] { read_depth(dir / "rgb16.png", kMillimetres); }, dir / "rgb16.png",
                   "expected a 1-channel 16-bit depth image");
   expect_io_error([&] { read_rgb(dir / "rgb16.png"); }, dir / "rgb16.png", "expected an 8-bit RGB");
   expect_io_error([&] { read_mask(dir / "rgb16.png"); }, dir / "rgb16.png",
                   "expected an 8-bit mask");
-  expect_io_error([&] { read_depth(dir / "none.png", 0.001); }, dir / "none.png", "not found");
+  expect_io_error([&] { read_depth(dir / "none.png", kMillimetres); }, dir / "none.png",
+                  "not found");
   std::ofstream(dir / "junk.png") << "definitely not a png";
   expect_io_error([&] { read_mask(dir / "junk.png"); }, dir / "junk.png", "");
   expect_io_error(
@@ -129,7 +130,7 @@ TEST(Image, TruncatedFilesAreNamedErrors) {
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const auto cut = dir / (std::string("cut-") + name);
     std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() * 2 / 3);
-    expect_io_error([&] { read_depth(cut, 0.001); }, cut, "");
+    expect_io_error([&] { read_depth(cut, kMillimetres); }, cut, "");
   }
 }
 

@@ -9,6 +9,7 @@
 #include <libdeflate.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -215,11 +216,19 @@ cv::Mat binarised(const cv::Mat& m) {
   return out;
 }
 
-// What io/image.h returned before the fast path: OpenImageIO's values through convertTo.
-cv::Mat oiio_depth(const fs::path& p, double scale) {
-  cv::Mat out;
-  oiio_read(p).first_channel.convertTo(out, CV_32F, scale);
+// 16-bit samples -> metres as the official loaders compute them: float32(value) / N.
+cv::Mat divided(const cv::Mat& samples16, double units_per_metre) {
+  cv::Mat out(samples16.size(), CV_32FC1);
+  const auto n = static_cast<float>(units_per_metre);
+  for (int y = 0; y < samples16.rows; ++y)
+    for (int x = 0; x < samples16.cols; ++x)
+      out.at<float>(y, x) = static_cast<float>(samples16.at<std::uint16_t>(y, x)) / n;
   return out;
+}
+
+// OpenImageIO's samples, converted to metres.
+cv::Mat oiio_depth(const fs::path& p, double units_per_metre) {
+  return divided(oiio_read(p).first_channel, units_per_metre);
 }
 
 // ---- Equality on valid files -------------------------------------------------------------------
@@ -252,8 +261,8 @@ TEST(PngGray, HandBuiltFilesMatchOpenImageIO) {
         EXPECT_TRUE(same(fast, ref.first_channel)) << p;
         EXPECT_FALSE(read_gray_png(p, bit_depth == 16 ? 8 : 16, fast)) << p;
         if (bit_depth == 16) {
-          for (const double scale : {0.001, 0.00025})
-            EXPECT_TRUE(same(read_depth(p, scale), oiio_depth(p, scale))) << p;
+          for (const double units : {1000.0, 4000.0})
+            EXPECT_TRUE(same(read_depth(p, DepthUnits(units)), oiio_depth(p, units))) << p;
         } else {
           EXPECT_TRUE(same(read_mask(p), binarised(ref.first_channel))) << p;
         }
@@ -262,21 +271,63 @@ TEST(PngGray, HandBuiltFilesMatchOpenImageIO) {
   }
 }
 
-// Every 16-bit value, converted as convertTo(CV_32F, scale) does, bit for bit.
-TEST(PngGray, DepthConversionIsBitIdenticalForEveryValue) {
+// Whether q is float32(v / n) correctly rounded (round to nearest, ties to even), checked in
+// exact arithmetic rather than by a float division: q * n and v - q * n are exact in double (q
+// has 24 significant bits, n and v at most 16), so |v - q n| is compared with the neighbours'.
+bool correctly_rounded_quotient(std::uint16_t v, float n, float q) {
+  const double exact_v = v, dn = n;
+  const auto distance = [&](float c) { return std::fabs(exact_v - static_cast<double>(c) * dn); };
+  const float below = std::nextafter(q, -1.0f), above = std::nextafter(q, 1e30f);
+  const double d = distance(q), d_below = v == 0 ? 1e300 : distance(below),
+               d_above = distance(above);
+  if (d > d_below || d > d_above) return false;
+  if (d == d_below || d == d_above) {  // a tie: the even significand wins
+    std::uint32_t bits;
+    std::memcpy(&bits, &q, sizeof bits);
+    return (bits & 1u) == 0;
+  }
+  return true;
+}
+
+// Every 16-bit value for both TransCG units (1000 D435, 4000 L515), through the fast decoder and
+// through OpenImageIO (an interlaced PNG, which the fast path declines): each is the correctly
+// rounded float32 quotient, i.e. what numpy's float32(value) / N gives, bit for bit; the
+// multiplication by the reciprocal that the readers used before is not (counted, as a check
+// that this test can tell them apart).
+TEST(PngGray, DepthIsTheCorrectlyRoundedQuotientForEveryValue) {
   TempDir dir;
   PngSpec s;
   s.width = 256;
   s.height = 256;
   std::vector<std::uint16_t> all(65536);
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint16_t>(i);
-  const fs::path p = dir / "all.png";
-  write_bytes(p, encode_png(s, all));
-  for (const double scale : {0.001, 0.00025, 1.0, 1.0 / 3.0}) {
-    const cv::Mat fast = read_depth(p, scale);
-    const cv::Mat ref = oiio_depth(p, scale);
-    EXPECT_TRUE(same(fast, ref)) << "scale " << scale;
-    EXPECT_EQ(std::memcmp(fast.data, ref.data, fast.total() * fast.elemSize()), 0);
+  const fs::path fast_file = dir / "all.png";
+  write_bytes(fast_file, encode_png(s, all));
+  s.interlace = true;
+  const fs::path oiio_file = dir / "all-interlaced.png";
+  write_bytes(oiio_file, encode_png(s, all));
+  cv::Mat declined;
+  ASSERT_FALSE(read_gray_png(oiio_file, 16, declined));
+  ASSERT_TRUE(read_gray_png(fast_file, 16, declined));
+
+  for (const double units : {1000.0, 4000.0}) {
+    const auto n = static_cast<float>(units);
+    for (const fs::path& p : {fast_file, oiio_file}) {
+      const cv::Mat metres = read_depth(p, DepthUnits(units));
+      ASSERT_EQ(metres.type(), CV_32FC1) << p;
+      ASSERT_EQ(metres.total(), all.size()) << p;
+      const float* q = metres.ptr<float>();
+      std::size_t wrong = 0, reciprocal_differs = 0;
+      for (std::size_t v = 0; v < all.size(); ++v) {
+        const auto value = static_cast<std::uint16_t>(v);
+        if (!correctly_rounded_quotient(value, n, q[v]) ||
+            q[v] != static_cast<float>(v) / n)  // the IEEE division numpy does
+          ++wrong;
+        if (static_cast<float>(v) * static_cast<float>(1.0 / units) != q[v]) ++reciprocal_differs;
+      }
+      EXPECT_EQ(wrong, 0u) << p << " units " << units;
+      EXPECT_GT(reciprocal_differs, 0u) << "units " << units;
+    }
   }
 }
 
@@ -296,7 +347,7 @@ void check_folder(const fs::path& root, int* fast_count, int* declined_count) {
       ASSERT_TRUE(read_gray_png(p, bit_depth, fast)) << p;
       EXPECT_TRUE(same(fast, ref.first_channel)) << p;
       if (bit_depth == 16)
-        EXPECT_TRUE(same(read_depth(p, 0.001), oiio_depth(p, 0.001))) << p;
+        EXPECT_TRUE(same(read_depth(p, kMillimetres), oiio_depth(p, 1000.0))) << p;
       else
         EXPECT_TRUE(same(read_mask(p), binarised(ref.first_channel))) << p;
       ++*fast_count;
@@ -349,8 +400,8 @@ TEST(PngGray, HeldImagesKeepTheirPixelsWhileBuffersAreRecycled) {
     write_bytes(files.back(), encode_png(s, test_samples(s.width, s.height, 1, 16, 100 + i)));
   }
   std::vector<cv::Mat> expected;
-  for (const fs::path& p : files) expected.push_back(oiio_depth(p, 0.001));
-  const cv::Mat held = read_depth(files[0], 0.001);
+  for (const fs::path& p : files) expected.push_back(oiio_depth(p, 1000.0));
+  const cv::Mat held = read_depth(files[0], kMillimetres);
   const float* held_data = held.ptr<float>();
   std::vector<std::thread> threads;
   std::atomic<int> mismatches{0};
@@ -358,7 +409,7 @@ TEST(PngGray, HeldImagesKeepTheirPixelsWhileBuffersAreRecycled) {
     threads.emplace_back([&, t] {
       for (int k = 0; k < 40; ++k) {
         const std::size_t f = static_cast<std::size_t>(t + k) % files.size();
-        cv::Mat m = read_depth(files[f], 0.001);
+        cv::Mat m = read_depth(files[f], kMillimetres);
         if (!same(m, expected[f])) ++mismatches;
         if (k % 3 == 0) m.setTo(-1.0f);  // scribble on a buffer that goes back to the pool
       }
@@ -370,10 +421,10 @@ TEST(PngGray, HeldImagesKeepTheirPixelsWhileBuffersAreRecycled) {
   // A copy outlives the decoded image's own handle.
   cv::Mat copy;
   {
-    const cv::Mat m = read_depth(files[1], 0.001);
+    const cv::Mat m = read_depth(files[1], kMillimetres);
     copy = m;
   }
-  for (int k = 0; k < 5; ++k) (void)read_depth(files[1], 0.001);
+  for (int k = 0; k < 5; ++k) (void)read_depth(files[1], kMillimetres);
   EXPECT_TRUE(same(copy, expected[1]));
 }
 
@@ -393,9 +444,8 @@ TEST(PngGray, DeclinedKindsAreReadByOpenImageIO) {
     write_bytes(p, encode_png(s, samples));
     cv::Mat fast;
     EXPECT_FALSE(read_gray_png(p, 16, fast));
-    cv::Mat expected;
-    to_mat(samples, w, h, 16).convertTo(expected, CV_32F, 0.001);
-    EXPECT_TRUE(same(read_depth(p, 0.001), expected));
+    const cv::Mat expected = divided(to_mat(samples, w, h, 16), 1000.0);
+    EXPECT_TRUE(same(read_depth(p, kMillimetres), expected));
   }
   // Grey with tRNS (OpenImageIO adds an alpha channel): declined; read_mask takes channel 0.
   {
@@ -433,7 +483,7 @@ TEST(PngGray, DeclinedKindsAreReadByOpenImageIO) {
     if (k.bit_depth == 16) {
       EXPECT_THROW(read_mask(p), IoError) << p;
     }
-    EXPECT_THROW(read_depth(p, 0.001), IoError) << p;  // several channels or 8-bit
+    EXPECT_THROW(read_depth(p, kMillimetres), IoError) << p;  // several channels or 8-bit
   }
   // 8-bit grey where depth is expected, 16-bit where a mask is: the same messages as before.
   PngSpec s8;
@@ -443,7 +493,7 @@ TEST(PngGray, DeclinedKindsAreReadByOpenImageIO) {
   const fs::path p8 = dir / "grey8.png";
   write_bytes(p8, encode_png(s8, test_samples(w, h, 1, 8, 10)));
   try {
-    read_depth(p8, 0.001);
+    read_depth(p8, kMillimetres);
     ADD_FAILURE() << "no IoError";
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find("8-bit image where 16-bit depth is expected"),
@@ -460,11 +510,12 @@ TEST(PngGray, DeclinedKindsAreReadByOpenImageIO) {
   cv::Mat fast;
   EXPECT_FALSE(read_gray_png(dir / "text.png", 16, fast));
   EXPECT_FALSE(read_gray_png(dir / "missing.png", 16, fast));
-  EXPECT_THROW(read_depth(dir / "text.png", 0.001), IoError);
-  EXPECT_THROW(read_depth(dir / "missing.png", 0.001), IoError);
+  EXPECT_THROW(read_depth(dir / "text.png", kMillimetres), IoError);
+  EXPECT_THROW(read_depth(dir / "missing.png", kMillimetres), IoError);
   // An invalid scale is still reported for a valid 16-bit PNG.
-  EXPECT_THROW(read_depth(p16, 0.0), IoError);
-  EXPECT_THROW(read_depth(p16, std::nan("")), IoError);
+  EXPECT_THROW(read_depth(p16, DepthUnits(0.0)), IoError);
+  EXPECT_THROW(read_depth(p16, DepthUnits(std::nan(""))), IoError);
+  EXPECT_THROW(read_depth(p16, DepthUnits(1e300)), IoError);  // infinite as a float divisor
 }
 
 // ---- Damaged files -----------------------------------------------------------------------------
@@ -515,8 +566,7 @@ TEST(PngGray, DamagedFilesGiveAnIoErrorNamingTheFile) {
   s.idat_size = 500;
   const auto samples = test_samples(w, h, 1, 16, 12);
   const Bytes good = encode_png(s, samples);
-  cv::Mat expected;
-  to_mat(samples, w, h, 16).convertTo(expected, CV_32F, 0.001);
+  const cv::Mat expected = divided(to_mat(samples, w, h, 16), 1000.0);
   int index = 0;
   auto check = [&](const Bytes& bytes, const std::string& what, bool may_still_decode = false) {
     const fs::path p = dir / ("bad" + std::to_string(index++) + ".png");
@@ -526,12 +576,12 @@ TEST(PngGray, DamagedFilesGiveAnIoErrorNamingTheFile) {
     if (may_still_decode) {
       // Damage past the image data: OpenImageIO may decode it; then with the right pixels.
       try {
-        EXPECT_TRUE(same(read_depth(p, 0.001), expected)) << what;
+        EXPECT_TRUE(same(read_depth(p, kMillimetres), expected)) << what;
       } catch (const IoError& e) {
         EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
       }
     } else {
-      expect_io_error_naming([&] { read_depth(p, 0.001); }, p, what);
+      expect_io_error_naming([&] { read_depth(p, kMillimetres); }, p, what);
     }
   };
   for (const double keep : {0.05, 0.3, 0.6, 0.9})

@@ -115,7 +115,9 @@ double python_frames_per_cpu_second() {
   return value;
 }
 
-double metres_per_unit(const io::FrameRecord& r) { return r.camera == "l515" ? 0.00025 : 0.001; }
+io::DepthUnits depth_units(const io::FrameRecord& r) {
+  return io::DepthUnits(r.camera == "l515" ? 4000.0 : 1000.0);
+}
 
 // One file of each frame in turn; Arg: 0 RGB, 1 raw depth, 2 GT depth, 3 mask.
 void BM_DecodePart(benchmark::State& state) {
@@ -130,10 +132,10 @@ void BM_DecodePart(benchmark::State& state) {
         m = io::read_rgb(r.sources.rgb);
         break;
       case 1:
-        m = io::read_depth(r.sources.raw_depth, metres_per_unit(r));
+        m = io::read_depth(r.sources.raw_depth, depth_units(r));
         break;
       case 2:
-        m = io::read_depth(r.sources.gt_depth, metres_per_unit(r));
+        m = io::read_depth(r.sources.gt_depth, depth_units(r));
         break;
       default:
         m = io::read_mask(r.sources.mask);

@@ -70,14 +70,14 @@ def load_frame(dataset, root, frame_id):
     if dataset == "transcg":
         scene, persp, cam = frame_id.split("/")
         c = 1 if cam == "d435" else 2
-        scale = np.float32(0.001 if c == 1 else 0.00025)
+        units = np.float32(1000 if c == 1 else 4000)
         base = os.path.join(root, scene, persp)
 
         def depth(name):
             v = cv2.imread(os.path.join(base, name), cv2.IMREAD_UNCHANGED)
             if v is None or v.dtype != np.uint16:
                 raise RuntimeError(f"bad depth {base}/{name}")
-            return v.astype(np.float32) * scale  # float32 multiply, as OpenCV convertTo does
+            return v.astype(np.float32) / units  # float32 division, as the official loaders
 
         return (depth(f"depth{c}.png"), depth(f"depth{c}-gt.png"),
                 read_mask(os.path.join(base, f"depth{c}-gt-mask.png")))

@@ -36,7 +36,7 @@ class Sample:
     mask: str
     intrinsics: Tuple[float, float, float, float, int, int]  # fx, fy, cx, cy at (width, height)
     raw_depth: Optional[str] = None  # None: synthetic ClearGrasp, input = GT with the mask deleted
-    depth_scale: float = 1.0         # metres per stored unit (PNG depth); EXR is metres already
+    depth_units: float = 1.0         # stored units per metre (PNG depth / units); EXR is metres already
     camera: str = ""
 
 
@@ -89,8 +89,9 @@ def read_rgb(path: str) -> np.ndarray:
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-def read_depth(path: str, scale: float) -> np.ndarray:
-    """Depth in metres (float32): 16-bit PNG times scale, or an EXR's first channel (OpenCV's BGR
+def read_depth(path: str, units: float) -> np.ndarray:
+    """Depth in metres (float32): 16-bit PNG divided by units (float32 division, as the official
+    loaders: np.array(Image.open(f), dtype=np.float32) / 1000), or an EXR's first channel (OpenCV's BGR
     order makes channel R the last one; the ClearGrasp EXRs hold R=G=B). NaN/Inf -> 0."""
     img = cv2.imread(path, cv2.IMREAD_ANYDEPTH | cv2.IMREAD_ANYCOLOR)
     if img is None:
@@ -102,7 +103,7 @@ def read_depth(path: str, scale: float) -> np.ndarray:
     else:
         if img.ndim != 2 or img.dtype != np.uint16:
             raise DataError(f"{path}: expected a 1-channel 16-bit depth PNG, got {img.dtype} with shape {img.shape}")
-        d = img.astype(np.float32) * np.float32(scale)
+        d = img.astype(np.float32) / np.float32(units)
     d[~np.isfinite(d)] = 0
     return d
 
@@ -133,9 +134,9 @@ def read_npy_intrinsics(path: str) -> Tuple[float, float, float, float]:
 
 # ---- layouts --------------------------------------------------------------------------------
 
-# camera name, file index, valid-perspective list key, intrinsics file, metres per unit
-TRANSCG_CAMERAS = (("d435", 1, "D435_valid_perspective_list", "1-camIntrinsics-D435.npy", 1.0 / 1000.0),
-                   ("l515", 2, "L515_valid_perspective_list", "2-camIntrinsics-L515.npy", 1.0 / 4000.0))
+# camera name, file index, valid-perspective list key, intrinsics file, units per metre
+TRANSCG_CAMERAS = (("d435", 1, "D435_valid_perspective_list", "1-camIntrinsics-D435.npy", 1000.0),
+                   ("l515", 2, "L515_valid_perspective_list", "2-camIntrinsics-L515.npy", 4000.0))
 TRANSCG_INTRINSICS_SIZE = (1280, 720)  # the released matrices are in full-resolution pixels
 
 
@@ -162,7 +163,7 @@ def transcg_samples(root: str, split: str = "train", camera: str = "both") -> Li
         sdir = os.path.join(root, f"scene{scene}")
         smeta_path = os.path.join(sdir, "metadata.json")
         smeta = _read_json(smeta_path)
-        for name, idx, list_key, _, scale in cams:
+        for name, idx, list_key, _, units in cams:
             persp = _require(smeta, list_key, smeta_path)
             if not isinstance(persp, list):
                 raise DataError(f"{smeta_path}: '{list_key}' is not a list")
@@ -177,7 +178,7 @@ def transcg_samples(root: str, split: str = "train", camera: str = "both") -> Li
                                   gt_depth=os.path.join(folder, f"depth{idx}-gt.png"),
                                   mask=os.path.join(folder, f"depth{idx}-gt-mask.png"),
                                   intrinsics=(fx, fy, cx, cy) + TRANSCG_INTRINSICS_SIZE,
-                                  depth_scale=scale, camera=name))
+                                  depth_units=units, camera=name))
     if not out:
         raise DataError(f"{meta_path}: split '{split}' has no frames")
     return out
@@ -296,12 +297,12 @@ def resize_nearest(img: np.ndarray, width: int, height: int) -> np.ndarray:
 
 def prepare(sample: Sample, opts: InputOptions) -> Example:
     rgb = read_rgb(sample.rgb)
-    gt = read_depth(sample.gt_depth, sample.depth_scale)
+    gt = read_depth(sample.gt_depth, sample.depth_units)
     mask = read_mask(sample.mask)
     if sample.raw_depth is None:
         raw = np.where(mask, 0, gt).astype(np.float32)  # synthetic ClearGrasp: delete the objects
     else:
-        raw = read_depth(sample.raw_depth, sample.depth_scale)
+        raw = read_depth(sample.raw_depth, sample.depth_units)
     shapes = {sample.rgb: rgb.shape[:2], sample.gt_depth: gt.shape, sample.mask: mask.shape,
               sample.raw_depth or "input": raw.shape}
     if len(set(shapes.values())) != 1:

@@ -29,6 +29,7 @@ from hdc_models.hdcnet import HDCNet
 
 from .data import FrameCache, InputOptions, collate, dataset_samples
 from .loss import training_loss
+from .validation import load_module, validate
 
 CHECKPOINT_NAME = "last.pth"
 
@@ -144,7 +145,7 @@ def _log(msg: str) -> None:
 
 # Options that may change between a run and its resumption (the rest must match).
 RESUMABLE_CHANGES = {"epochs", "max_steps", "resume", "save_every", "log_every", "device", "threads", "cache_frames",
-                     "root", "out"}
+                     "root", "out", "val_split", "val_every", "val_frames", "val_out"}
 
 
 def train(opts: Dict) -> Dict:
@@ -223,6 +224,11 @@ def train(opts: Dict) -> Dict:
                 "epoch": epoch, "epoch_step": epoch_step, "step": step, "arch": opts["arch"],
                 "config": model.config_with_eps().to_dict(), "args": dict(opts), "losses": history}
 
+    hdc_eval = load_module() if opts.get("val_split") else None
+    if opts.get("val_split") and hdc_eval is None:
+        _log("validation skipped: the hdc_eval module is not importable (build it and set "
+             "PYTHONPATH=build/python)")
+
     model.train()
     stopped = False
     while epoch < epochs and not stopped:
@@ -269,6 +275,12 @@ def train(opts: Dict) -> Dict:
             epoch_step = 0
             _log(f"epoch {epoch}/{epochs} done: " + " ".join(f"mean {k} {v:.6g}" for k, v in means.items())
                  + f" ({time.time() - t0:.1f} s)")
+            every = int(opts.get("val_every") or 1)
+            if hdc_eval is not None and (epoch % every == 0 or epoch == epochs):
+                metrics = validate(hdc_eval, model, opts, device, epoch, opts.get("val_out"))
+                history[-1]["validation"] = metrics
+                _log(f"epoch {epoch}/{epochs} validation ({opts['val_split']}): "
+                     + " ".join(f"{k} {v:.6g}" if v is not None else f"{k} -" for k, v in (metrics or {}).items()))
         save_atomic(checkpoint(), ckpt_path)
     _log(f"checkpoint {ckpt_path} (epoch {epoch}, step {step})")
     return checkpoint()

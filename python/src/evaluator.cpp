@@ -1,0 +1,300 @@
+// hdc_eval.Evaluator: per-frame scores collected from a Python loop and aggregated by the same
+// library code as the main job (aggregate_frames), written as the same OUTDIR (summary.json,
+// per_frame.csv, summary.csv, frames.csv, frame_scores.jsonl, run.json and, with kept
+// predictions, predictions.h5), so `hdc-eval report --from` and `hdc-eval merge` read it.
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "arrays.h"
+#include "bindings.h"
+#include "frame_object.h"
+#include "io/prediction_store.h"
+#include "json_values.h"
+#include "metrics/error.h"
+#include "metrics/evaluation.h"
+#include "metrics/output_writer.h"
+#include "metrics/provenance.h"
+#include "metrics/run_record.h"
+#include "protocol_object.h"
+#include "scoring.h"
+
+namespace hdc::python {
+namespace py = pybind11;
+namespace fs = std::filesystem;
+namespace {
+
+// Methods scored from Python code: recorded with this kind in summary.json and run.json.
+constexpr const char* kPythonKind = "python";
+
+class Evaluator {
+ public:
+  Evaluator(metrics::Protocol protocol, std::vector<std::string> methods, bool keep_predictions)
+      : protocol_(std::move(protocol)), methods_(std::move(methods)), keep_(keep_predictions) {
+    if (methods_.empty()) throw metrics::MetricsError("Evaluator: no method names given");
+    for (std::size_t k = 0; k < methods_.size(); ++k) {
+      if (methods_[k].empty()) throw metrics::MetricsError("Evaluator: empty method name");
+      if (!method_index_.emplace(methods_[k], k).second)
+        throw metrics::MetricsError("Evaluator: method " + methods_[k] + " given twice");
+    }
+  }
+
+  // Scores `prediction` for `frame` under the method; thread-safe (scoring runs unlocked).
+  metrics::FrameScore add(const std::string& method, const FrameObject& f,
+                          const cv::Mat& prediction) {
+    const auto k = method_index_.find(method);
+    if (k == method_index_.end()) {
+      std::string names;
+      for (const auto& n : methods_) names += (names.empty() ? "" : ", ") + n;
+      throw metrics::MetricsError("Evaluator: unknown method '" + method + "' (methods: " + names +
+                                  ")");
+    }
+    const io::Frame& frame = f.frame;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      check_selection(f);
+      const auto it = frames_.find(frame.id);
+      if (it != frames_.end() && it->second.added[k->second])
+        throw metrics::MetricsError("frame " + frame.id + ": method " + method + " added twice");
+    }
+    const metrics::ScoringReference reference = metrics::prepare_reference(frame, protocol_);
+    metrics::FrameScore score = score_prediction(prediction, frame, reference, protocol_);
+
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto [it, inserted] = frames_.try_emplace(frame.id);
+    Entry& e = it->second;
+    if (inserted) {
+      e.index = f.index;
+      e.results.frame_id = frame.id;
+      e.results.camera = frame.camera;
+      e.results.scene_type = frame.scene_type;
+      e.results.methods.resize(methods_.size());
+      e.added.assign(methods_.size(), false);
+      e.predictions.resize(methods_.size());
+    }
+    if (e.added[k->second])
+      throw metrics::MetricsError("frame " + frame.id + ": method " + method + " added twice");
+    e.added[k->second] = true;
+    e.results.methods[k->second].score = score;
+    if (keep_) e.predictions[k->second] = prediction.clone();
+    return score;
+  }
+
+  // The evaluation of every frame added so far, aggregated in dataset order as evaluate() does.
+  // A method not added for some frame counts that frame as skipped.
+  metrics::EvaluationResult result(std::vector<metrics::FrameResults>* frames_out = nullptr) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (frames_.empty()) throw metrics::MetricsError("Evaluator: no frame added yet");
+    metrics::EvaluationResult result;
+    result.dataset = dataset_name_;
+    result.protocol = resolved_protocol();
+    result.selected = frames_.size();
+    for (const auto& name : methods_)
+      result.methods.push_back(
+          {name, kPythonKind, "", {}, {}, metrics::DatasetAccumulator(result.protocol), {}});
+    std::vector<const Entry*> order;
+    for (const auto& [id, e] : frames_) order.push_back(&e);
+    std::sort(order.begin(), order.end(), [](const Entry* a, const Entry* b) {
+      return a->index != b->index ? a->index < b->index : a->results.frame_id < b->results.frame_id;
+    });
+    std::vector<metrics::FrameResults> frames;
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      metrics::FrameResults r = order[i]->results;
+      r.position = i;
+      for (std::size_t k = 0; k < methods_.size(); ++k)
+        if (!order[i]->added[k])
+          r.methods[k].error =
+              "frame " + r.frame_id + ": no prediction added for method " + methods_[k];
+      frames.push_back(std::move(r));
+    }
+    if (frames_out) *frames_out = frames;
+    metrics::aggregate_frames(result, std::move(frames));
+    return result;
+  }
+
+  metrics::Provenance provenance(const std::string& command) const {
+    metrics::Provenance p;
+    p.hdc_eval_version = HDC_EVAL_VERSION;
+    p.git_commit = HDC_GIT_COMMIT;
+    if (selection_) p.dataset_root = fs::absolute(selection_->root).lexically_normal().string();
+    p.command = command;
+    return p;
+  }
+
+  void write(const fs::path& out, const std::string& command) const {
+    std::vector<metrics::FrameResults> frames;
+    const metrics::EvaluationResult r = result(&frames);
+    metrics::Provenance p = provenance(command);
+    p.date = metrics::utc_timestamp();
+    std::lock_guard<std::mutex> lock(mutex_);
+    io::DatasetOptions dataset = selection_ ? *selection_ : io::DatasetOptions{};
+    metrics::Protocol protocol = protocol_;
+    metrics::resolve_frame_set(protocol, dataset);
+    nlohmann::json methods = nlohmann::json::array();
+    for (const auto& name : methods_)
+      methods.push_back({{"name", name}, {"kind", kPythonKind}, {"source", ""}});
+    const std::vector<std::string> kept = keep_ ? methods_ : std::vector<std::string>{};
+    nlohmann::json run = {{"selection", metrics::run_selection(r)},
+                          {"weights", nlohmann::json::object()},
+                          {"report", {{"reported", ""}, {"ablation", false}}}};
+    run["fingerprint"] =
+        metrics::run_fingerprint(dataset, protocol, methods, kept, {}, "fail", 0, 1);
+
+    fs::create_directories(out);
+    if (keep_) {
+      io::PredictionStoreWriter writer(out / "predictions.h5");
+      writer.set_methods(kept);
+      for (const auto& f : frames) {
+        const Entry& e = frames_.at(f.frame_id);
+        for (std::size_t k = 0; k < methods_.size(); ++k) {
+          if (!e.added[k]) continue;
+          cv::Mat m = e.predictions[k];
+          if (m.type() != CV_32FC1) m.convertTo(m, CV_32F);
+          writer.write(methods_[k] + "/" + f.frame_id, m);
+        }
+      }
+      writer.finish();
+    }
+    std::vector<const metrics::FrameResults*> order;
+    for (const auto& f : frames) order.push_back(&f);
+    metrics::write_run_record(out, std::move(order), run);
+    // summary.json last: its presence marks a complete OUTDIR.
+    metrics::write_evaluation_outputs(r, p, out);
+  }
+
+  std::size_t frames() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return frames_.size();
+  }
+  const std::vector<std::string>& methods() const { return methods_; }
+  const metrics::Protocol& protocol() const { return protocol_; }
+
+ private:
+  struct Entry {
+    std::size_t index = 0;  // in the dataset selection
+    metrics::FrameResults results;
+    std::vector<bool> added;
+    std::vector<cv::Mat> predictions;  // with keep_predictions
+  };
+
+  // Every frame must come from one dataset selection (the run's fingerprint names it).
+  void check_selection(const FrameObject& f) {
+    if (frames_.empty() && !selection_) {
+      // A protocol that defines its frame set (the ClearGrasp real ones) needs exactly that
+      // selection, as the main job's --subset.
+      if (!protocol_.frame_set.empty() && f.selection) {
+        const std::set<std::string> wanted(protocol_.frame_set.begin(), protocol_.frame_set.end());
+        const std::set<std::string> given(f.selection->subsets.begin(), f.selection->subsets.end());
+        if (wanted != given) {
+          std::string names;
+          for (const auto& n : protocol_.frame_set) names += (names.empty() ? "" : ", ") + n;
+          throw metrics::MetricsError("frame " + f.frame.id + ": protocol " + protocol_.name +
+                                      " is defined on the subsets " + names +
+                                      "; open the dataset with exactly those");
+        }
+      }
+      selection_ = f.selection;
+      dataset_name_ = f.frame.dataset;
+      return;
+    }
+    const bool same =
+        f.frame.dataset == dataset_name_ &&
+        (f.selection == selection_ ||
+         (f.selection && selection_ && f.selection->root == selection_->root &&
+          f.selection->split == selection_->split && f.selection->camera == selection_->camera &&
+          f.selection->subsets == selection_->subsets));
+    if (!same)
+      throw metrics::MetricsError("frame " + f.frame.id +
+                                  ": from another dataset selection than the frames added before "
+                                  "(one Evaluator evaluates one selection)");
+  }
+
+  metrics::Protocol resolved_protocol() const {
+    metrics::Protocol p = protocol_;
+    io::DatasetOptions dataset = selection_ ? *selection_ : io::DatasetOptions{};
+    if (dataset.dataset.empty()) dataset.dataset = dataset_name_;
+    metrics::resolve_frame_set(p, dataset);
+    return p;
+  }
+
+  metrics::Protocol protocol_;
+  std::vector<std::string> methods_;
+  std::map<std::string, std::size_t> method_index_;
+  bool keep_;
+  mutable std::mutex mutex_;
+  std::map<std::string, Entry> frames_;
+  std::shared_ptr<const io::DatasetOptions> selection_;
+  std::string dataset_name_;
+};
+
+// The Python process's command line, shell-quoted, for the provenance block.
+std::string python_command() {
+  py::module_ sys = py::module_::import("sys");
+  std::vector<std::string> args = {sys.attr("executable").cast<std::string>()};
+  for (const py::handle a : sys.attr("argv")) args.push_back(py::str(a));
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  return metrics::quoted_command_line(static_cast<int>(argv.size()), argv.data());
+}
+
+}  // namespace
+
+void register_evaluator(py::module_& m) {
+  py::class_<Evaluator>(m, "Evaluator",
+                        "Collects per-frame scores under one protocol for the named methods and "
+                        "aggregates them exactly as the main job does.")
+      .def(py::init([](const py::handle& protocol, std::vector<std::string> methods,
+                       bool keep_predictions) {
+             return new Evaluator(protocol_argument(protocol), std::move(methods),
+                                  keep_predictions);
+           }),
+           py::arg("protocol"), py::arg("methods"), py::arg("keep_predictions") = false,
+           "protocol: a Protocol or a name; methods: the method names; keep_predictions: keep "
+           "every prediction for write()'s predictions.h5 (memory!), which `hdc-eval merge` "
+           "needs to draw its error maps")
+      .def(
+          "add",
+          [](Evaluator& e, const std::string& method, const FrameObject& frame,
+             const py::handle& pred) {
+            py::object holder;
+            const cv::Mat prediction = depth_from_python(pred, holder, "frame " + frame.frame.id);
+            metrics::FrameScore score;
+            {
+              py::gil_scoped_release release;
+              score = e.add(method, frame, prediction);
+            }
+            return per_frame_values(frame.frame.id, score);
+          },
+          py::arg("method"), py::arg("frame"), py::arg("pred"),
+          "scores `pred` (as hdc_eval.score) for `frame` under `method`; returns its "
+          "per_frame.csv values")
+      .def(
+          "summary",
+          [](const Evaluator& e) {
+            const metrics::EvaluationResult r = e.result();
+            return to_python(metrics::summary_json(r, e.provenance(python_command())));
+          },
+          "summary.json as a dict (methods -> metrics, pooled, whole_image, depth_bins, ...)")
+      .def(
+          "write",
+          [](const Evaluator& e, const std::string& out) {
+            const std::string command = python_command();
+            py::gil_scoped_release release;
+            e.write(out, command);
+          },
+          py::arg("outdir"),
+          "writes OUTDIR: summary.json, per_frame.csv, summary.csv, frames.csv, "
+          "frame_scores.jsonl, run.json (and predictions.h5 with keep_predictions)")
+      .def("__len__", &Evaluator::frames, "frames added")
+      .def_property_readonly("methods", &Evaluator::methods)
+      .def_property_readonly("protocol", &Evaluator::protocol);
+}
+
+}  // namespace hdc::python

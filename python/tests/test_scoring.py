@@ -1,0 +1,215 @@
+"""score() and Evaluator against the main job's outputs on the same frames and predictions
+(synthetic sets of both layouts, the real ClearGrasp sample): per_frame.csv values, summary.json,
+the other OUTDIR files byte for byte; `hdc-eval report --from` and `merge` on the Evaluator's
+OUTDIR."""
+import csv
+import json
+import os
+
+import numpy as np
+import pytest
+
+import hdc_eval
+from conftest import run_cli
+
+METRICS = ("rmse", "rel", "mae", "d105", "d110", "d125")
+
+
+def biased_prediction(frame, seed):
+    """A prediction with a bias, noise, holes and a few invalid values, at a size other than the
+    scoring size (the protocol resizes it)."""
+    rng = np.random.default_rng(seed)
+    gt = frame.gt.astype(np.float64)
+    base = np.where(gt > 0, gt, frame.depth)
+    pred = base * 1.013 + rng.normal(0.0, 0.01, base.shape)
+    pred[rng.random(base.shape) < 0.02] = 0.0
+    pred[rng.random(base.shape) < 0.001] = np.nan
+    return pred.astype(np.float32)
+
+
+def write_predictions(ds, folder, seed):
+    preds = {}
+    for i, frame in enumerate(ds):
+        p = biased_prediction(frame, seed + i)
+        path = os.path.join(folder, frame.id + ".npy")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        np.save(path, p)
+        preds[frame.id] = p
+    return preds
+
+
+def read_per_frame(path):
+    with open(path, newline="") as f:
+        return {(r["method"], r["frame_id"]): r for r in csv.DictReader(f)}
+
+
+def as_values(row):
+    return {"pixels": int(row["pixels"]), **{k: (float(row[k]) if row[k] else None) for k in METRICS}}
+
+
+def cli_run(dataset_args, preds_dir, out, protocol=None):
+    args = ["--pred", f"mine={preds_dir}", "--out", out, "--no-report", "--threads", "2"]
+    if protocol:
+        args += ["--protocol", protocol]
+    run_cli(*dataset_args, *args)
+    with open(os.path.join(out, "summary.json")) as f:
+        return json.load(f)
+
+
+def same_method_summary(ours, cli):
+    strip = {"kind", "source"}
+    return {k: v for k, v in ours.items() if k not in strip} == {k: v for k, v in cli.items() if k not in strip}
+
+
+def evaluate_and_compare(ds, dataset_args, tmp_path, protocol_name, seed):
+    preds_dir = str(tmp_path / "preds")
+    preds = write_predictions(ds, preds_dir, seed)
+    cli_out = str(tmp_path / "cli")
+    cli = cli_run(dataset_args, preds_dir, cli_out, protocol_name)
+    rows = read_per_frame(os.path.join(cli_out, "per_frame.csv"))
+
+    protocol = hdc_eval.protocol(protocol_name) if protocol_name else None
+    ev = hdc_eval.Evaluator(protocol or cli["protocol"]["name"], ["mine"])
+    for frame in ds:
+        alone = hdc_eval.score(preds[frame.id], frame, protocol)
+        added = ev.add("mine", frame, preds[frame.id])
+        expected = as_values(rows[("mine", frame.id)])
+        assert {k: alone[k] for k in expected} == expected, frame.id
+        assert added == alone
+        # float64 predictions are accepted (and converted as the CLI converts .npy float64).
+        assert hdc_eval.score(preds[frame.id].astype(np.float64), frame, protocol) == alone
+    summary = ev.summary()
+    assert summary["protocol"] == cli["protocol"]
+    assert same_method_summary(summary["methods"]["mine"], cli["methods"]["mine"])
+    assert summary["methods"]["mine"]["kind"] == "python"
+
+    out = str(tmp_path / "py")
+    ev.write(out)
+    for name in ("per_frame.csv", "summary.csv", "frames.csv", "frame_scores.jsonl"):
+        with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli_out, name), "rb") as b:
+            assert a.read() == b.read(), name
+    with open(os.path.join(out, "summary.json")) as f:
+        written = json.load(f)
+    assert same_method_summary(written["methods"]["mine"], cli["methods"]["mine"])
+    for key in ("dataset", "protocol", "frames_total", "frames_selected", "shard", "excluded"):
+        assert written[key] == cli[key], key
+    with open(os.path.join(out, "run.json")) as f, open(os.path.join(cli_out, "run.json")) as g:
+        ours, theirs = json.load(f), json.load(g)
+    for key in ("dataset", "protocol", "kept_predictions", "shard", "exclude", "on_error"):
+        assert ours["fingerprint"][key] == theirs["fingerprint"][key], key
+    assert ours["selection"] == theirs["selection"]
+    return ev, out, cli
+
+
+def test_transcg_matches_cli(transcg_root, tmp_path):
+    ds = hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+    ev, out, cli = evaluate_and_compare(ds, ["--dataset", "transcg", "--root", transcg_root, "--split", "all"],
+                                        tmp_path, None, 10)
+    # The main job's readers of an OUTDIR accept the Evaluator's.
+    run_cli("report", "--from", out, "--out", tmp_path / "report")
+    assert os.path.exists(tmp_path / "report" / "report.html")
+    run_cli("merge", out, "--out", tmp_path / "merged", "--no-report")
+    with open(tmp_path / "merged" / "summary.json") as f:
+        merged = json.load(f)
+    assert same_method_summary(merged["methods"]["mine"], cli["methods"]["mine"])
+
+
+def test_transcg_range_and_compat_options(transcg_root, tmp_path):
+    ds = hdc_eval.TransCG(transcg_root, split="test", camera="l515", parts=("depth", "gt", "mask"))
+    preds_dir = str(tmp_path / "preds")
+    preds = write_predictions(ds, preds_dir, 50)
+    cli = cli_run(["--dataset", "transcg", "--root", transcg_root, "--split", "test", "--camera", "l515",
+                   "--max-depth", "1.0", "--compat"], preds_dir, str(tmp_path / "cli"))
+    p = hdc_eval.protocol("transcg", max_depth=1.0, compat=True)
+    assert p.gt_max_depth == 1.0 and p.compat_empty_mask is True
+    ev = hdc_eval.Evaluator(p, ["mine"])
+    for frame in ds:
+        ev.add("mine", frame, preds[frame.id])
+    assert ev.summary()["protocol"] == cli["protocol"]
+    assert same_method_summary(ev.summary()["methods"]["mine"], cli["methods"]["mine"])
+
+
+def test_cleargrasp_matches_cli(cleargrasp_root, tmp_path):
+    ds = hdc_eval.ClearGrasp(cleargrasp_root, parts=("depth", "gt", "mask"))
+    evaluate_and_compare(ds, ["--dataset", "cleargrasp", "--root", cleargrasp_root], tmp_path, None, 20)
+
+
+def test_cleargrasp_real_protocol_matches_cli(cleargrasp_root, tmp_path):
+    names = hdc_eval.protocol("cleargrasp-real-val").frame_set
+    ds = hdc_eval.ClearGrasp(cleargrasp_root, subset=names, parts=("depth", "gt", "mask"))
+    evaluate_and_compare(ds, ["--dataset", "cleargrasp", "--root", cleargrasp_root], tmp_path,
+                         "cleargrasp-real-val", 30)
+    whole = hdc_eval.ClearGrasp(cleargrasp_root, parts=("depth", "gt", "mask"))
+    ev = hdc_eval.Evaluator("cleargrasp-real-val", ["mine"])
+    with pytest.raises(hdc_eval.MetricsError, match="subsets"):
+        ev.add("mine", whole[0], whole[0].gt)
+
+
+def test_cleargrasp_sample_matches_cli(cleargrasp_sample, tmp_path):
+    ds = hdc_eval.ClearGrasp(cleargrasp_sample, parts=("depth", "gt", "mask"))
+    evaluate_and_compare(ds, ["--dataset", "cleargrasp", "--root", cleargrasp_sample], tmp_path, None, 40)
+
+
+def test_kept_predictions_let_merge_draw_its_report(transcg_root, tmp_path):
+    ds = hdc_eval.TransCG(transcg_root, split="test", parts=("depth", "gt", "mask"))
+    ev = hdc_eval.Evaluator("transcg", ["mine"], keep_predictions=True)
+    for i, frame in enumerate(ds):
+        ev.add("mine", frame, biased_prediction(frame, i))
+    out = str(tmp_path / "py")
+    ev.write(out)
+    run_cli("merge", out, "--out", tmp_path / "merged")
+    assert os.path.exists(tmp_path / "merged" / "report.html")
+    # The stored predictions rescore to the same numbers through the main job.
+    cli = cli_run(["--dataset", "transcg", "--root", transcg_root, "--split", "test"],
+                  os.path.join(out, "predictions.h5"), str(tmp_path / "cli"))
+    assert same_method_summary(ev.summary()["methods"]["mine"], cli["methods"]["mine"])
+
+
+def test_inputs_through_buffer_protocol_and_array_interface(transcg_root):
+    torch = pytest.importorskip("torch")
+    ds = hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+    frame = ds[0]
+    pred = biased_prediction(frame, 1)
+    expected = hdc_eval.score(pred, frame, "transcg")
+    assert hdc_eval.score(torch.from_numpy(pred), frame, "transcg") == expected  # __array__
+    assert hdc_eval.score(memoryview(pred), frame, "transcg") == expected  # buffer protocol
+    assert hdc_eval.score(pred[None, None], frame, "transcg") == expected  # (1, 1, H, W)
+    assert hdc_eval.score(pred.astype(np.float16), frame, "transcg")["pixels"] == expected["pixels"]
+    assert hdc_eval.score(np.asfortranarray(pred), frame, "transcg") == expected
+
+
+def test_missing_method_counts_as_skipped(transcg_root):
+    ds = hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+    ev = hdc_eval.Evaluator("transcg", ["a", "b"])
+    for frame in ds:
+        ev.add("a", frame, frame.gt)
+    ev.add("b", ds[0], ds[0].gt)
+    s = ev.summary()["methods"]
+    assert s["a"]["skipped"] == 0 and s["b"]["skipped"] == len(ds) - 1
+    assert s["b"]["skipped_frames"][0]["message"].endswith("no prediction added for method b")
+    with pytest.raises(hdc_eval.MetricsError, match="added twice"):
+        ev.add("a", ds[0], ds[0].gt)
+    with pytest.raises(hdc_eval.MetricsError, match="unknown method 'c'"):
+        ev.add("c", ds[0], ds[0].gt)
+
+
+def test_protocols_print_their_parameters():
+    names = hdc_eval.protocol_names()
+    assert "transcg" in names and "cleargrasp" in names
+    for name in names:
+        p = hdc_eval.protocol(name)
+        text = repr(p)
+        assert text.startswith(f"Protocol(name='{name}'")
+        for key, value in p.to_dict().items():
+            assert f"{key}=" in text
+            assert getattr(p, key) == value
+        assert hdc_eval.Protocol.from_dict(p.to_dict()) == p
+    t = hdc_eval.protocol("transcg")
+    assert (t.score_width, t.score_height, t.gt_min_depth, t.gt_max_depth) == (320, 240, 0.3, 1.5)
+    assert hdc_eval.protocol("transcg", thresholds=[1.05, 1.1, 1.25]).thresholds == [1.05, 1.1, 1.25]
+    with pytest.raises(hdc_eval.MetricsError):
+        hdc_eval.protocol("no-such-protocol")
+    with pytest.raises(hdc_eval.MetricsError, match="no parameter"):
+        hdc_eval.protocol("transcg", no_such_field=1)
+    with pytest.raises(AttributeError):
+        t.no_such_field

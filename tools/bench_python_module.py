@@ -1,0 +1,107 @@
+#!/usr/bin/python3
+"""Scoring throughput of the hdc_eval Python module in a plain Python loop, next to the main
+job (`hdc-eval --method raw`) at the same thread count and the pure numpy + OpenCV loop of
+tools/bench_metrics_python.py, on the same synthetic TransCG set (default: 40 frames at
+1280x720, written by `hdc-eval synth`).
+
+The module loop: for each frame of hdc_eval.TransCG(root, split="all", parts=(depth, gt, mask))
+(decoded ahead on THREADS - 1 background threads; serially at 1 thread), Evaluator.add("raw",
+frame, frame.depth), then Evaluator.summary(). The main job: decode + score of `raw` (no RGB,
+no report) as one process, wall time including start-up and writing OUTDIR. Each figure is the
+best of --repeat runs (frames/s, wall clock).
+
+Usage: PYTHONPATH=build/python /usr/bin/python3 tools/bench_python_module.py
+       [--exe build/cli/hdc-eval] [--threads 1 2] [--repeat 3] [--root DIR] [--json]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def cpu_model():
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+    except OSError:
+        return "unknown"
+    for line in out.splitlines():
+        if line.startswith("Model name:"):
+            return line.split(":", 1)[1].strip()
+    return "unknown"
+
+
+def module_loop(hdc_eval, root, threads):
+    ds = hdc_eval.TransCG(root, split="all", parts=("depth", "gt", "mask"))
+    ev = hdc_eval.Evaluator("transcg", ["raw"])
+    t0 = time.perf_counter()
+    frames = (ds[i] for i in range(len(ds))) if threads <= 1 else ds.frames(ahead=threads - 1)
+    for frame in frames:
+        ev.add("raw", frame, frame.depth)
+    summary = ev.summary()
+    return len(ds) / (time.perf_counter() - t0), summary["methods"]["raw"]["metrics"]["mae"]
+
+
+def cli_run(exe, root, threads, out):
+    t0 = time.perf_counter()
+    subprocess.run([exe, "--dataset", "transcg", "--root", root, "--split", "all", "--method", "raw",
+                    "--threads", str(threads), "--out", out, "--no-report", "--restart"],
+                   check=True, capture_output=True)
+    seconds = time.perf_counter() - t0
+    with open(os.path.join(out, "summary.json")) as f:
+        s = json.load(f)
+    return s["frames_total"] / seconds
+
+
+def numpy_loop(root):
+    p = subprocess.run([sys.executable, os.path.join(HERE, "bench_metrics_python.py"), root, "--split", "all",
+                        "--json"], check=True, capture_output=True, text=True)
+    return json.loads(p.stdout)["frames_per_second"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--exe", default=os.path.join(HERE, "..", "build", "cli", "hdc-eval"))
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--root", default=None, help="an existing TransCG-layout set (default: synthesise one)")
+    ap.add_argument("--scenes", type=int, default=20, help="synthetic scenes (2 frames each, one perspective)")
+    ap.add_argument("--width", type=int, default=1280)
+    ap.add_argument("--height", type=int, default=720)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    import hdc_eval
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = args.root
+        if root is None:
+            root = os.path.join(tmp, "transcg")
+            subprocess.run([args.exe, "synth", "--layout", "transcg", "--out", root, "--seed", "7",
+                            "--scenes", str(args.scenes), "--perspectives", "1", "--width", str(args.width),
+                            "--height", str(args.height)], check=True, capture_output=True)
+        frames = len(hdc_eval.TransCG(root, split="all", parts=("depth", "gt", "mask")))
+        module_loop(hdc_eval, root, 1)  # warm the page cache
+        result = {"cpu": cpu_model(), "frames": frames, "size": f"{args.width}x{args.height}", "threads": {}}
+        numpy_fps = max(numpy_loop(root) for _ in range(args.repeat))
+        result["numpy_cv2_fps"] = numpy_fps
+        for t in args.threads:
+            mod = max(module_loop(hdc_eval, root, t)[0] for _ in range(args.repeat))
+            cli = max(cli_run(args.exe, root, t, os.path.join(tmp, f"out{t}")) for _ in range(args.repeat))
+            result["threads"][t] = {"module_fps": mod, "cli_fps": cli, "module_vs_cli": mod / cli,
+                                    "module_vs_numpy": mod / numpy_fps}
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return
+    print(f"CPU: {result['cpu']}; {frames} TransCG frames at {result['size']}; best of {args.repeat}")
+    print(f"numpy+cv2 loop (tools/bench_metrics_python.py, 1 thread): {numpy_fps:.1f} frames/s")
+    for t, r in result["threads"].items():
+        print(f"threads {t}: module loop {r['module_fps']:.1f} frames/s, hdc-eval main job {r['cli_fps']:.1f} "
+              f"frames/s -> {r['module_vs_cli']:.2f}x the CLI, {r['module_vs_numpy']:.2f}x numpy+cv2")
+
+
+if __name__ == "__main__":
+    main()
