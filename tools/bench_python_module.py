@@ -5,10 +5,11 @@ tools/bench_metrics_python.py, on the same synthetic TransCG set (default: 40 fr
 1280x720, written by `hdc-eval synth`).
 
 The module loop: for each frame of hdc_eval.TransCG(root, split="all", parts=(depth, gt, mask))
-(decoded ahead on THREADS - 1 background threads; serially at 1 thread), Evaluator.add("raw",
-frame, frame.depth), then Evaluator.summary(). The main job: decode + score of `raw` (no RGB,
-no report) as one process, wall time including start-up and writing OUTDIR. Each figure is the
-best of --repeat runs (frames/s, wall clock).
+(at 1 thread decoded in the loop, ds[i]; at N > 1 threads N frames decode concurrently ahead of
+the loop, ds.frames(ahead=N)), Evaluator.add("raw", frame, frame.depth), then
+Evaluator.write(OUTDIR). The main job: decode + score of `raw` (no RGB, no report) as one
+process, wall time including its start-up and writing OUTDIR. Each figure is the best of
+--repeat runs (frames/s, wall clock).
 
 Usage: PYTHONPATH=build/python /usr/bin/python3 tools/bench_python_module.py
        [--exe build/cli/hdc-eval] [--threads 1 2] [--repeat 3] [--root DIR] [--json]
@@ -35,15 +36,15 @@ def cpu_model():
     return "unknown"
 
 
-def module_loop(hdc_eval, root, threads):
+def module_loop(hdc_eval, root, threads, out):
+    t0 = time.perf_counter()
     ds = hdc_eval.TransCG(root, split="all", parts=("depth", "gt", "mask"))
     ev = hdc_eval.Evaluator("transcg", ["raw"])
-    t0 = time.perf_counter()
-    frames = (ds[i] for i in range(len(ds))) if threads <= 1 else ds.frames(ahead=threads - 1)
+    frames = (ds[i] for i in range(len(ds))) if threads <= 1 else ds.frames(ahead=threads)
     for frame in frames:
         ev.add("raw", frame, frame.depth)
-    summary = ev.summary()
-    return len(ds) / (time.perf_counter() - t0), summary["methods"]["raw"]["metrics"]["mae"]
+    ev.write(out)
+    return len(ds) / (time.perf_counter() - t0)
 
 
 def cli_run(exe, root, threads, out):
@@ -84,12 +85,12 @@ def main():
                             "--scenes", str(args.scenes), "--perspectives", "1", "--width", str(args.width),
                             "--height", str(args.height)], check=True, capture_output=True)
         frames = len(hdc_eval.TransCG(root, split="all", parts=("depth", "gt", "mask")))
-        module_loop(hdc_eval, root, 1)  # warm the page cache
+        module_loop(hdc_eval, root, 1, os.path.join(tmp, "warm"))  # warm the page cache
         result = {"cpu": cpu_model(), "frames": frames, "size": f"{args.width}x{args.height}", "threads": {}}
         numpy_fps = max(numpy_loop(root) for _ in range(args.repeat))
         result["numpy_cv2_fps"] = numpy_fps
         for t in args.threads:
-            mod = max(module_loop(hdc_eval, root, t)[0] for _ in range(args.repeat))
+            mod = max(module_loop(hdc_eval, root, t, os.path.join(tmp, f"py{t}")) for _ in range(args.repeat))
             cli = max(cli_run(args.exe, root, t, os.path.join(tmp, f"out{t}")) for _ in range(args.repeat))
             result["threads"][t] = {"module_fps": mod, "cli_fps": cli, "module_vs_cli": mod / cli,
                                     "module_vs_numpy": mod / numpy_fps}

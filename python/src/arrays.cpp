@@ -29,8 +29,8 @@ cv::Mat mat_from_numpy(const py::object& value, int type, const std::string& wha
   const int channels = CV_MAT_CN(type);
   const bool is_float = CV_MAT_DEPTH(type) == CV_32F;
   py::array a = py::array::ensure(value);
-  const bool dtype_ok =
-      is_float ? a.dtype().is(py::dtype::of<float>()) : a.dtype().is(py::dtype::of<std::uint8_t>());
+  const bool dtype_ok = is_float ? a.dtype().equal(py::dtype::of<float>())
+                                 : a.dtype().equal(py::dtype::of<std::uint8_t>());
   const bool shape_ok = channels == 1 ? a.ndim() == 2 : (a.ndim() == 3 && a.shape(2) == channels);
   if (!a || !dtype_ok || !shape_ok)
     throw metrics::MetricsError(what + ": expected a " + (is_float ? "float32" : "uint8") +

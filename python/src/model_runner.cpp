@@ -49,7 +49,7 @@ std::string shape_of(const py::array& a) {
 // run-model takes a .npy).
 model::Tensor rgb_tensor(const py::handle& value) {
   py::array a = py::module_::import("numpy").attr("asarray")(value);
-  if (a.dtype().is(py::dtype::of<std::uint8_t>())) {
+  if (a.dtype().equal(py::dtype::of<std::uint8_t>())) {
     if (a.ndim() != 3 || a.shape(2) != 3)
       throw py::value_error("rgb: a uint8 image must have shape (H, W, 3), got " + shape_of(a));
     const auto img = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>(a);

@@ -30,6 +30,7 @@ def test_pickle_round_trip(transcg_root, cleargrasp_root):
 def test_dataloader_with_two_workers(transcg_root):
     torch = pytest.importorskip("torch")
     ds = hdc_eval.TransCG(transcg_root, split="all")
+    # spawn: the workers get the dataset by pickling (fork would copy it).
     loader = torch.utils.data.DataLoader(ds, batch_size=None, num_workers=2, multiprocessing_context="spawn")
     frames = list(loader)
     assert [f.id for f in frames] == ds.ids()

@@ -280,7 +280,8 @@ def train(opts: Dict) -> Dict:
                 metrics = validate(hdc_eval, model, opts, device, epoch, opts.get("val_out"))
                 history[-1]["validation"] = metrics
                 _log(f"epoch {epoch}/{epochs} validation ({opts['val_split']}): "
-                     + " ".join(f"{k} {v:.6g}" if v is not None else f"{k} -" for k, v in (metrics or {}).items()))
+                     + " ".join(f"{k} {metrics[k]:.6g}" if metrics and metrics[k] is not None else f"{k} -"
+                                for k in ("rmse", "rel", "mae", "d105", "d110", "d125")))
         save_atomic(checkpoint(), ckpt_path)
     _log(f"checkpoint {ckpt_path} (epoch {epoch}, step {step})")
     return checkpoint()
