@@ -7,9 +7,11 @@ tools/bench_metrics_python.py, on the same synthetic TransCG set (default: 40 fr
 The module loop: for each frame of hdc_eval.TransCG(root, split="all", parts=(depth, gt, mask))
 (at 1 thread decoded in the loop, ds[i]; at N > 1 threads N frames decode concurrently ahead of
 the loop, ds.frames(ahead=N)), Evaluator.add("raw", frame, frame.depth), then
-Evaluator.write(OUTDIR). The main job: decode + score of `raw` (no RGB, no report) as one
-process, wall time including its start-up and writing OUTDIR. Each figure is the best of
---repeat runs (frames/s, wall clock).
+Evaluator.write(OUTDIR), timed from opening the dataset. The main job: decode + score of `raw`
+(no RGB, no report) at --threads N, reported twice: its evaluation loop's own rate (its final
+progress line; what the module loop is compared with) and the whole process (start-up, ~0.7 s
+of it loading shared libraries, and writing OUTDIR included). Also frames per CPU-second, which a
+shared machine disturbs less than the wall clock. Each figure is the best of --repeat runs.
 
 Usage: PYTHONPATH=build/python /usr/bin/python3 tools/bench_python_module.py
        [--exe build/cli/hdc-eval] [--threads 1 2] [--repeat 3] [--root DIR] [--json]
@@ -17,6 +19,8 @@ Usage: PYTHONPATH=build/python /usr/bin/python3 tools/bench_python_module.py
 import argparse
 import json
 import os
+import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -36,26 +40,35 @@ def cpu_model():
     return "unknown"
 
 
-def module_loop(hdc_eval, root, threads, out):
-    t0 = time.perf_counter()
-    ds = hdc_eval.TransCG(root, split="all", parts=("depth", "gt", "mask"))
+def cpu_seconds(who=resource.RUSAGE_SELF):
+    r = resource.getrusage(who)
+    return r.ru_utime + r.ru_stime
+
+
+def module_loop(hdc_eval, root, threads, out, rgb=False):
+    """(frames/s wall, frames per CPU-second) of the module loop."""
+    t0, c0 = time.perf_counter(), cpu_seconds()
+    ds = hdc_eval.TransCG(root, split="all", parts=("rgb", "depth", "gt", "mask") if rgb else ("depth", "gt", "mask"))
     ev = hdc_eval.Evaluator("transcg", ["raw"])
     frames = (ds[i] for i in range(len(ds))) if threads <= 1 else ds.frames(ahead=threads)
     for frame in frames:
         ev.add("raw", frame, frame.depth)
     ev.write(out)
-    return len(ds) / (time.perf_counter() - t0)
+    return len(ds) / (time.perf_counter() - t0), len(ds) / (cpu_seconds() - c0)
 
 
 def cli_run(exe, root, threads, out):
-    t0 = time.perf_counter()
-    subprocess.run([exe, "--dataset", "transcg", "--root", root, "--split", "all", "--method", "raw",
-                    "--threads", str(threads), "--out", out, "--no-report", "--restart"],
-                   check=True, capture_output=True)
-    seconds = time.perf_counter() - t0
+    """(frames/s of the whole process, frames/s of its evaluation loop as its progress line
+    reports it (without start-up and writing OUTDIR), frames per CPU-second of the process)."""
+    t0, c0 = time.perf_counter(), cpu_seconds(resource.RUSAGE_CHILDREN)
+    p = subprocess.run([exe, "--dataset", "transcg", "--root", root, "--split", "all", "--method", "raw",
+                        "--threads", str(threads), "--out", out, "--no-report", "--restart"],
+                       check=True, capture_output=True, text=True)
+    seconds, cpu = time.perf_counter() - t0, cpu_seconds(resource.RUSAGE_CHILDREN) - c0
     with open(os.path.join(out, "summary.json")) as f:
-        s = json.load(f)
-    return s["frames_total"] / seconds
+        frames = json.load(f)["frames_total"]
+    loop = [float(m) for m in re.findall(r"([0-9.]+) frames/s", p.stderr)]
+    return frames / seconds, (loop[-1] if loop else float("nan")), frames / cpu
 
 
 def numpy_loop(root):
@@ -89,20 +102,31 @@ def main():
         result = {"cpu": cpu_model(), "frames": frames, "size": f"{args.width}x{args.height}", "threads": {}}
         numpy_fps = max(numpy_loop(root) for _ in range(args.repeat))
         result["numpy_cv2_fps"] = numpy_fps
+        # The numpy loop decodes RGB too (as the peer loaders do): the same work through the module.
+        result["module_with_rgb_fps_1_thread"] = max(
+            module_loop(hdc_eval, root, 1, os.path.join(tmp, "rgb"), rgb=True)[0] for _ in range(args.repeat))
         for t in args.threads:
-            mod = max(module_loop(hdc_eval, root, t, os.path.join(tmp, f"py{t}")) for _ in range(args.repeat))
-            cli = max(cli_run(args.exe, root, t, os.path.join(tmp, f"out{t}")) for _ in range(args.repeat))
-            result["threads"][t] = {"module_fps": mod, "cli_fps": cli, "module_vs_cli": mod / cli,
-                                    "module_vs_numpy": mod / numpy_fps}
+            mod = [module_loop(hdc_eval, root, t, os.path.join(tmp, f"py{t}")) for _ in range(args.repeat)]
+            cli = [cli_run(args.exe, root, t, os.path.join(tmp, f"out{t}")) for _ in range(args.repeat)]
+            best = {"module_fps": max(m[0] for m in mod), "module_fps_per_cpu_s": max(m[1] for m in mod),
+                    "cli_process_fps": max(c[0] for c in cli), "cli_loop_fps": max(c[1] for c in cli),
+                    "cli_fps_per_cpu_s": max(c[2] for c in cli)}
+            best["module_vs_cli_loop"] = best["module_fps"] / best["cli_loop_fps"]
+            best["module_vs_cli_process"] = best["module_fps"] / best["cli_process_fps"]
+            best["module_vs_numpy"] = best["module_fps"] / numpy_fps
+            result["threads"][t] = best
     if args.json:
         print(json.dumps(result, indent=1))
         return
     print(f"CPU: {result['cpu']}; {frames} TransCG frames at {result['size']}; best of {args.repeat}")
-    print(f"numpy+cv2 loop (tools/bench_metrics_python.py, 1 thread): {numpy_fps:.1f} frames/s")
+    print(f"numpy+cv2 loop (tools/bench_metrics_python.py, 1 thread, decodes RGB too): {numpy_fps:.1f} frames/s; "
+          f"module loop decoding RGB too, 1 thread: {result['module_with_rgb_fps_1_thread']:.1f} frames/s "
+          f"({result['module_with_rgb_fps_1_thread'] / numpy_fps:.2f}x)")
     for t, r in result["threads"].items():
-        print(f"threads {t}: module loop {r['module_fps']:.1f} frames/s, hdc-eval main job {r['cli_fps']:.1f} "
-              f"frames/s -> {r['module_vs_cli']:.2f}x the CLI, {r['module_vs_numpy']:.2f}x numpy+cv2")
-
+        print(f"threads {t}: module loop {r['module_fps']:.1f} frames/s ({r['module_fps_per_cpu_s']:.1f} per CPU-s); "
+              f"hdc-eval main job: loop {r['cli_loop_fps']:.1f} frames/s, whole process {r['cli_process_fps']:.1f} "
+              f"frames/s ({r['cli_fps_per_cpu_s']:.1f} per CPU-s) -> module {r['module_vs_cli_loop']:.2f}x the CLI's "
+              f"loop, {r['module_vs_cli_process']:.2f}x its process, {r['module_vs_numpy']:.2f}x numpy+cv2")
 
 if __name__ == "__main__":
     main()
