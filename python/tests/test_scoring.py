@@ -213,3 +213,21 @@ def test_protocols_print_their_parameters():
         hdc_eval.protocol("transcg", no_such_field=1)
     with pytest.raises(AttributeError):
         t.no_such_field
+
+
+def test_threads_add_concurrently(transcg_root):
+    """add() and score() release the GIL; frames added from several threads aggregate exactly as
+    added in order (the Evaluator orders frames by their dataset position)."""
+    from concurrent.futures import ThreadPoolExecutor
+    ds = hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+    frames = list(ds)
+    preds = [biased_prediction(f, i) for i, f in enumerate(frames)]
+    serial = hdc_eval.Evaluator("transcg", ["m"])
+    for f, p in zip(frames, preds):
+        serial.add("m", f, p)
+    parallel = hdc_eval.Evaluator("transcg", ["m"])
+    with ThreadPoolExecutor(4) as pool:
+        list(pool.map(lambda fp: parallel.add("m", *fp), reversed(list(zip(frames, preds)))))
+    a, b = serial.summary(), parallel.summary()
+    a.pop("provenance"), b.pop("provenance")
+    assert a == b
