@@ -1,5 +1,6 @@
 // `hdc-eval align`: camera/depth alignment checks over a dataset (lib/calib), parallel over
-// frames; writes alignment.csv/.json, flagged.txt and alignment.html into --out.
+// frames; writes alignment.csv/.json, flagged.txt and alignment.html into --out. The summary
+// line counts the frames with a depth units error (also in alignment.csv's units_factor).
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -100,10 +101,15 @@ void run_align(const AlignArgs& args) {
   calib::write_alignment_report(report, args.out);
 
   int counts[4] = {0, 0, 0, 0};
-  for (const auto& f : report.frames) ++counts[static_cast<int>(f.status)];
+  int units = 0;
+  for (const auto& f : report.frames) {
+    ++counts[static_cast<int>(f.status)];
+    units += f.depth.units.finding;
+  }
   std::cout << "aligned " << report.frames.size() << " frames: " << counts[0] << " ok, "
             << counts[1] << " flagged, " << counts[2] << " insufficient, " << counts[3]
             << " not_converged";
+  if (units > 0) std::cout << " (" << units << " with a depth units error)";
   if (skips.count() > 0) std::cout << ", " << skips.count() << " skipped (unreadable)";
   std::cout << "; report in " << args.out.string() << "\n";
 }

@@ -1,6 +1,7 @@
 # hdc_calib: camera/depth alignment checks (Ceres); see calib/alignment.h for what it offers.
 add_library(hdc_calib STATIC
   check_status.cpp
+  depth_units.cpp
   depth_alignment.cpp
   edge_maps.cpp
   edge_alignment.cpp

@@ -1,5 +1,7 @@
 // hdc::calib: camera/depth alignment checks for RGB-D dataset frames, each solved with Ceres.
 //
+//  - Depth units (calib/depth_units.h): the robust GT/raw ratio, run before any fit; a units
+//    mix-up (x1000 mm vs m, x4 / x0.25 TransCG L515 vs D435, other) is its own finding.
 //  - Depth-to-depth (calib/depth_alignment.h): rigid transform + depth scale mapping the raw depth
 //    onto the GT (robust point-to-plane through bicubically interpolated GT depth). Camera motion
 //    between captures, wrong depth units, bad GT renders.
@@ -17,6 +19,7 @@
 #include "calib/alignment_report.h"
 #include "calib/check_status.h"
 #include "calib/depth_alignment.h"
+#include "calib/depth_units.h"
 #include "calib/edge_alignment.h"
 #include "calib/edge_maps.h"
 #include "calib/error.h"

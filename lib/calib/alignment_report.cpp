@@ -25,6 +25,15 @@ std::string number(double value, int precision) {
   return s.str();
 }
 
+// Shortest exact-enough spelling of a factor that may be 0.001 or 1000.
+std::string factor_text(double value) {
+  if (!std::isfinite(value)) return "";
+  std::ostringstream s;
+  s.precision(6);
+  s << value;
+  return s.str();
+}
+
 bool solved(CheckStatus s) { return s == CheckStatus::ok || s == CheckStatus::not_converged; }
 
 nlohmann::json finding_json(const IntrinsicsFinding& f) {
@@ -53,7 +62,15 @@ std::string summary_json(const AlignmentReport& r) {
   json counts = {{"ok", 0}, {"flagged", 0}, {"insufficient", 0}, {"not_converged", 0}};
   std::vector<double> rot, trans, scale, rms_after, rgb_px, mask_px;
   json frames = json::array();
+  json units = json::array();
   for (const auto& f : r.frames) {
+    if (f.depth.units.finding) {
+      units.push_back({{"frame_id", f.frame_id},
+                       {"factor", f.depth.units.factor},
+                       {"measured_ratio", f.depth.units.ratio},
+                       {"cause", f.depth.units.cause},
+                       {"description", f.depth.units.description}});
+    }
     counts[std::string(to_string(f.status))] =
         counts[std::string(to_string(f.status))].get<int>() + 1;
     if (f.depth.status == CheckStatus::ok) {
@@ -108,7 +125,11 @@ std::string summary_json(const AlignmentReport& r) {
           {"mask_dilation_px", d.mask_dilation_px},
           {"huber_m", d.huber_m},
           {"gate_m", d.gate_m},
-          {"inlier_m", d.inlier_m}}},
+          {"inlier_m", d.inlier_m},
+          {"pyramid_levels", d.pyramid_levels},
+          {"normal_bins", d.normal_bins},
+          {"unobserved_ratio", d.unobserved_ratio},
+          {"units_ratio", d.units.units_ratio}}},
         {"edges",
          {{"estimate_scale", e.estimate_scale},
           {"search_radius_px", e.search_radius_px},
@@ -127,6 +148,7 @@ std::string summary_json(const AlignmentReport& r) {
        {{"cameras", cameras},
         {"frame_findings", per_frame},
         {"consistency_findings", consistency}}},
+      {"units_findings", units},
       {"frames_not_ok", frames},
       {"skipped", skipped},
   };
@@ -157,6 +179,22 @@ std::string html(const AlignmentReport& r) {
   h << "<p>Overlay legend: green = RGB edges, red = raw-depth edges, blue = mask edges; left as "
        "captured, right moved by the measured offset. Bottom: |GT - raw| before and after the "
        "depth-to-depth correction (0..20 mm).</p>\n";
+  int units = 0;
+  for (const auto& f : r.frames) units += f.depth.units.finding;
+  h << "<h2>Depth units</h2>\n";
+  if (units == 0) {
+    h << "<p>No units error found.</p>\n";
+  } else {
+    h << "<table><tr><th>frame</th><th>units factor</th><th>measured GT/raw</th><th>likely "
+         "cause</th></tr>\n";
+    for (const auto& f : r.frames) {
+      if (!f.depth.units.finding) continue;
+      h << "<tr><td>" << html_escape(f.frame_id) << "</td><td>" << factor_text(f.depth.units.factor)
+        << "</td><td>" << factor_text(f.depth.units.ratio) << "</td><td>"
+        << html_escape(f.depth.units.description) << "</td></tr>\n";
+    }
+    h << "</table>\n";
+  }
   if (!r.consistency.empty()) {
     h << "<h2>Intrinsics consistency</h2><ul>\n";
     for (const auto& f : r.consistency) h << "<li>" << html_escape(f.message) << "</li>\n";
@@ -167,11 +205,12 @@ std::string html(const AlignmentReport& r) {
     if (f.status != CheckStatus::flagged) continue;
     h << "<h3>" << html_escape(f.frame_id) << "</h3>\n<table><tr><th>rot deg</th><th>trans mm"
       << "</th><th>scale</th><th>rms before/after mm</th><th>rgb dx,dy px</th><th>mask dx,dy px"
-      << "</th></tr><tr><td>" << number(f.depth.rotation_deg, 3) << "</td><td>"
+      << "</th><th>units factor</th></tr><tr><td>" << number(f.depth.rotation_deg, 3) << "</td><td>"
       << number(f.depth.translation_mm, 2) << "</td><td>" << number(f.depth.scale, 4) << "</td><td>"
       << number(f.depth.rms_before_mm, 2) << " / " << number(f.depth.rms_after_mm, 2) << "</td><td>"
       << number(f.rgb_to_depth.dx_px, 2) << ", " << number(f.rgb_to_depth.dy_px, 2) << "</td><td>"
-      << number(f.rgb_to_mask.dx_px, 2) << ", " << number(f.rgb_to_mask.dy_px, 2)
+      << number(f.rgb_to_mask.dx_px, 2) << ", " << number(f.rgb_to_mask.dy_px, 2) << "</td><td>"
+      << (f.depth.units.status == CheckStatus::ok ? factor_text(f.depth.units.factor) : "")
       << "</td></tr></table>\n<ul>\n";
     for (const auto& reason : f.reasons) h << "<li>" << html_escape(reason) << "</li>\n";
     h << "</ul>\n";
@@ -202,7 +241,8 @@ std::string alignment_csv(const std::vector<FrameAlignment>& frames) {
         << cell(depth, d.rms_before_mm, 3) << ',' << cell(depth, d.rms_after_mm, 3) << ','
         << cell(depth, d.inlier_share, 4) << ',' << cell(rgb, f.rgb_to_depth.dx_px, 3) << ','
         << cell(rgb, f.rgb_to_depth.dy_px, 3) << ',' << cell(mask, f.rgb_to_mask.dx_px, 3) << ','
-        << cell(mask, f.rgb_to_mask.dy_px, 3) << ',' << to_string(f.status) << "\n";
+        << cell(mask, f.rgb_to_mask.dy_px, 3) << ',' << to_string(f.status) << ','
+        << (d.units.status == CheckStatus::ok ? factor_text(d.units.factor) : "") << "\n";
   }
   return out.str();
 }

@@ -1,7 +1,10 @@
 // The output folder of `hdc-eval align`, every file written atomically:
 //   alignment.csv   frame_id,valid_pixels,rot_deg,trans_mm,scale,rms_before_mm,rms_after_mm,
-//                   inliers,rgb_dx_px,rgb_dy_px,mask_dx_px,mask_dy_px,status
-//                   (figures of a check that could not run are empty cells)
+//                   inliers,rgb_dx_px,rgb_dy_px,mask_dx_px,mask_dy_px,status,units_factor
+//                   (figures of a check that could not run are empty cells; scale is the total
+//                   GT/raw factor, units_factor the units check's part of it: 1 = no units
+//                   error, 0.001 = raw in millimetres with GT in metres, 0.25 / 4 = TransCG
+//                   L515 vs D435 depth scale, anything else measured)
 //   alignment.json  summary, thresholds, options, intrinsics findings, per-frame reasons
 //   flagged.txt     ids of flagged frames, one per line (the main job's --exclude FILE)
 //   alignment.html  flagged frames with their overlays (PNGs in overlays/)
@@ -21,7 +24,7 @@ namespace hdc::calib {
 
 inline constexpr const char* kAlignmentCsvHeader =
     "frame_id,valid_pixels,rot_deg,trans_mm,scale,rms_before_mm,rms_after_mm,inliers,rgb_dx_px,"
-    "rgb_dy_px,mask_dx_px,mask_dy_px,status";
+    "rgb_dy_px,mask_dx_px,mask_dy_px,status,units_factor";
 
 struct AlignmentReport {
   std::string dataset;

@@ -7,7 +7,10 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <vector>
 
 #include "calib/error.h"
@@ -16,19 +19,24 @@ namespace hdc::calib {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kParameters = 7;  // rotation (3), translation (3), scale (1)
 
 using DepthGrid = ceres::Grid2D<float, 1>;
 using DepthInterpolator = ceres::BiCubicInterpolator<DepthGrid>;
+using Vector7 = Eigen::Matrix<double, kParameters, 1>;
+using Matrix7 = Eigen::Matrix<double, kParameters, kParameters>;
 
 bool has_depth(float d) { return std::isfinite(d) && d > 0.0f; }
 
-// GT depth with every "no depth" pixel as exactly 0, so the validity tests are simple.
-cv::Mat clean_depth(const cv::Mat& depth) {
+// Depth with every "no depth" pixel as exactly 0, times `factor`.
+cv::Mat clean_depth(const cv::Mat& depth, double factor) {
   cv::Mat out(depth.size(), CV_32FC1);
   for (int y = 0; y < depth.rows; ++y) {
     const float* in = depth.ptr<float>(y);
     float* o = out.ptr<float>(y);
-    for (int x = 0; x < depth.cols; ++x) o[x] = has_depth(in[x]) ? in[x] : 0.0f;
+    for (int x = 0; x < depth.cols; ++x) {
+      o[x] = has_depth(in[x]) ? static_cast<float>(in[x] * factor) : 0.0f;
+    }
   }
   return out;
 }
@@ -50,6 +58,53 @@ Camera camera_for(const io::Intrinsics& k, const cv::Size& size) {
   return {at.fx, at.fy, at.cx, at.cy, size.width, size.height};
 }
 
+// One pyramid level: depths at half the previous size (a 2x2 block keeps its mean only where all
+// four pixels have depth and agree within 2 %, so no level invents surfaces across a jump).
+struct Level {
+  cv::Mat raw, gt;  // CV_32FC1, 0 = none
+  cv::Mat usable;   // CV_8UC1, nonzero = outside the dilated mask
+  Camera cam;
+};
+
+cv::Mat half_depth(const cv::Mat& d) {
+  cv::Mat out(d.rows / 2, d.cols / 2, CV_32FC1);
+  for (int y = 0; y < out.rows; ++y) {
+    const float* a = d.ptr<float>(2 * y);
+    const float* b = d.ptr<float>(2 * y + 1);
+    float* o = out.ptr<float>(y);
+    for (int x = 0; x < out.cols; ++x) {
+      const float v[4] = {a[2 * x], a[2 * x + 1], b[2 * x], b[2 * x + 1]};
+      const float lo = std::min({v[0], v[1], v[2], v[3]});
+      const float hi = std::max({v[0], v[1], v[2], v[3]});
+      o[x] = lo > 0.0f && hi - lo <= 0.02f * lo ? 0.25f * (v[0] + v[1] + v[2] + v[3]) : 0.0f;
+    }
+  }
+  return out;
+}
+
+cv::Mat half_mask(const cv::Mat& m) {
+  cv::Mat out(m.rows / 2, m.cols / 2, CV_8UC1);
+  for (int y = 0; y < out.rows; ++y) {
+    const unsigned char* a = m.ptr<unsigned char>(2 * y);
+    const unsigned char* b = m.ptr<unsigned char>(2 * y + 1);
+    unsigned char* o = out.ptr<unsigned char>(y);
+    for (int x = 0; x < out.cols; ++x) {
+      o[x] = a[2 * x] && a[2 * x + 1] && b[2 * x] && b[2 * x + 1] ? 255 : 0;
+    }
+  }
+  return out;
+}
+
+Level half_level(const Level& l) {
+  Level h;
+  h.raw = half_depth(l.raw);
+  h.gt = half_depth(l.gt);
+  h.usable = half_mask(l.usable);
+  h.cam = {l.cam.fx / 2, l.cam.fy / 2, (l.cam.cx + 0.5) / 2 - 0.5, (l.cam.cy + 0.5) / 2 - 0.5,
+           h.raw.cols,   h.raw.rows};
+  return h;
+}
+
 // The GT surface around a projected point: valid when the whole 4x4 bicubic support has depth
 // and no discontinuity (a jump would make the interpolated surface meaningless).
 bool support_is_smooth(const cv::Mat& gt, double u, double v) {
@@ -68,12 +123,15 @@ bool support_is_smooth(const cv::Mat& gt, double u, double v) {
   return hi - lo < 0.01f + 0.02f * lo;
 }
 
-// GT normal at a pixel from central differences of the GT point map (step 2 px), oriented
-// towards the camera. False where a neighbour is missing or across a discontinuity.
+// GT normal at a pixel from central differences of the GT point map, oriented towards the
+// camera. False where a neighbour is missing or across a discontinuity. The step grows with the
+// image (2 px up to 640 wide, 4 px at 1280): depth quantisation (half floats, millimetre PNGs)
+// would otherwise dominate the normals of a finely sampled surface.
 bool gt_normal(const cv::Mat& gt, const Camera& cam, int x, int y, Eigen::Vector3d* normal) {
-  constexpr int h = 2;
+  const int h = std::max(2, (cam.width + 160) / 320);
   if (x - h < 0 || y - h < 0 || x + h >= gt.cols || y + h >= gt.rows) return false;
   const float zc = gt.at<float>(y, x);
+  if (zc <= 0.0f) return false;
   auto point = [&](int px, int py, Eigen::Vector3d* p) {
     const double z = gt.at<float>(py, px);
     if (z <= 0.0 || std::abs(z - zc) > 0.01 + 0.05 * zc) return false;
@@ -95,105 +153,204 @@ bool gt_normal(const cv::Mat& gt, const Camera& cam, int x, int y, Eigen::Vector
   return true;
 }
 
-struct Parameters {
-  double angle_axis[3] = {0.0, 0.0, 0.0};
-  double translation[3] = {0.0, 0.0, 0.0};
+// External parameters: Q = R(angle_axis) * (scale * P) + t.
+struct Pose {
+  Eigen::Vector3d angle_axis = Eigen::Vector3d::Zero();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
   double scale = 1.0;
 };
 
-Eigen::Vector3d transform(const Parameters& p, const Eigen::Vector3d& raw_point) {
-  const double scaled[3] = {p.scale * raw_point.x(), p.scale * raw_point.y(),
-                            p.scale * raw_point.z()};
-  double q[3];
-  ceres::AngleAxisRotatePoint(p.angle_axis, scaled, q);
-  return {q[0] + p.translation[0], q[1] + p.translation[1], q[2] + p.translation[2]};
+Eigen::Matrix3d rotation(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-15) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
 }
+
+Eigen::Vector3d transform(const Pose& p, const Eigen::Vector3d& raw_point) {
+  return rotation(p.angle_axis) * (p.scale * raw_point) + p.t;
+}
+
+// Internal, normalised coordinates in which the information is analysed and the solve runs:
+// y = [w * rot_unit, tau, (s - 1) * scale_unit] with Q = R(w) (s P - c) + c + tau; c is the
+// centroid of the points, rot_unit their RMS distance from it and scale_unit their mean depth, so
+// a unit step in any coordinate moves the points by about a metre.
+struct Gauge {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  double rot_unit = 1.0;
+  double scale_unit = 1.0;
+};
+
+Vector7 to_internal(const Pose& p, const Gauge& g) {
+  Vector7 y;
+  y.head<3>() = p.angle_axis * g.rot_unit;
+  y.segment<3>(3) = p.t - g.c + rotation(p.angle_axis) * g.c;
+  y[6] = (p.scale - 1.0) * g.scale_unit;
+  return y;
+}
+
+Pose to_pose(const Vector7& y, const Gauge& g) {
+  Pose p;
+  p.angle_axis = y.head<3>() / g.rot_unit;
+  p.scale = 1.0 + y[6] / g.scale_unit;
+  p.t = y.segment<3>(3) + g.c - rotation(p.angle_axis) * g.c;
+  return p;
+}
+
+// The solve's parameterisation: y = y0 + B z, with B an orthonormal basis whose trailing
+// columns (the unobserved directions) are held at z = 0 by a SubsetManifold.
+struct Subspace {
+  Vector7 y0 = Vector7::Zero();
+  Matrix7 basis = Matrix7::Identity();
+  Gauge gauge;
+};
 
 // Point-to-plane residual through the interpolated GT depth: the corrected raw point q is
 // projected into the GT image; the GT point there is z_gt * q / q_z, so the residual along the
 // GT normal n is (n . q) * (1 - z_gt / q_z).
 struct PointToPlaneResidual {
-  PointToPlaneResidual(const DepthInterpolator& gt, const Camera& cam, const Eigen::Vector3d& p,
-                       const Eigen::Vector3d& n)
-      : gt_(gt), cam_(cam), p_(p), n_(n) {}
+  PointToPlaneResidual(const DepthInterpolator& gt, const Camera& cam, const Subspace& space,
+                       const Eigen::Vector3d& p, const Eigen::Vector3d& n)
+      : gt_(gt), cam_(cam), space_(space), p_(p), n_(n) {}
 
   template <typename T>
-  bool operator()(const T* angle_axis, const T* translation, const T* scale, T* residual) const {
-    const T scaled[3] = {scale[0] * p_.x(), scale[0] * p_.y(), scale[0] * p_.z()};
+  bool operator()(const T* z, T* residual) const {
+    T y[kParameters];
+    for (int i = 0; i < kParameters; ++i) {
+      y[i] = T(space_.y0[i]);
+      for (int j = 0; j < kParameters; ++j) y[i] += T(space_.basis(i, j)) * z[j];
+    }
+    const Gauge& g = space_.gauge;
+    const T w[3] = {y[0] / T(g.rot_unit), y[1] / T(g.rot_unit), y[2] / T(g.rot_unit)};
+    const T s = T(1.0) + y[6] / T(g.scale_unit);
+    const T centred[3] = {s * T(p_.x()) - T(g.c.x()), s * T(p_.y()) - T(g.c.y()),
+                          s * T(p_.z()) - T(g.c.z())};
     T q[3];
-    ceres::AngleAxisRotatePoint(angle_axis, scaled, q);
-    for (int i = 0; i < 3; ++i) q[i] += translation[i];
+    ceres::AngleAxisRotatePoint(w, centred, q);
+    for (int i = 0; i < 3; ++i) q[i] += T(g.c[i]) + y[3 + i];
     if (q[2] < T(1e-3)) return false;
     const T u = T(cam_.fx) * q[0] / q[2] + T(cam_.cx);
     const T v = T(cam_.fy) * q[1] / q[2] + T(cam_.cy);
-    T z;
-    gt_.Evaluate(v, u, &z);
+    T depth;
+    gt_.Evaluate(v, u, &depth);
     const T along_normal = T(n_.x()) * q[0] + T(n_.y()) * q[1] + T(n_.z()) * q[2];
-    residual[0] = along_normal * (T(1.0) - z / q[2]);
+    residual[0] = along_normal * (T(1.0) - depth / q[2]);
     return true;
   }
 
   const DepthInterpolator& gt_;
   Camera cam_;
+  const Subspace& space_;
   Eigen::Vector3d p_;
   Eigen::Vector3d n_;
 };
 
-struct Correspondence {
-  int sample;
-  Eigen::Vector3d normal;
+struct LevelData {
+  Level level;
+  std::unique_ptr<DepthGrid> grid;
+  std::unique_ptr<DepthInterpolator> interp;
+  std::vector<Eigen::Vector3d> points;  // normal-space sample, raw points in metres
 };
 
-// Residual of one sample under `p` with a fresh correspondence; false where the projection
+// Residual of one raw point under `p` with a fresh correspondence; false where the projection
 // leaves the image or lands on an unusable part of the GT.
-bool evaluate_sample(const cv::Mat& gt, const DepthInterpolator& interp, const Camera& cam,
-                     const Parameters& p, const Eigen::Vector3d& raw_point, Eigen::Vector3d* normal,
-                     double* residual) {
+bool evaluate_point(const LevelData& d, const Pose& p, const Eigen::Vector3d& raw_point,
+                    Eigen::Vector3d* normal, double* residual) {
+  const Camera& cam = d.level.cam;
   const Eigen::Vector3d q = transform(p, raw_point);
   if (q.z() < 1e-3) return false;
   const double u = cam.fx * q.x() / q.z() + cam.cx;
   const double v = cam.fy * q.y() / q.z() + cam.cy;
   if (!(u >= 2.0 && v >= 2.0 && u < cam.width - 3.0 && v < cam.height - 3.0)) return false;
-  if (!support_is_smooth(gt, u, v)) return false;
+  if (!support_is_smooth(d.level.gt, u, v)) return false;
   Eigen::Vector3d n;
-  if (!gt_normal(gt, cam, static_cast<int>(std::lround(u)), static_cast<int>(std::lround(v)), &n)) {
+  if (!gt_normal(d.level.gt, cam, static_cast<int>(std::lround(u)),
+                 static_cast<int>(std::lround(v)), &n)) {
     return false;
   }
   double z;
-  interp.Evaluate(v, u, &z);
+  d.interp->Evaluate(v, u, &z);
   *residual = n.dot(q) * (1.0 - z / q.z());
   if (normal) *normal = n;
   return true;
 }
 
-struct ResidualStats {
-  int matched = 0;
-  int inliers = 0;
-  double rms = 0.0;
-};
-
-ResidualStats residual_stats(const cv::Mat& gt, const DepthInterpolator& interp, const Camera& cam,
-                             const Parameters& p, const std::vector<Eigen::Vector3d>& points,
-                             double inlier_m) {
-  ResidualStats stats;
-  double sum = 0.0;
-  for (const auto& point : points) {
-    double r;
-    if (!evaluate_sample(gt, interp, cam, p, point, nullptr, &r)) continue;
-    ++stats.matched;
-    sum += r * r;
-    if (std::abs(r) < inlier_m) ++stats.inliers;
+// Normal-space sampling: valid pixels are binned by their GT normal's (nx, ny); bins are visited
+// in turn, each giving its next pixel (in a fixed pseudo-random order), until `count` points.
+std::vector<Eigen::Vector3d> sample_points(const Level& l, int count, int bins) {
+  bins = std::max(bins, 1);
+  std::vector<std::vector<std::pair<std::uint64_t, cv::Point>>> by_bin(
+      static_cast<std::size_t>(bins * bins));
+  for (int y = 0; y < l.raw.rows; ++y) {
+    const float* r = l.raw.ptr<float>(y);
+    const float* g = l.gt.ptr<float>(y);
+    const unsigned char* u = l.usable.ptr<unsigned char>(y);
+    for (int x = 0; x < l.raw.cols; ++x) {
+      if (!(r[x] > 0.0f && g[x] > 0.0f && u[x])) continue;
+      Eigen::Vector3d n;
+      if (!gt_normal(l.gt, l.cam, x, y, &n)) continue;
+      const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins), 0, bins - 1);
+      const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins), 0, bins - 1);
+      std::uint64_t h = (static_cast<std::uint64_t>(y) << 32) ^ static_cast<std::uint64_t>(x);
+      h = (h ^ (h >> 33)) * 0xff51afd7ed558ccdULL;
+      h = (h ^ (h >> 33)) * 0xc4ceb9fe1a85ec53ULL;
+      by_bin[static_cast<std::size_t>(by * bins + bx)].push_back({h ^ (h >> 33), {x, y}});
+    }
   }
-  if (stats.matched > 0) stats.rms = std::sqrt(sum / stats.matched);
-  return stats;
+  for (auto& bin : by_bin) {
+    std::sort(bin.begin(), bin.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+  }
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(static_cast<std::size_t>(count));
+  for (std::size_t k = 0; static_cast<int>(points.size()) < count; ++k) {
+    bool any = false;
+    for (const auto& bin : by_bin) {
+      if (k >= bin.size()) continue;
+      any = true;
+      const cv::Point px = bin[k].second;
+      const double d = l.raw.at<float>(px);
+      points.emplace_back((px.x - l.cam.cx) / l.cam.fx * d, (px.y - l.cam.cy) / l.cam.fy * d, d);
+      if (static_cast<int>(points.size()) == count) break;
+    }
+    if (!any) break;
+  }
+  return points;
 }
 
-// Smallest over largest eigenvalue of the Jacobi-normalised Gauss-Newton matrix: near zero when
-// some direction of the parameters is not observed by the geometry.
-double information_ratio(ceres::Problem& problem) {
+double huber(double r, double delta) {
+  const double a = std::abs(r);
+  return a <= delta ? a * a : 2.0 * delta * a - delta * delta;
+}
+
+struct Evaluation {
+  double cost = 0.0;  // mean rho over the evaluation points
+  int matched = 0;
+  int inliers = 0;
+};
+
+Evaluation evaluate(const LevelData& d, const Pose& p, const DepthAlignmentOptions& o) {
+  Evaluation e;
+  const double at_gate = huber(o.gate_m, o.huber_m);
+  double sum = 0.0;
+  for (const auto& point : d.points) {
+    double r;
+    if (!evaluate_point(d, p, point, nullptr, &r) || std::abs(r) > o.gate_m) {
+      sum += at_gate;
+      continue;
+    }
+    ++e.matched;
+    sum += huber(r, o.huber_m);
+    if (std::abs(r) < o.inlier_m) ++e.inliers;
+  }
+  e.cost = d.points.empty() ? at_gate : sum / static_cast<double>(d.points.size());
+  return e;
+}
+
+// J^T J / N of the robustified residuals in the internal coordinates, at z = 0.
+Matrix7 information(ceres::Problem& problem, int residuals) {
   ceres::CRSMatrix jacobian;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), nullptr, nullptr, nullptr, &jacobian);
-  Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(jacobian.num_cols, jacobian.num_cols);
+  Matrix7 jtj = Matrix7::Zero();
   for (int row = 0; row < jacobian.num_rows; ++row) {
     for (int a = jacobian.rows[row]; a < jacobian.rows[row + 1]; ++a) {
       for (int b = jacobian.rows[row]; b < jacobian.rows[row + 1]; ++b) {
@@ -201,27 +358,111 @@ double information_ratio(ceres::Problem& problem) {
       }
     }
   }
-  std::vector<int> used;
-  for (int i = 0; i < jtj.rows(); ++i) {
-    if (jtj(i, i) > 0.0) used.push_back(i);
-  }
-  if (used.empty()) return 0.0;
-  Eigen::MatrixXd normalised(used.size(), used.size());
-  for (std::size_t i = 0; i < used.size(); ++i) {
-    for (std::size_t j = 0; j < used.size(); ++j) {
-      normalised(i, j) =
-          jtj(used[i], used[j]) / std::sqrt(jtj(used[i], used[i]) * jtj(used[j], used[j]));
-    }
-  }
-  const Eigen::VectorXd eig =
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(normalised).eigenvalues();
-  return eig.maxCoeff() > 0.0 ? eig.minCoeff() / eig.maxCoeff() : 0.0;
+  return jtj / std::max(residuals, 1);
 }
 
-double median(std::vector<double> values) {
-  const auto mid = values.begin() + values.size() / 2;
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
+// Which directions the geometry observes. Rigid directions come from the eigenvectors of the
+// 6x6 rigid block; the scale is solved only where it is separable from them (its Schur
+// complement given the observed rigid directions is not negligible), otherwise it stays fixed
+// and an offset along a normal is reported as translation.
+struct Observability {
+  Matrix7 basis = Matrix7::Identity();  // observed columns first
+  int observed = 0;
+  bool scale_free = false;
+  bool scale_inseparable = false;    // estimate_scale, but not separable here
+  Eigen::MatrixXd unobserved_rigid;  // 6 x m, internal units
+  double conditioning = 0.0;
+};
+
+Observability analyse(const Matrix7& h, bool estimate_scale, double ratio) {
+  Observability o;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> rigid(h.topLeftCorner<6, 6>());
+  const Eigen::Matrix<double, 6, 1> lambda = rigid.eigenvalues();  // ascending
+  const double largest = std::max(h.diagonal().maxCoeff(), lambda.maxCoeff());
+  if (!(largest > 0.0)) {
+    o.unobserved_rigid = Eigen::MatrixXd::Identity(6, 6);
+    o.scale_inseparable = estimate_scale;
+    return o;
+  }
+  std::vector<int> seen, unseen;
+  for (int i = 5; i >= 0; --i) (lambda[i] >= ratio * largest ? seen : unseen).push_back(i);
+  int column = 0;
+  double schur = h(6, 6);
+  for (int i : seen) {
+    o.basis.col(column).setZero();
+    o.basis.col(column).head<6>() = rigid.eigenvectors().col(i);
+    const double g = rigid.eigenvectors().col(i).dot(h.block<6, 1>(0, 6));
+    schur -= g * g / lambda[i];
+    ++column;
+  }
+  o.scale_free = estimate_scale && schur >= ratio * largest;
+  o.scale_inseparable = estimate_scale && !o.scale_free;
+  if (o.scale_free) o.basis.col(column++) = Vector7::Unit(6);
+  o.observed = column;
+  o.unobserved_rigid.resize(6, static_cast<Eigen::Index>(unseen.size()));
+  for (std::size_t k = 0; k < unseen.size(); ++k) {
+    o.basis.col(column).setZero();
+    o.basis.col(column).head<6>() = rigid.eigenvectors().col(unseen[k]);
+    o.unobserved_rigid.col(static_cast<Eigen::Index>(k)) = rigid.eigenvectors().col(unseen[k]);
+    ++column;
+  }
+  if (!o.scale_free) o.basis.col(column++) = Vector7::Unit(6);
+  // Conditioning over what is solved (1 = all equally observed).
+  double smallest = largest;
+  for (int i : seen) smallest = std::min(smallest, lambda[i]);
+  if (o.scale_free) smallest = std::min(smallest, schur);
+  o.conditioning = o.observed > 0 ? smallest / largest : 0.0;
+  return o;
+}
+
+std::string direction(const Eigen::Vector3d& v) {
+  Eigen::Vector3d u = v.normalized();
+  // Sign convention: largest component positive, so the same direction reads the same.
+  Eigen::Index i;
+  u.cwiseAbs().maxCoeff(&i);
+  if (u[i] < 0) u = -u;
+  std::ostringstream s;
+  s.precision(2);
+  s << std::fixed << "(" << u.x() << ", " << u.y() << ", " << u.z() << ")";
+  return s.str();
+}
+
+// The unobserved rigid directions in words, from the rotation and translation parts of the
+// unobserved subspace (camera coordinates).
+std::vector<std::string> describe_unobserved(const Observability& o) {
+  std::vector<std::string> out;
+  auto part = [&](int offset, const char* what) {
+    if (o.unobserved_rigid.cols() == 0) return;
+    const Eigen::MatrixXd block = o.unobserved_rigid.middleRows(offset, 3);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(block, Eigen::ComputeFullU);
+    int rank = 0;
+    for (Eigen::Index i = 0; i < svd.singularValues().size(); ++i) {
+      rank += svd.singularValues()[i] > 0.7;
+    }
+    if (rank == 1) {
+      out.push_back(std::string(what) + (offset == 0 ? " about " : " along ") +
+                    direction(svd.matrixU().col(0)));
+    } else if (rank == 2) {
+      const Eigen::Vector3d a = svd.matrixU().col(0), b = svd.matrixU().col(1);
+      const Eigen::Vector3d normal = a.cross(b);
+      out.push_back(std::string(what) + (offset == 0 ? " about axes normal to " : " normal to ") +
+                    direction(normal));
+    } else if (rank == 3) {
+      out.push_back(std::string(what) + " (all axes)");
+    }
+  };
+  part(0, "rotation");
+  part(3, "translation");
+  if (out.empty() && o.unobserved_rigid.cols() > 0) {
+    out.push_back(std::to_string(o.unobserved_rigid.cols()) +
+                  " coupled rotation/translation direction(s)");
+  }
+  if (o.scale_inseparable) {
+    out.push_back(
+        "scale (not separable from an offset along the surface normal, which is "
+        "reported as translation)");
+  }
+  return out;
 }
 
 void check_inputs(const cv::Mat& raw, const cv::Mat& gt, const cv::Mat& mask) {
@@ -239,150 +480,231 @@ void check_inputs(const cv::Mat& raw, const cv::Mat& gt, const cv::Mat& mask) {
   }
 }
 
-}  // namespace
+std::string mm(double metres) {
+  std::ostringstream s;
+  s.precision(2);
+  s << std::fixed << metres * 1000.0 << " mm";
+  return s.str();
+}
 
-DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt_in, const cv::Mat& mask,
-                                    const io::Intrinsics& intrinsics,
-                                    const DepthAlignmentOptions& options) {
-  check_inputs(raw, gt_in, mask);
-  const Camera cam = camera_for(intrinsics, raw.size());
-  const cv::Mat gt = clean_depth(gt_in);
+// One correspondence round on `d`: matches at `pose`, the observable subspace there, the solve.
+struct Round {
+  bool ok = false;      // a solve ran
+  bool failed = false;  // Ceres failed (message in `message`)
+  bool converged = false;
+  int matches = 0;
+  Observability observability;
+  std::string message;
+};
 
-  cv::Mat excluded = cv::Mat::zeros(raw.size(), CV_8UC1);
-  if (!mask.empty()) {
-    excluded = mask > 0;
-    if (options.mask_dilation_px > 0) {
-      const int k = 2 * options.mask_dilation_px + 1;
-      cv::dilate(excluded, excluded, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
+                  const DepthAlignmentOptions& o) {
+  Round round;
+  struct Match {
+    Eigen::Vector3d point, normal;
+  };
+  std::vector<Match> matches;
+  for (const auto& point : d.points) {
+    Eigen::Vector3d n;
+    double r;
+    if (evaluate_point(d, pose, point, &n, &r) && std::abs(r) < gate) {
+      matches.push_back({point, n});
     }
   }
+  round.matches = static_cast<int>(matches.size());
+  if (round.matches < std::max(o.min_points, 8)) return round;
 
-  DepthAlignment result;
-  std::vector<cv::Point> valid;
-  for (int y = 0; y < raw.rows; ++y) {
-    const float* r = raw.ptr<float>(y);
-    const float* g = gt.ptr<float>(y);
-    const unsigned char* e = excluded.ptr<unsigned char>(y);
-    for (int x = 0; x < raw.cols; ++x) {
-      if (has_depth(r[x]) && g[x] > 0.0f && e[x] == 0) valid.emplace_back(x, y);
+  Subspace space;
+  space.gauge = gauge;
+  space.y0 = to_internal(pose, gauge);
+  double z[kParameters] = {0, 0, 0, 0, 0, 0, 0};
+  auto build = [&](ceres::Problem& problem) {
+    ceres::LossFunction* loss = new ceres::HuberLoss(o.huber_m);
+    for (const auto& m : matches) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PointToPlaneResidual, 1, kParameters>(
+              new PointToPlaneResidual(*d.interp, d.level.cam, space, m.point, m.normal)),
+          loss, z);
     }
+  };
+  {
+    ceres::Problem probe;
+    build(probe);
+    round.observability =
+        analyse(information(probe, round.matches), o.estimate_scale, o.unobserved_ratio);
   }
-  result.valid_pixels = static_cast<int>(valid.size());
-  const int min_points = std::max(options.min_points, 8);
-  if (result.valid_pixels < min_points) {
-    result.reason = "only " + std::to_string(result.valid_pixels) +
-                    " pixels have depth in both raw and GT outside the mask";
-    return result;
+  if (round.observability.observed == 0) return round;
+  space.basis = round.observability.basis;
+
+  ceres::Problem problem;
+  build(problem);
+  if (round.observability.observed < kParameters) {
+    std::vector<int> fixed;
+    for (int i = round.observability.observed; i < kParameters; ++i) fixed.push_back(i);
+    problem.SetManifold(z, new ceres::SubsetManifold(kParameters, fixed));
   }
-
-  // Evenly spread samples; the scale starts from the median GT/raw ratio so that unit errors of
-  // any size (x4, x0.25, x1000) start inside the solver's basin.
-  const std::size_t count = std::min<std::size_t>(valid.size(), std::max(options.max_points, 1));
-  std::vector<Eigen::Vector3d> points;
-  std::vector<double> ratios;
-  points.reserve(count);
-  ratios.reserve(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    const cv::Point px = valid[(i * valid.size()) / count];
-    const double d = raw.at<float>(px);
-    points.emplace_back((px.x - cam.cx) / cam.fx * d, (px.y - cam.cy) / cam.fy * d, d);
-    ratios.push_back(gt.at<float>(px) / d);
-  }
-
-  const DepthGrid grid(gt.ptr<float>(0), 0, gt.rows, 0, gt.cols);
-  const DepthInterpolator interp(grid);
-
-  const Parameters identity;
-  result.rms_before_mm =
-      residual_stats(gt, interp, cam, identity, points, options.inlier_m).rms * 1000.0;
-
-  Parameters p;
-  p.scale = options.estimate_scale ? median(ratios) : 1.0;
-  result.initial_scale = p.scale;
-
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.solver_iterations;
+  solver_options.max_num_iterations = o.solver_iterations;
   solver_options.num_threads = 1;
   solver_options.logging_type = ceres::SILENT;
   solver_options.function_tolerance = 1e-10;
   solver_options.parameter_tolerance = 1e-10;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable()) {
+    round.failed = true;
+    round.message = "Ceres failed: " + summary.message;
+    return round;
+  }
+  Vector7 zv;
+  for (int i = 0; i < kParameters; ++i) zv[i] = z[i];
+  pose = to_pose(space.y0 + space.basis * zv, gauge);
+  round.ok = true;
+  round.converged = summary.termination_type == ceres::CONVERGENCE;
+  return round;
+}
 
-  bool converged = false;
-  std::array<double, 3> last_change{0.0, 0.0, 0.0};
-  bool last_solve_converged = false;
-  double information = 0.0;
-  for (int round = 0; round < options.outer_iterations && !converged; ++round) {
-    result.rounds = round + 1;
-    std::vector<Correspondence> matches;
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      Eigen::Vector3d n;
-      double r;
-      if (evaluate_sample(gt, interp, cam, p, points[i], &n, &r) && std::abs(r) < options.gate_m) {
-        matches.push_back({static_cast<int>(i), n});
-      }
-    }
-    if (static_cast<int>(matches.size()) < min_points) {
-      result.status = CheckStatus::insufficient;
-      result.reason =
-          "only " + std::to_string(matches.size()) + " points found a usable GT correspondence";
-      return result;
-    }
+}  // namespace
 
-    const Parameters before = p;
-    ceres::Problem problem;
-    ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_m);
-    for (const auto& m : matches) {
-      auto* cost = new ceres::AutoDiffCostFunction<PointToPlaneResidual, 1, 3, 3, 1>(
-          new PointToPlaneResidual(interp, cam, points[m.sample], m.normal));
-      problem.AddResidualBlock(cost, loss, p.angle_axis, p.translation, &p.scale);
-    }
-    if (options.estimate_scale) {
-      problem.SetParameterLowerBound(&p.scale, 0, 1e-6);
-    } else {
-      problem.SetParameterBlockConstant(&p.scale);
-    }
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable()) {
-      result.status = CheckStatus::not_converged;
-      result.reason = "Ceres failed: " + summary.message;
-      return result;
-    }
-    last_solve_converged = summary.termination_type == ceres::CONVERGENCE;
+DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
+                                    const cv::Mat& mask, const io::Intrinsics& intrinsics,
+                                    const DepthAlignmentOptions& options) {
+  check_inputs(raw_in, gt_in, mask);
+  const Camera cam = camera_for(intrinsics, raw_in.size());
+  DepthAlignment result;
 
-    double change_rot = 0.0, change_t = 0.0;
-    for (int i = 0; i < 3; ++i) {
-      change_rot = std::max(change_rot, std::abs(p.angle_axis[i] - before.angle_axis[i]));
-      change_t = std::max(change_t, std::abs(p.translation[i] - before.translation[i]));
-    }
-    const double change_s = std::abs(p.scale - before.scale) / std::max(before.scale, 1e-9);
-    converged = last_solve_converged && change_rot < 1e-6 && change_t < 1e-6 && change_s < 1e-6;
-    if (!converged && round + 1 == options.outer_iterations) {
-      // Out of rounds: on real data the correspondence set flickers between rounds; accept
-      // movement far below any flagging threshold (0.006 deg, 0.1 mm, 1e-4 in scale).
-      converged = last_solve_converged && change_rot < 1e-4 && change_t < 1e-4 && change_s < 1e-4;
-      last_change = {change_rot, change_t, change_s};
-    }
-    if (converged) information = information_ratio(problem);
+  // (1) Units, before any geometry.
+  DepthUnitsOptions units_options = options.units;
+  units_options.mask_dilation_px = options.mask_dilation_px;
+  units_options.min_pixels = std::max(options.min_points, 8);
+  result.units = check_depth_units(raw_in, gt_in, mask, units_options);
+  result.valid_pixels = result.units.pixels;
+  result.initial_scale = result.units.ratio;
+  if (result.units.status != CheckStatus::ok) {
+    result.reason = result.units.reason;
+    return result;
+  }
+  // The fit works in metres: a GT whose median depth is beyond any depth camera's range in
+  // metres is taken to be in millimetres.
+  result.gt_unit_m = result.units.gt_median > 20.0 ? 0.001 : 1.0;
+
+  // (2) Pyramid of the units-corrected depths.
+  std::vector<LevelData> levels(1);
+  levels[0].level.raw = clean_depth(raw_in, result.units.factor * result.gt_unit_m);
+  levels[0].level.gt = clean_depth(gt_in, result.gt_unit_m);
+  levels[0].level.usable = usable_depth_region(mask, raw_in.size(), options.mask_dilation_px);
+  levels[0].level.cam = cam;
+  while (static_cast<int>(levels.size()) < std::max(options.pyramid_levels, 1) &&
+         levels.back().level.cam.width / 2 >= options.min_level_width) {
+    LevelData next;
+    next.level = half_level(levels.back().level);
+    levels.push_back(std::move(next));
+  }
+  for (auto& d : levels) {
+    d.grid = std::make_unique<DepthGrid>(d.level.gt.ptr<float>(0), 0, d.level.gt.rows, 0,
+                                         d.level.gt.cols);
+    d.interp = std::make_unique<DepthInterpolator>(*d.grid);
+    d.points = sample_points(d.level, std::max(options.max_points, 1), options.normal_bins);
+  }
+  LevelData& finest = levels[0];
+  const int min_points = std::max(options.min_points, 8);
+  if (static_cast<int>(finest.points.size()) < min_points) {
+    result.reason = "only " + std::to_string(finest.points.size()) +
+                    " pixels with a GT normal have depth in both raw and GT outside the mask";
+    return result;
   }
 
-  result.angle_axis = {p.angle_axis[0], p.angle_axis[1], p.angle_axis[2]};
-  result.translation_m = {p.translation[0], p.translation[1], p.translation[2]};
-  result.scale = p.scale;
-  result.conditioning = information;
-  result.rotation_deg =
-      std::sqrt(p.angle_axis[0] * p.angle_axis[0] + p.angle_axis[1] * p.angle_axis[1] +
-                p.angle_axis[2] * p.angle_axis[2]) *
-      180.0 / kPi;
-  result.translation_mm =
-      std::sqrt(p.translation[0] * p.translation[0] + p.translation[1] * p.translation[1] +
-                p.translation[2] * p.translation[2]) *
-      1000.0;
-  const ResidualStats after = residual_stats(gt, interp, cam, p, points, options.inlier_m);
+  Gauge gauge;
+  for (const auto& p : finest.points) gauge.c += p;
+  gauge.c /= static_cast<double>(finest.points.size());
+  double spread = 0.0;
+  for (const auto& p : finest.points) spread += (p - gauge.c).squaredNorm();
+  gauge.rot_unit = std::max(std::sqrt(spread / finest.points.size()), 1e-3);
+  gauge.scale_unit = std::max(gauge.c.norm(), 1e-3);
+
+  // (3) Coarse to fine from identity (the units factor is already applied).
+  const Pose start;
+  const Evaluation before = evaluate(finest, start, options);
+  result.rms_before_mm = std::sqrt(before.cost) * 1000.0;
+
+  Pose pose = start;
+  bool converged = false;
+  Round last;
+  std::array<double, 3> last_change{0.0, 0.0, 0.0};
+  for (int li = static_cast<int>(levels.size()) - 1; li >= 0; --li) {
+    const LevelData& d = levels[static_cast<std::size_t>(li)];
+    const bool fine = li == 0;
+    const double gate = fine ? options.gate_m : 2.0 * options.gate_m;
+    if (!fine && static_cast<int>(d.points.size()) < min_points) continue;
+    ++result.levels;
+    converged = false;
+    for (int round = 0; round < options.outer_iterations && !converged; ++round) {
+      ++result.rounds;
+      const Pose previous = pose;
+      Round r = solve_round(d, pose, gauge, gate, options);
+      if (r.failed) {
+        result.status = CheckStatus::not_converged;
+        result.reason = r.message;
+        return result;
+      }
+      if (!r.ok) {
+        if (!fine) break;  // a coarse level without enough support: go on finer
+        if (r.matches < min_points) {
+          result.reason =
+              "only " + std::to_string(r.matches) + " points found a usable GT correspondence";
+        } else {
+          result.reason = "the geometry outside the mask observes no direction of the motion";
+        }
+        result.status = CheckStatus::insufficient;
+        return result;
+      }
+      last = r;
+      const double change_rot = (pose.angle_axis - previous.angle_axis).cwiseAbs().maxCoeff();
+      const double change_t = (pose.t - previous.t).cwiseAbs().maxCoeff();
+      const double change_s = std::abs(pose.scale - previous.scale);
+      const double tight = fine ? 1e-6 : 1e-5;
+      converged = r.converged && change_rot < tight && change_t < tight && change_s < tight;
+      if (!converged && fine && round + 1 == options.outer_iterations) {
+        // Out of rounds: on real data the correspondence set flickers between rounds; accept
+        // movement far below any flagging threshold (0.006 deg, 0.1 mm, 1e-4 in scale).
+        converged = r.converged && change_rot < 1e-4 && change_t < 1e-4 && change_s < 1e-4;
+        last_change = {change_rot, change_t, change_s};
+      }
+    }
+  }
+
+  // (4) What was observed, at the solution.
+  result.observed_parameters = last.observability.observed;
+  result.unobserved = describe_unobserved(last.observability);
+  result.conditioning = last.observability.conditioning;
+
+  // (5) Monotone acceptance on the robust cost over the finest level's evaluation points.
+  Evaluation after = evaluate(finest, pose, options);
+  bool rejected = false;
+  if (after.cost > before.cost) {
+    rejected = after.cost > before.cost * (1.0 + 1e-9) + 1e-18;
+    const double raised_from = std::sqrt(before.cost), raised_to = std::sqrt(after.cost);
+    pose = start;
+    after = before;
+    if (rejected) {
+      result.status = CheckStatus::not_converged;
+      result.reason = "the fit raised the robust RMS from " + mm(raised_from) + " to " +
+                      mm(raised_to) + "; no correction is reported";
+    }
+  }
+
+  result.angle_axis = {pose.angle_axis[0], pose.angle_axis[1], pose.angle_axis[2]};
+  result.translation_m = {pose.t[0], pose.t[1], pose.t[2]};
+  result.fit_scale = pose.scale;
+  result.scale = pose.scale * result.units.factor;
+  result.rotation_deg = pose.angle_axis.norm() * 180.0 / kPi;
+  result.translation_mm = pose.t.norm() * 1000.0;
   result.points = after.matched;
-  result.rms_after_mm = after.rms * 1000.0;
-  result.inlier_share = static_cast<double>(after.inliers) / static_cast<double>(points.size());
+  result.rms_after_mm = std::sqrt(after.cost) * 1000.0;
+  result.inlier_share =
+      static_cast<double>(after.inliers) / static_cast<double>(finest.points.size());
+  if (rejected) return result;
 
   if (!converged) {
     result.status = CheckStatus::not_converged;
@@ -391,11 +713,15 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt_in, co
                     std::to_string(last_change[0] * 180.0 / kPi) + " deg, " +
                     std::to_string(last_change[1] * 1000.0) + " mm, scale " +
                     std::to_string(last_change[2]) + ")";
-  } else if (information < options.min_information_ratio) {
-    result.status = CheckStatus::insufficient;
-    result.reason = "geometry outside the mask does not constrain every parameter (e.g. one plane)";
-  } else {
-    result.status = CheckStatus::ok;
+    return result;
+  }
+  result.status = CheckStatus::ok;
+  if (!result.unobserved.empty()) {
+    std::string list;
+    for (const auto& u : result.unobserved) list += (list.empty() ? "" : "; ") + u;
+    result.reason = "solved the observed part only (" + std::to_string(result.observed_parameters) +
+                    " of " + std::to_string(options.estimate_scale ? 7 : 6) +
+                    " parameters); unobserved: " + list;
   }
   return result;
 }
@@ -404,12 +730,13 @@ cv::Mat apply_depth_alignment(const cv::Mat& raw, const io::Intrinsics& intrinsi
                               const DepthAlignment& alignment) {
   if (raw.type() != CV_32FC1) throw CalibError("apply_depth_alignment: raw must be CV_32FC1");
   const Camera cam = camera_for(intrinsics, raw.size());
-  Parameters p;
+  Pose p;
   for (int i = 0; i < 3; ++i) {
     p.angle_axis[i] = alignment.angle_axis[i];
-    p.translation[i] = alignment.translation_m[i];
+    p.t[i] = alignment.translation_m[i] / alignment.gt_unit_m;  // into the GT's units
   }
   p.scale = alignment.scale;
+  const Eigen::Matrix3d r = rotation(p.angle_axis);
   cv::Mat out = cv::Mat::zeros(raw.size(), CV_32FC1);
   for (int y = 0; y < raw.rows; ++y) {
     const float* row = raw.ptr<float>(y);
@@ -417,7 +744,8 @@ cv::Mat apply_depth_alignment(const cv::Mat& raw, const io::Intrinsics& intrinsi
       if (!has_depth(row[x])) continue;
       const double d = row[x];
       const Eigen::Vector3d q =
-          transform(p, {(x - cam.cx) / cam.fx * d, (y - cam.cy) / cam.fy * d, d});
+          r * (p.scale * Eigen::Vector3d((x - cam.cx) / cam.fx * d, (y - cam.cy) / cam.fy * d, d)) +
+          p.t;
       if (q.z() <= 0.0) continue;
       const long u = std::lround(cam.fx * q.x() / q.z() + cam.cx);
       const long v = std::lround(cam.fy * q.y() / q.z() + cam.cy);

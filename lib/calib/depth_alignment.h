@@ -5,51 +5,80 @@
 // Q = R * (scale * P) + t, i.e. (R, t) is the raw camera's pose in the GT camera's frame and
 // `scale` the factor the raw depth must be multiplied by (gt ~= scale * raw). Q is projected
 // into the GT image and compared with the GT surface there along the GT normal.
-// Catches camera motion between captures, wrong depth units (scale 4 or 0.25) and bad renders.
+//
+// Steps: (1) the units check (calib/depth_units.h) on the whole frame; a units error is its
+// own finding and the raw depth is multiplied by its factor before anything else. (2) Points are
+// chosen by normal-space sampling (Rusinkiewicz & Levoy 2001: equal shares per bin of GT normal
+// direction), so a few small objects on a large table carry as much weight as the table.
+// (3) Coarse to fine over an image pyramid. (4) Each round measures which parameter directions
+// the geometry observes (eigen-analysis of the normalised Gauss-Newton information); only those
+// are solved, the rest stay at their start and are named (a bare plane observes its tilt and
+// the offset along its normal, not in-plane translation, rotation about the normal, or a scale
+// apart from that offset). (5) Monotone acceptance: the solution is kept only if it does not
+// raise the robust cost over the evaluation points; otherwise the start is reported with
+// `not_converged`.
 #pragma once
 
 #include <array>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "calib/check_status.h"
+#include "calib/depth_units.h"
 #include "io/intrinsics.h"
 
 namespace hdc::calib {
 
 struct DepthAlignmentOptions {
   bool estimate_scale = true;
-  int max_points = 4000;       // pixels sampled (evenly) from those valid in both depths
+  int max_points = 4000;       // points per pyramid level (normal-space sampling)
   int min_points = 200;        // fewer valid pixels or correspondences -> insufficient
   int mask_dilation_px = 7;    // the object mask is grown by this much and excluded
-  int outer_iterations = 8;    // correspondence re-selection rounds
+  int pyramid_levels = 3;      // coarse-to-fine levels at most (each half the size of the next)
+  int min_level_width = 240;   // a coarser level is used only while at least this wide
+  int outer_iterations = 8;    // correspondence re-selection rounds per level
   int solver_iterations = 25;  // Ceres iterations per round
+  int normal_bins = 12;        // per axis of the (nx, ny) grid of normal-space sampling
   double huber_m = 0.004;      // robust loss scale on the point-to-plane residual
-  double gate_m = 0.05;        // correspondences further than this (after scale init) are dropped
+  double gate_m = 0.05;        // correspondences further than this are dropped (finest level)
   double inlier_m = 0.01;      // |residual| below this after the solve counts as inlier
-  // Normalised Gauss-Newton information below this fraction of its largest eigenvalue means the
-  // geometry does not constrain all parameters (e.g. a single plane): insufficient.
-  double min_information_ratio = 1e-4;
+  // A direction of the normalised information with eigenvalue below this fraction of the
+  // largest is unobserved by the geometry and left out of the solve.
+  double unobserved_ratio = 1e-3;
+  DepthUnitsOptions units;  // mask_dilation_px is taken from above
 };
 
 struct DepthAlignment {
   CheckStatus status = CheckStatus::insufficient;  // ok | insufficient | not_converged
-  std::string reason;                              // why, where not ok
-  int valid_pixels = 0;                            // valid in raw and GT, outside the dilated mask
-  int points = 0;  // sampled points that found a correspondence at the solution
+  std::string reason;    // why, where not ok; where ok but partial, the unobserved components
+  DepthUnits units;      // the units check that ran first
+  int valid_pixels = 0;  // valid in raw and GT, outside the dilated mask
+  int points = 0;        // evaluation points that found a correspondence at the solution
   std::array<double, 3> angle_axis{0.0, 0.0, 0.0};  // radians
   std::array<double, 3> translation_m{0.0, 0.0, 0.0};
-  double scale = 1.0;
-  double initial_scale = 1.0;   // median GT/raw ratio the solve started from
+  double scale = 1.0;           // total: units.factor * fit_scale (gt ~= scale * raw)
+  double fit_scale = 1.0;       // the geometric fit's own scale, on the units-corrected depth
+  double initial_scale = 1.0;   // median GT/raw ratio (the units check's ratio)
   double rotation_deg = 0.0;    // |angle_axis| in degrees
   double translation_mm = 0.0;  // |t| in millimetres
-  double rms_before_mm = 0.0;   // point-to-plane RMS at identity, scale 1
-  double rms_after_mm = 0.0;    // at the solution
-  double inlier_share = 0.0;    // of the sampled points, those within inlier_m after the solve
-  int rounds = 0;               // correspondence rounds used
-  // Smallest/largest eigenvalue of the normalised Gauss-Newton matrix at the solution (1 = every
+  // Robust (Huber-equivalent) RMS of the point-to-plane residual over the evaluation points:
+  // sqrt(mean rho(r)) with rho(r) = r^2 below huber_m and 2 huber_m |r| - huber_m^2 above, a point
+  // without a usable correspondence (or beyond the gate) counting as at the gate. Equal to the
+  // plain RMS where every residual is below huber_m. Before: after the units correction, at
+  // identity; after: at the reported solution. The acceptance test compares exactly these, so
+  // rms_after_mm <= rms_before_mm whenever a solution is reported.
+  double rms_before_mm = 0.0;
+  double rms_after_mm = 0.0;
+  double inlier_share = 0.0;  // of the evaluation points, those within inlier_m at the solution
+  int rounds = 0;             // correspondence rounds used, all levels
+  int levels = 0;             // pyramid levels used
+  // Smallest/largest eigenvalue of the normalised information at the solution (1 = every
   // parameter equally well observed, near 0 = some combination is not observed).
   double conditioning = 0.0;
+  int observed_parameters = 0;          // of 7 (6 with a fixed scale)
+  std::vector<std::string> unobserved;  // the components left out, in words
+  double gt_unit_m = 1.0;               // metres per GT depth unit (0.001: GT in millimetres)
 };
 
 // raw, gt: CV_32FC1 metres (0 or NaN = no depth); mask: CV_8UC1 (nonzero = object) or empty;
@@ -59,7 +88,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw, const cv::Mat& gt, const
                                     const DepthAlignmentOptions& options = {});
 
 // The raw depth re-rendered in the GT camera after applying `alignment` (nearest point per pixel;
-// 0 where nothing lands). Used to show a correction's effect.
+// 0 where nothing lands), in the GT's units. Used to show a correction's effect.
 cv::Mat apply_depth_alignment(const cv::Mat& raw, const io::Intrinsics& intrinsics,
                               const DepthAlignment& alignment);
 

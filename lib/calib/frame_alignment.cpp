@@ -32,6 +32,11 @@ void apply_thresholds(FrameAlignment& a, const AlignmentThresholds& t) {
   bool depth_missing = false;
 
   const DepthAlignment& d = a.depth;
+  // A units error is its own finding, whatever the geometric fit says.
+  if (d.units.finding) {
+    flagged = true;
+    a.reasons.push_back("units " + d.units.cause + ": " + d.units.description);
+  }
   if (d.status == CheckStatus::ok) {
     if (d.rotation_deg > t.rot_deg) {
       flagged = true;
@@ -42,11 +47,13 @@ void apply_thresholds(FrameAlignment& a, const AlignmentThresholds& t) {
       a.reasons.push_back("translation " + figure(d.translation_mm, 2) + " mm > " +
                           figure(t.trans_mm, 2));
     }
-    if (std::abs(d.scale - 1.0) > t.scale) {
+    if (std::abs(d.fit_scale - 1.0) > t.scale) {
       flagged = true;
-      a.reasons.push_back("depth scale " + figure(d.scale, 4) + " (|s-1| > " + figure(t.scale, 4) +
-                          ")");
+      a.reasons.push_back("depth scale " + figure(d.fit_scale, 4) +
+                          (d.units.finding ? " after the units correction" : "") + " (|s-1| > " +
+                          figure(t.scale, 4) + ")");
     }
+    if (!d.reason.empty()) a.reasons.push_back("depth-to-depth: " + d.reason);
   } else {
     depth_missing = d.status == CheckStatus::insufficient;
     not_converged = d.status == CheckStatus::not_converged;

@@ -69,14 +69,14 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   ASSERT_FALSE(csv.empty());
   EXPECT_EQ(csv[0],
             "frame_id,valid_pixels,rot_deg,trans_mm,scale,rms_before_mm,rms_after_mm,inliers,"
-            "rgb_dx_px,rgb_dy_px,mask_dx_px,mask_dy_px,status");
+            "rgb_dx_px,rgb_dy_px,mask_dx_px,mask_dy_px,status,units_factor");
   EXPECT_EQ(csv[0], kAlignmentCsvHeader);
   const std::set<std::string> statuses = {"ok", "flagged", "insufficient", "not_converged"};
   std::map<std::string, std::vector<std::string>> rows;
   for (std::size_t i = 1; i < csv.size(); ++i) {
     std::cout << csv[i] << "\n";
     const auto cells = split(csv[i]);
-    ASSERT_EQ(cells.size(), 13u) << csv[i];
+    ASSERT_EQ(cells.size(), 14u) << csv[i];
     EXPECT_TRUE(statuses.count(cells[12])) << csv[i];
     rows[cells[0]] = cells;
   }
@@ -86,7 +86,15 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   const auto& bad = rows["scene1/0/d435"];
   EXPECT_EQ(bad[12], "flagged");
   EXPECT_NEAR(std::stod(bad[4]), 0.25, 0.005);
+  EXPECT_EQ(bad[13], "0.25");  // the units check names the L515-vs-D435 scale
   int ok = 0;
+  for (const auto& [id, cells] : rows) {
+    if (id == "scene1/0/d435") continue;
+    if (!cells[13].empty()) EXPECT_EQ(cells[13], "1") << id;
+    if ((cells[12] == "ok" || cells[12] == "flagged") && !cells[5].empty() && !cells[6].empty()) {
+      EXPECT_LE(std::stod(cells[6]), std::stod(cells[5])) << id << ": rms_after > rms_before";
+    }
+  }
   for (const auto& [id, cells] : rows) ok += cells[12] == "ok";
   EXPECT_GE(ok, 1) << "synthetic, correctly stored frames should pass";
 
@@ -104,8 +112,12 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   EXPECT_EQ(json["frames_total"].get<std::size_t>(), rows.size());
   EXPECT_EQ(json["thresholds"]["scale"].get<double>(), 0.01);
   EXPECT_TRUE(json["intrinsics"].contains("consistency_findings"));
+  ASSERT_EQ(json["units_findings"].size(), 1u);
+  EXPECT_EQ(json["units_findings"][0]["frame_id"], "scene1/0/d435");
+  EXPECT_EQ(json["units_findings"][0]["cause"], "L515-vs-D435");
   const std::string html = slurp(out / "alignment.html");
   EXPECT_NE(html.find("scene1/0/d435"), std::string::npos);
+  EXPECT_NE(html.find("quarter-millimetres"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(out / "overlays" / "scene1__0__d435.png"));
   // No temporary files left behind.
   for (const auto& entry : std::filesystem::directory_iterator(out)) {

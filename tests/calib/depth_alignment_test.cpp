@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <cmath>
 #include <iostream>
 
@@ -15,6 +16,14 @@ using testing::make_tabletop_frame;
 
 constexpr double kPi = 3.14159265358979323846;
 
+io::Frame make_frame_of(const cv::Mat& gt, const cv::Mat& raw, const io::Intrinsics& k) {
+  io::Frame f;
+  f.gt_depth = gt;
+  f.raw_depth = raw;
+  f.intrinsics = k;
+  return f;
+}
+
 DepthAlignment solve(const io::Frame& f, const DepthAlignmentOptions& options = {}) {
   const DepthAlignment a =
       align_depth_to_depth(f.raw_depth, f.gt_depth, f.mask, f.intrinsics, options);
@@ -24,7 +33,8 @@ DepthAlignment solve(const io::Frame& f, const DepthAlignmentOptions& options = 
             << a.translation_m[1] * 1000 << ", " << a.translation_m[2] * 1000 << "), scale "
             << a.scale << " (init " << a.initial_scale << "), rms " << a.rms_before_mm << " -> "
             << a.rms_after_mm << " mm, inliers " << a.inlier_share << ", rounds " << a.rounds
-            << ", conditioning " << a.conditioning << "\n";
+            << ", conditioning " << a.conditioning << ", observed " << a.observed_parameters
+            << ", units " << a.units.factor << "\n";
   return a;
 }
 
@@ -68,8 +78,12 @@ TEST(CalibDepthAlignment, RecoversLargeUnitErrors) {
     const DepthAlignment a = solve(make_tabletop_frame(e));
     ASSERT_EQ(a.status, CheckStatus::ok) << a.reason;
     EXPECT_NEAR(a.scale, unit, 0.002 * unit);
-    EXPECT_GT(a.rms_before_mm, 100.0);
+    // The units check found it first; the fit ran on the corrected depth.
+    EXPECT_TRUE(a.units.finding);
+    EXPECT_EQ(a.units.factor, unit);
+    EXPECT_NEAR(a.fit_scale, 1.0, 0.002);
     EXPECT_LT(a.rms_after_mm, 2.0);
+    EXPECT_LE(a.rms_after_mm, a.rms_before_mm);
   }
 }
 
@@ -109,11 +123,37 @@ TEST(CalibDepthAlignment, DegenerateInputIsInsufficientNotAnError) {
   cv::Mat nan_gt(f.gt_depth.size(), CV_32FC1, cv::Scalar(std::nanf("")));
   a = align_depth_to_depth(f.raw_depth, nan_gt, f.mask, f.intrinsics);
   EXPECT_EQ(a.status, CheckStatus::insufficient);
+}
 
-  // One plane only: the in-plane motion is unobservable -> insufficient, not a made-up answer.
-  cv::Mat plane(f.gt_depth.size(), CV_32FC1, cv::Scalar(0.8f));
-  a = align_depth_to_depth(plane, plane, cv::Mat(), f.intrinsics);
-  EXPECT_EQ(a.status, CheckStatus::insufficient) << a.reason;
+TEST(CalibDepthAlignment, OnePlaneSolvesTiltAndOffsetAndNamesTheRest) {
+  const io::Intrinsics k{600.0, 600.0, 319.5, 239.5, 640, 480};
+  // GT: the plane z = 0.8 + 0.3 y; raw: the same plane seen from a camera moved 10 mm along z
+  // (the plane's offset along its normal changes by about that much).
+  auto plane = [&](double dz) {
+    cv::Mat d(480, 640, CV_32FC1);
+    for (int y = 0; y < 480; ++y) {
+      for (int x = 0; x < 640; ++x) {
+        // Z = (0.8 - dz) / (1 - 0.3 * (y - cy) / fy) on the plane Z = 0.8 - dz + 0.3 Y.
+        d.at<float>(y, x) = static_cast<float>((0.8 - dz) / (1.0 - 0.3 * (y - k.cy) / k.fy));
+      }
+    }
+    return d;
+  };
+  const DepthAlignment a = solve(make_frame_of(plane(0.0), plane(0.01), k));
+  ASSERT_EQ(a.status, CheckStatus::ok) << a.reason;
+  EXPECT_EQ(a.observed_parameters, 3);
+  EXPECT_NE(a.reason.find("unobserved"), std::string::npos);
+  EXPECT_NE(a.reason.find("translation normal to"), std::string::npos) << a.reason;
+  EXPECT_NE(a.reason.find("rotation about"), std::string::npos) << a.reason;
+  EXPECT_NE(a.reason.find("scale"), std::string::npos) << a.reason;
+  EXPECT_EQ(a.fit_scale, 1.0);
+  // Offset along the normal (0, -0.29, 0.96): about 10 mm * 0.96.
+  const Eigen::Vector3d n = Eigen::Vector3d(0.0, -0.3, 1.0).normalized();
+  const Eigen::Vector3d t(a.translation_m[0], a.translation_m[1], a.translation_m[2]);
+  EXPECT_NEAR(std::abs(n.dot(t)) * 1000.0, 10.0 * n.z(), 0.2);
+  EXPECT_LT(a.rotation_deg, 0.05);
+  EXPECT_LE(a.rms_after_mm, a.rms_before_mm);
+  EXPECT_LT(a.rms_after_mm, 0.2);
 }
 
 TEST(CalibDepthAlignment, MismatchedInputsThrow) {

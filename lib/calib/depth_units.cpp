@@ -1,0 +1,112 @@
+#include "calib/depth_units.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <vector>
+
+#include "calib/error.h"
+
+namespace hdc::calib {
+namespace {
+
+bool has_depth(float d) { return std::isfinite(d) && d > 0.0f; }
+
+struct KnownCause {
+  double factor;  // GT / raw
+  const char* cause;
+  const char* text;
+};
+
+// Factors are GT / raw, i.e. what the raw depth must be multiplied by.
+constexpr KnownCause kKnownCauses[] = {
+    {0.001, "mm-vs-m", "raw depth in millimetres, GT in metres"},
+    {1000.0, "mm-vs-m", "raw depth in metres, GT in millimetres"},
+    {0.25, "L515-vs-D435",
+     "raw depth in L515 quarter-millimetres read with the D435 scale (1000 per metre)"},
+    {4.0, "L515-vs-D435",
+     "raw depth in D435 millimetres read with the L515 scale (4000 per metre)"},
+};
+
+double median_of(std::vector<double>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+std::string figure(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+cv::Mat usable_depth_region(const cv::Mat& mask, const cv::Size& size, int dilation_px) {
+  if (mask.empty()) return cv::Mat(size, CV_8UC1, cv::Scalar(255));
+  cv::Mat excluded = mask > 0;
+  if (dilation_px > 0) {
+    const int k = 2 * dilation_px + 1;
+    cv::dilate(excluded, excluded, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+  }
+  return excluded == 0;
+}
+
+DepthUnits check_depth_units(const cv::Mat& raw, const cv::Mat& gt, const cv::Mat& mask,
+                             const DepthUnitsOptions& options) {
+  if (raw.type() != CV_32FC1 || gt.type() != CV_32FC1 || raw.size() != gt.size() ||
+      (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != raw.size()))) {
+    throw CalibError("depth units: raw/GT must be CV_32FC1 of one size, the mask CV_8UC1 there");
+  }
+  DepthUnits result;
+  const cv::Mat usable = usable_depth_region(mask, raw.size(), options.mask_dilation_px);
+  std::vector<double> log_ratio, gt_values;
+  log_ratio.reserve(static_cast<std::size_t>(raw.total()) / 2);
+  gt_values.reserve(static_cast<std::size_t>(raw.total()) / 2);
+  for (int y = 0; y < raw.rows; ++y) {
+    const float* r = raw.ptr<float>(y);
+    const float* g = gt.ptr<float>(y);
+    const unsigned char* u = usable.ptr<unsigned char>(y);
+    for (int x = 0; x < raw.cols; ++x) {
+      if (u[x] && has_depth(r[x]) && has_depth(g[x])) {
+        log_ratio.push_back(std::log(static_cast<double>(g[x]) / r[x]));
+        gt_values.push_back(g[x]);
+      }
+    }
+  }
+  result.pixels = static_cast<int>(log_ratio.size());
+  if (result.pixels < std::max(options.min_pixels, 1)) {
+    result.reason = "only " + std::to_string(result.pixels) +
+                    " pixels have depth in both raw and GT outside the mask";
+    return result;
+  }
+  // Medians in log space: robust to the few pixels where raw and GT see different surfaces
+  // (edges, leftovers of transparent objects, motion between the captures).
+  const double centre = median_of(log_ratio);
+  result.gt_median = median_of(gt_values);
+  for (double& v : log_ratio) v = std::abs(v - centre);
+  result.spread = median_of(log_ratio);
+  result.ratio = std::exp(centre);
+  result.status = CheckStatus::ok;
+  if (std::abs(centre) <= std::log(options.units_ratio)) return result;
+
+  result.finding = true;
+  result.factor = result.ratio;
+  result.cause = "other";
+  result.description = "x" + figure(result.ratio) + ": GT / raw depth ratio far from 1 (not a " +
+                       "known units mix-up)";
+  for (const KnownCause& known : kKnownCauses) {
+    if (std::abs(centre - std::log(known.factor)) <= std::log(options.snap_ratio)) {
+      result.factor = known.factor;
+      result.cause = known.cause;
+      result.description =
+          "x" + figure(known.factor) + " (measured " + figure(result.ratio) + "): " + known.text;
+      break;
+    }
+  }
+  return result;
+}
+
+}  // namespace hdc::calib

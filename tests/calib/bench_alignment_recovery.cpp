@@ -1,0 +1,75 @@
+// Recovery table of the alignment checks on generated tabletop frames (scene_generator.h):
+// recovered / total per injected error kind, false alarms on aligned frames.
+//   bench_alignment_recovery [--frames N] [--width W --height H] [--verbose]
+// Frames are checked in parallel (TBB); the table is printed in frame order.
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "calib/frame_alignment.h"
+#include "recovery.h"
+#include "scene_generator.h"
+
+int main(int argc, char** argv) {
+  using namespace hdc::calib;
+  using namespace hdc::calib::testing;
+  int frames = 112, width = 1280, height = 720;
+  bool verbose = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> int {
+      if (i + 1 >= argc) {
+        std::cerr << "bench_alignment_recovery: " << arg << " needs a value\n";
+        std::exit(2);
+      }
+      return std::atoi(argv[++i]);
+    };
+    if (arg == "--frames") {
+      frames = value();
+    } else if (arg == "--width") {
+      width = value();
+    } else if (arg == "--height") {
+      height = value();
+    } else if (arg == "--verbose") {
+      verbose = true;
+    } else {
+      std::cerr << "usage: bench_alignment_recovery [--frames N] [--width W --height H] "
+                   "[--verbose]\n";
+      return 2;
+    }
+  }
+  if (frames < 1 || width < 64 || height < 64) {
+    std::cerr << "bench_alignment_recovery: --frames >= 1, --width/--height >= 64\n";
+    return 2;
+  }
+  const auto started = std::chrono::steady_clock::now();
+  std::vector<Verdict> verdicts(static_cast<std::size_t>(frames));
+  std::vector<std::string> ids(verdicts.size());
+  tbb::parallel_for(0, frames, [&](int i) {
+    const SweepCase c = sweep_case(i, width, height);
+    const GeneratedFrame g = generate_frame(c.spec, c.injection);
+    verdicts[static_cast<std::size_t>(i)] = judge(g, check_frame(g.frame));
+    ids[static_cast<std::size_t>(i)] =
+        g.frame.id + " (" + std::to_string(c.spec.opaque_objects) + " opaque)";
+  });
+  RecoveryTable table;
+  for (int i = 0; i < frames; ++i) {
+    const Verdict& v = verdicts[static_cast<std::size_t>(i)];
+    table.add(sweep_case(i, width, height).injection.kind, v);
+    if (verbose || !v.recovered || v.false_alarm || v.rms_raised) {
+      std::cout << (v.recovered ? "  ok   " : "  MISS ") << ids[static_cast<std::size_t>(i)] << ": "
+                << v.detail << "\n";
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::cout << "\n"
+            << frames << " generated frames at " << width << "x" << height << " (" << seconds
+            << " s)\n\n"
+            << table.text();
+  return 0;
+}

@@ -1,0 +1,184 @@
+#include "recovery.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <iterator>
+#include <sstream>
+
+namespace hdc::calib::testing {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Matrix3d rotation_of(const std::array<double, 3>& w) {
+  const Eigen::Vector3d v(w[0], w[1], w[2]);
+  return v.norm() < 1e-15 ? Eigen::Matrix3d::Identity()
+                          : Eigen::AngleAxisd(v.norm(), v.normalized()).toRotationMatrix();
+}
+
+double angle_deg(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).angle() * 180.0 / kPi; }
+
+std::string fmt(double v, int precision = 3) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(precision) << v;
+  return s.str();
+}
+
+bool all_solved_or_flagged(const FrameAlignment& a) {
+  return a.status == CheckStatus::ok || a.status == CheckStatus::flagged;
+}
+
+// Depth figures against the injected pose and scale: the whole pose where every parameter was
+// observed; otherwise the raw table plane (normal and offset) each pose predicts.
+bool depth_matches(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances& t,
+                   std::string* detail) {
+  const DepthAlignment& d = a.depth;
+  const Injection& e = g.injected;
+  if (d.status != CheckStatus::ok) {
+    *detail += "depth " + std::string(to_string(d.status)) + " (" + d.reason + ")";
+    return false;
+  }
+  const Eigen::Matrix3d r_inj =
+      Eigen::AngleAxisd(e.rotation_deg * kPi / 180.0, e.rotation_axis.normalized()).matrix();
+  const Eigen::Matrix3d r_rec = rotation_of(d.angle_axis);
+  const Eigen::Vector3d t_inj = e.translation_m;
+  const Eigen::Vector3d t_rec(d.translation_m[0], d.translation_m[1], d.translation_m[2]);
+  const double s_inj = e.depth_scale / e.units;
+  const double units_inj = 1.0 / e.units;
+  bool ok = std::abs(d.units.factor / units_inj - 1.0) < 1e-3;
+  const double s_rel_rec = d.scale / d.units.factor, s_rel_inj = s_inj / units_inj;
+  *detail += "rot " + fmt(d.rotation_deg) + " (inj " + fmt(e.rotation_deg) + ") deg, trans " +
+             fmt(d.translation_mm, 2) + " (inj " + fmt(t_inj.norm() * 1000, 2) + ") mm, scale " +
+             fmt(d.scale, 5) + " (inj " + fmt(s_inj, 5) + "), units " + fmt(d.units.factor, 4) +
+             ", observed " + std::to_string(d.observed_parameters);
+  const bool full = d.unobserved.empty();
+  if (full) {
+    ok = ok && angle_deg(r_rec.transpose() * r_inj) <= t.rot_deg &&
+         (t_rec - t_inj).norm() * 1000.0 <= t.trans_mm &&
+         std::abs(s_rel_rec - s_rel_inj) <= t.scale;
+  } else {
+    // Raw plane of each pose: n . (R s P + t) = d  =>  (R^T n) . P = (d - n . t) / s.
+    const Eigen::Vector3d& n = g.table_normal;
+    const double off = g.table_offset_m;
+    const Eigen::Vector3d n_inj = r_inj.transpose() * n, n_rec = r_rec.transpose() * n;
+    const double tilt = std::acos(std::clamp(n_inj.dot(n_rec), -1.0, 1.0)) * 180.0 / kPi;
+    const double o_inj = (off - n.dot(t_inj)) / s_rel_inj, o_rec = (off - n.dot(t_rec)) / s_rel_rec;
+    *detail += ", plane tilt error " + fmt(tilt) + " deg, offset error " +
+               fmt((o_rec - o_inj) * 1000, 2) + " mm";
+    ok = ok && tilt <= t.rot_deg && std::abs(o_rec - o_inj) * 1000.0 <= t.trans_mm;
+  }
+  return ok;
+}
+
+bool shift_matches(const EdgeAlignment& e, double dx, double dy, double tol, const char* name,
+                   std::string* detail) {
+  *detail += std::string(name) + " (" + fmt(e.dx_px, 2) + ", " + fmt(e.dy_px, 2) + ") vs (" +
+             fmt(dx, 2) + ", " + fmt(dy, 2) + ") " + std::string(to_string(e.status)) + "; ";
+  return e.status == CheckStatus::ok && std::abs(e.dx_px - dx) <= tol &&
+         std::abs(e.dy_px - dy) <= tol;
+}
+
+}  // namespace
+
+Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances& t) {
+  Verdict v;
+  const Injection& e = g.injected;
+  const bool flagged = a.status == CheckStatus::flagged;
+  v.rms_raised = all_solved_or_flagged(a) && a.depth.status != CheckStatus::insufficient &&
+                 a.depth.rms_after_mm > a.depth.rms_before_mm;
+  v.detail = std::string(to_string(a.status)) + ": ";
+  switch (e.kind) {
+    case ErrorKind::kAligned: {
+      v.false_alarm = flagged || a.depth.units.finding;
+      std::string depth;
+      const bool depth_ok = depth_matches(g, a, t, &depth);
+      v.detail += depth;
+      v.recovered = a.status == CheckStatus::ok && depth_ok;
+      break;
+    }
+    case ErrorKind::kRotation:
+    case ErrorKind::kTranslation:
+    case ErrorKind::kScale: {
+      const bool depth_ok = depth_matches(g, a, t, &v.detail);
+      // Above the flagging thresholds (plus the tolerance) the frame must be flagged.
+      const AlignmentThresholds limits;
+      const bool must_flag = e.rotation_deg > limits.rot_deg + t.rot_deg ||
+                             e.translation_m.norm() * 1000 > limits.trans_mm + t.trans_mm ||
+                             std::abs(e.depth_scale - 1.0) > limits.scale + t.scale;
+      v.recovered = depth_ok && (!must_flag || flagged);
+      break;
+    }
+    case ErrorKind::kUnits: {
+      const bool depth_ok = depth_matches(g, a, t, &v.detail);
+      v.detail += ", cause " + a.depth.units.cause;
+      v.recovered = a.depth.units.finding && flagged &&
+                    std::abs(a.depth.units.factor * e.units - 1.0) < 1e-3 && depth_ok;
+      break;
+    }
+    case ErrorKind::kRgbShift:
+    case ErrorKind::kMaskShift: {
+      const bool rgb = e.kind == ErrorKind::kRgbShift;
+      // RGB content moved by (dx, dy): both offsets read (dx, dy). Mask moved: rgb-to-mask
+      // reads (-dx, -dy) and rgb-to-depth stays 0.
+      const bool mask_ok = shift_matches(a.rgb_to_mask, rgb ? e.dx_px : -e.dx_px,
+                                         rgb ? e.dy_px : -e.dy_px, t.px, "mask", &v.detail);
+      const bool depth_ok = shift_matches(a.rgb_to_depth, rgb ? e.dx_px : 0.0, rgb ? e.dy_px : 0.0,
+                                          t.px, "depth", &v.detail);
+      const bool must_flag =
+          std::max(std::abs(e.dx_px), std::abs(e.dy_px)) > AlignmentThresholds{}.px + t.px;
+      v.recovered = mask_ok && depth_ok && (!must_flag || flagged);
+      break;
+    }
+  }
+  return v;
+}
+
+SweepCase sweep_case(int index, int width, int height) {
+  constexpr int kinds = static_cast<int>(std::size(kErrorKinds));
+  SweepCase c;
+  c.spec.seed = 1000 + static_cast<std::uint64_t>(index);
+  c.spec.layout = (index / kinds) % 2 == 0 ? Layout::kClearGraspReal : Layout::kTransCG;
+  c.spec.opaque_objects = 3 - (index / (2 * kinds)) % 4;
+  c.spec.width = width;
+  c.spec.height = height;
+  c.injection = random_injection(kErrorKinds[index % kinds], c.spec.seed);
+  return c;
+}
+
+void RecoveryTable::add(ErrorKind kind, const Verdict& v) {
+  auto& c = counts_[kind];
+  c.first += v.recovered;
+  ++c.second;
+  if (kind == ErrorKind::kAligned) {
+    ++aligned_;
+    false_alarms_ += v.false_alarm;
+  }
+  rms_raised_ += v.rms_raised;
+}
+
+int RecoveryTable::total() const {
+  int n = 0;
+  for (const auto& [kind, c] : counts_) n += c.second;
+  return n;
+}
+
+int RecoveryTable::recovered() const {
+  int n = 0;
+  for (const auto& [kind, c] : counts_) n += c.first;
+  return n;
+}
+
+std::string RecoveryTable::text() const {
+  std::ostringstream s;
+  s << "| error kind | recovered / total |\n|---|---|\n";
+  for (const auto& [kind, c] : counts_) {
+    s << "| " << to_string(kind) << " | " << c.first << " / " << c.second << " |\n";
+  }
+  s << "| all | " << recovered() << " / " << total() << " |\n";
+  s << "\nfalse alarms on aligned frames: " << false_alarms_ << " / " << aligned_ << "\n";
+  s << "ok/flagged frames with rms_after > rms_before: " << rms_raised_ << "\n";
+  return s.str();
+}
+
+}  // namespace hdc::calib::testing

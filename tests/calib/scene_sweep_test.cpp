@@ -1,0 +1,64 @@
+// The alignment checks on generated tabletop frames (scene_generator.h) with every injected error
+// kind, both layouts and 0..3 opaque objects: a small sweep with the tolerances (the
+// >= 100-frame recovery table comes from bench_alignment_recovery).
+#include <gtest/gtest.h>
+
+#include <iostream>
+
+#include "calib/frame_alignment.h"
+#include "recovery.h"
+#include "scene_generator.h"
+
+namespace hdc::calib {
+namespace {
+
+using namespace testing;
+
+// Every error kind once per layout, object counts varying (sweep cases 0..13, 84..97 cover
+// 3, 2 opaque... see sweep_case); kept small: the tests also run under ASan.
+TEST(CalibSceneSweep, EveryKindRecoveredWithinTolerance) {
+  RecoveryTable table;
+  for (int i : {0, 1, 2, 3, 4, 5, 6, 49, 50, 51, 52, 53, 54, 55}) {
+    const SweepCase c = sweep_case(i);
+    const GeneratedFrame g = generate_frame(c.spec, c.injection);
+    const FrameAlignment a = check_frame(g.frame);
+    const Verdict v = judge(g, a);
+    std::cout << g.frame.id << " (" << c.spec.opaque_objects << " opaque): " << v.detail << "\n";
+    for (const auto& r : a.reasons) std::cout << "    " << r << "\n";
+    EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
+    EXPECT_FALSE(v.false_alarm) << g.frame.id;
+    EXPECT_FALSE(v.rms_raised) << g.frame.id;
+    table.add(c.injection.kind, v);
+  }
+  std::cout << table.text();
+}
+
+TEST(CalibSceneSweep, BareTableShowsTiltScaleAndNamesTheUnobserved) {
+  SceneSpec spec;
+  spec.seed = 77;
+  spec.opaque_objects = 0;
+  spec.transparent_objects = 0;
+  for (const ErrorKind kind : {ErrorKind::kAligned, ErrorKind::kRotation, ErrorKind::kScale}) {
+    Injection e;
+    e.kind = kind;
+    if (kind == ErrorKind::kRotation) {
+      e.rotation_axis = {1.0, 0.2, 0.0};
+      e.rotation_deg = 1.5;
+    }
+    if (kind == ErrorKind::kScale) e.depth_scale = 1.02;
+    const GeneratedFrame g = generate_frame(spec, e);
+    const FrameAlignment a = check_frame(g.frame);
+    const Verdict v = judge(g, a);
+    std::cout << to_string(kind) << ": " << v.detail << "\n  " << a.depth.reason << "\n";
+    EXPECT_TRUE(v.recovered) << v.detail;
+    ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+    EXPECT_FALSE(a.depth.unobserved.empty());
+    EXPECT_NE(a.depth.reason.find("unobserved"), std::string::npos) << a.depth.reason;
+    EXPECT_NE(a.depth.reason.find("scale"), std::string::npos) << a.depth.reason;
+    EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);
+    EXPECT_EQ(a.status == CheckStatus::flagged, kind != ErrorKind::kAligned) << v.detail;
+  }
+}
+
+}  // namespace
+}  // namespace hdc::calib
