@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <iostream>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -204,13 +206,15 @@ struct Subspace {
   Gauge gauge;
 };
 
-// Point-to-plane residual through the interpolated GT depth: the corrected raw point q is
-// projected into the GT image; the GT point there is z_gt * q / q_z, so the residual along the
-// GT normal n is (n . q) * (1 - z_gt / q_z).
+// Point-to-plane residual of one round: the corrected raw point q against the plane through the
+// GT point g (the GT surface where q projected at the round's start, bicubically interpolated)
+// with the GT normal n there. Fixing g and n per round keeps each round's problem smooth (the
+// interpolated GT of a quantised depth image is bumpy at the quantisation scale, which would stop
+// the solver short along weakly observed directions); the rounds re-select g and n.
 struct PointToPlaneResidual {
-  PointToPlaneResidual(const DepthInterpolator& gt, const Camera& cam, const Subspace& space,
-                       const Eigen::Vector3d& p, const Eigen::Vector3d& n)
-      : gt_(gt), cam_(cam), space_(space), p_(p), n_(n) {}
+  PointToPlaneResidual(const Subspace& space, const Eigen::Vector3d& p, const Eigen::Vector3d& g,
+                       const Eigen::Vector3d& n)
+      : space_(space), p_(p), g_(g), n_(n) {}
 
   template <typename T>
   bool operator()(const T* z, T* residual) const {
@@ -226,21 +230,14 @@ struct PointToPlaneResidual {
                           s * T(p_.z()) - T(g.c.z())};
     T q[3];
     ceres::AngleAxisRotatePoint(w, centred, q);
-    for (int i = 0; i < 3; ++i) q[i] += T(g.c[i]) + y[3 + i];
-    if (q[2] < T(1e-3)) return false;
-    const T u = T(cam_.fx) * q[0] / q[2] + T(cam_.cx);
-    const T v = T(cam_.fy) * q[1] / q[2] + T(cam_.cy);
-    T depth;
-    gt_.Evaluate(v, u, &depth);
-    const T along_normal = T(n_.x()) * q[0] + T(n_.y()) * q[1] + T(n_.z()) * q[2];
-    residual[0] = along_normal * (T(1.0) - depth / q[2]);
+    residual[0] = T(0.0);
+    for (int i = 0; i < 3; ++i) residual[0] += T(n_[i]) * (q[i] + T(g.c[i]) + y[3 + i] - T(g_[i]));
     return true;
   }
 
-  const DepthInterpolator& gt_;
-  Camera cam_;
   const Subspace& space_;
   Eigen::Vector3d p_;
+  Eigen::Vector3d g_;
   Eigen::Vector3d n_;
 };
 
@@ -248,13 +245,15 @@ struct LevelData {
   Level level;
   std::unique_ptr<DepthGrid> grid;
   std::unique_ptr<DepthInterpolator> interp;
-  std::vector<Eigen::Vector3d> points;  // normal-space sample, raw points in metres
+  std::vector<Eigen::Vector3d> points;   // normal-space sample, raw points in metres
+  std::vector<Eigen::Vector3d> normals;  // their raw-depth normals (raw camera frame)
 };
 
 // Residual of one raw point under `p` with a fresh correspondence; false where the projection
 // leaves the image or lands on an unusable part of the GT.
 bool evaluate_point(const LevelData& d, const Pose& p, const Eigen::Vector3d& raw_point,
-                    Eigen::Vector3d* normal, double* residual) {
+                    Eigen::Vector3d* normal, double* residual,
+                    Eigen::Vector3d* gt_point = nullptr) {
   const Camera& cam = d.level.cam;
   const Eigen::Vector3d q = transform(p, raw_point);
   if (q.z() < 1e-3) return false;
@@ -271,50 +270,56 @@ bool evaluate_point(const LevelData& d, const Pose& p, const Eigen::Vector3d& ra
   d.interp->Evaluate(v, u, &z);
   *residual = n.dot(q) * (1.0 - z / q.z());
   if (normal) *normal = n;
+  if (gt_point) *gt_point = q * (z / q.z());
   return true;
 }
 
 // Normal-space sampling: valid pixels are binned by their GT normal's (nx, ny); bins are visited
 // in turn, each giving its next pixel (in a fixed pseudo-random order), until `count` points.
-std::vector<Eigen::Vector3d> sample_points(const Level& l, int count, int bins) {
+void sample_points(const Level& l, int count, int bins, std::vector<Eigen::Vector3d>* points,
+                   std::vector<Eigen::Vector3d>* normals) {
   bins = std::max(bins, 1);
-  std::vector<std::vector<std::pair<std::uint64_t, cv::Point>>> by_bin(
-      static_cast<std::size_t>(bins * bins));
+  struct Candidate {
+    std::uint64_t order;
+    cv::Point px;
+    Eigen::Vector3d raw_normal;
+  };
+  std::vector<std::vector<Candidate>> by_bin(static_cast<std::size_t>(bins * bins));
   for (int y = 0; y < l.raw.rows; ++y) {
     const float* r = l.raw.ptr<float>(y);
     const float* g = l.gt.ptr<float>(y);
     const unsigned char* u = l.usable.ptr<unsigned char>(y);
     for (int x = 0; x < l.raw.cols; ++x) {
       if (!(r[x] > 0.0f && g[x] > 0.0f && u[x])) continue;
-      Eigen::Vector3d n;
-      if (!gt_normal(l.gt, l.cam, x, y, &n)) continue;
+      Eigen::Vector3d n, raw_n;
+      if (!gt_normal(l.gt, l.cam, x, y, &n) || !gt_normal(l.raw, l.cam, x, y, &raw_n)) continue;
       const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins), 0, bins - 1);
       const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins), 0, bins - 1);
       std::uint64_t h = (static_cast<std::uint64_t>(y) << 32) ^ static_cast<std::uint64_t>(x);
       h = (h ^ (h >> 33)) * 0xff51afd7ed558ccdULL;
       h = (h ^ (h >> 33)) * 0xc4ceb9fe1a85ec53ULL;
-      by_bin[static_cast<std::size_t>(by * bins + bx)].push_back({h ^ (h >> 33), {x, y}});
+      by_bin[static_cast<std::size_t>(by * bins + bx)].push_back({h ^ (h >> 33), {x, y}, raw_n});
     }
   }
   for (auto& bin : by_bin) {
     std::sort(bin.begin(), bin.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
+              [](const auto& a, const auto& b) { return a.order < b.order; });
   }
-  std::vector<Eigen::Vector3d> points;
-  points.reserve(static_cast<std::size_t>(count));
-  for (std::size_t k = 0; static_cast<int>(points.size()) < count; ++k) {
+  points->clear();
+  normals->clear();
+  for (std::size_t k = 0; static_cast<int>(points->size()) < count; ++k) {
     bool any = false;
     for (const auto& bin : by_bin) {
       if (k >= bin.size()) continue;
       any = true;
-      const cv::Point px = bin[k].second;
+      const cv::Point px = bin[k].px;
       const double d = l.raw.at<float>(px);
-      points.emplace_back((px.x - l.cam.cx) / l.cam.fx * d, (px.y - l.cam.cy) / l.cam.fy * d, d);
-      if (static_cast<int>(points.size()) == count) break;
+      points->emplace_back((px.x - l.cam.cx) / l.cam.fx * d, (px.y - l.cam.cy) / l.cam.fy * d, d);
+      normals->push_back(bin[k].raw_normal);
+      if (static_cast<int>(points->size()) == count) break;
     }
     if (!any) break;
   }
-  return points;
 }
 
 double huber(double r, double delta) {
@@ -322,28 +327,46 @@ double huber(double r, double delta) {
   return a <= delta ? a * a : 2.0 * delta * a - delta * delta;
 }
 
-struct Evaluation {
-  double cost = 0.0;  // mean rho over the evaluation points
-  int matched = 0;
-  int inliers = 0;
+// Residual of every evaluation point at a pose; NaN where it has no usable correspondence or
+// lies beyond the gate.
+std::vector<double> residuals_at(const LevelData& d, const Pose& p, double gate) {
+  std::vector<double> out(d.points.size(), std::nan(""));
+  for (std::size_t i = 0; i < d.points.size(); ++i) {
+    double r;
+    if (evaluate_point(d, p, d.points[i], nullptr, &r) && std::abs(r) <= gate) out[i] = r;
+  }
+  return out;
+}
+
+// The robust cost of two poses compared over the points matched at both (a point entering or
+// leaving the matched set would otherwise move the figure more than the fit does).
+struct Comparison {
+  double before = 0.0;  // mean rho at the first pose
+  double after = 0.0;   // mean rho at the second pose
+  int common = 0;
+  int matched_before = 0;
+  int matched_after = 0;
+  int inliers_after = 0;
 };
 
-Evaluation evaluate(const LevelData& d, const Pose& p, const DepthAlignmentOptions& o) {
-  Evaluation e;
-  const double at_gate = huber(o.gate_m, o.huber_m);
-  double sum = 0.0;
-  for (const auto& point : d.points) {
-    double r;
-    if (!evaluate_point(d, p, point, nullptr, &r) || std::abs(r) > o.gate_m) {
-      sum += at_gate;
-      continue;
-    }
-    ++e.matched;
-    sum += huber(r, o.huber_m);
-    if (std::abs(r) < o.inlier_m) ++e.inliers;
+Comparison compare(const std::vector<double>& a, const std::vector<double>& b, double huber_m,
+                   double inlier_m) {
+  Comparison c;
+  double sum_a = 0.0, sum_b = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    c.matched_before += std::isfinite(a[i]);
+    c.matched_after += std::isfinite(b[i]);
+    c.inliers_after += std::isfinite(b[i]) && std::abs(b[i]) < inlier_m;
+    if (!std::isfinite(a[i]) || !std::isfinite(b[i])) continue;
+    ++c.common;
+    sum_a += huber(a[i], huber_m);
+    sum_b += huber(b[i], huber_m);
   }
-  e.cost = d.points.empty() ? at_gate : sum / static_cast<double>(d.points.size());
-  return e;
+  if (c.common > 0) {
+    c.before = sum_a / c.common;
+    c.after = sum_b / c.common;
+  }
+  return c;
 }
 
 // J^T J / N of the robustified residuals in the internal coordinates, at z = 0.
@@ -501,14 +524,18 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
                   const DepthAlignmentOptions& o) {
   Round round;
   struct Match {
-    Eigen::Vector3d point, normal;
+    Eigen::Vector3d point, gt, normal;
   };
   std::vector<Match> matches;
-  for (const auto& point : d.points) {
-    Eigen::Vector3d n;
+  // Normal compatibility: a raw point is matched only to GT surface facing the same way (within
+  // 30 deg), so a box side is never pulled onto the table next to it.
+  const Eigen::Matrix3d r_now = rotation(pose.angle_axis);
+  for (std::size_t i = 0; i < d.points.size(); ++i) {
+    Eigen::Vector3d n, g;
     double r;
-    if (evaluate_point(d, pose, point, &n, &r) && std::abs(r) < gate) {
-      matches.push_back({point, n});
+    if (evaluate_point(d, pose, d.points[i], &n, &r, &g) && std::abs(r) < gate &&
+        n.dot(r_now * d.normals[i]) > 0.866) {
+      matches.push_back({d.points[i], g, n});
     }
   }
   round.matches = static_cast<int>(matches.size());
@@ -523,7 +550,7 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
     for (const auto& m : matches) {
       problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<PointToPlaneResidual, 1, kParameters>(
-              new PointToPlaneResidual(*d.interp, d.level.cam, space, m.point, m.normal)),
+              new PointToPlaneResidual(space, m.point, m.gt, m.normal)),
           loss, z);
     }
   };
@@ -605,7 +632,8 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
     d.grid = std::make_unique<DepthGrid>(d.level.gt.ptr<float>(0), 0, d.level.gt.rows, 0,
                                          d.level.gt.cols);
     d.interp = std::make_unique<DepthInterpolator>(*d.grid);
-    d.points = sample_points(d.level, std::max(options.max_points, 1), options.normal_bins);
+    sample_points(d.level, std::max(options.max_points, 1), options.normal_bins, &d.points,
+                  &d.normals);
   }
   LevelData& finest = levels[0];
   const int min_points = std::max(options.min_points, 8);
@@ -625,8 +653,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
 
   // (3) Coarse to fine from identity (the units factor is already applied).
   const Pose start;
-  const Evaluation before = evaluate(finest, start, options);
-  result.rms_before_mm = std::sqrt(before.cost) * 1000.0;
+  const std::vector<double> at_start = residuals_at(finest, start, options.gate_m);
 
   Pose pose = start;
   bool converged = false;
@@ -660,10 +687,17 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
         return result;
       }
       last = r;
+      if (std::getenv("HDC_CALIB_DEBUG")) {
+        std::cerr << "level " << li << " round " << round << " matches " << r.matches
+                  << " observed " << r.observability.observed << " cond "
+                  << r.observability.conditioning << " conv " << r.converged << " w "
+                  << pose.angle_axis.transpose() * 180 / kPi << " t " << pose.t.transpose() * 1000
+                  << " s " << pose.scale << "\n";
+      }
       const double change_rot = (pose.angle_axis - previous.angle_axis).cwiseAbs().maxCoeff();
       const double change_t = (pose.t - previous.t).cwiseAbs().maxCoeff();
       const double change_s = std::abs(pose.scale - previous.scale);
-      const double tight = fine ? 1e-6 : 1e-5;
+      const double tight = fine ? 2e-5 : 1e-4;
       converged = r.converged && change_rot < tight && change_t < tight && change_s < tight;
       if (!converged && fine && round + 1 == options.outer_iterations) {
         // Out of rounds: on real data the correspondence set flickers between rounds; accept
@@ -679,19 +713,27 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   result.unobserved = describe_unobserved(last.observability);
   result.conditioning = last.observability.conditioning;
 
-  // (5) Monotone acceptance on the robust cost over the finest level's evaluation points.
-  Evaluation after = evaluate(finest, pose, options);
+  // (5) Monotone acceptance: the robust cost over the finest level's evaluation points matched
+  // both at the start and at the solution must not rise, and the solution must keep at least
+  // half the correspondences the start had (no "better" fit by losing the points).
+  Comparison c = compare(at_start, residuals_at(finest, pose, options.gate_m), options.huber_m,
+                         options.inlier_m);
   bool rejected = false;
-  if (after.cost > before.cost) {
-    rejected = after.cost > before.cost * (1.0 + 1e-9) + 1e-18;
-    const double raised_from = std::sqrt(before.cost), raised_to = std::sqrt(after.cost);
-    pose = start;
-    after = before;
+  if (c.after > c.before || c.matched_after < 0.5 * c.matched_before) {
+    // Equal within rounding: the start was already the optimum (an exactly aligned frame).
+    rejected =
+        c.after > c.before * (1.0 + 1e-9) + 1e-18 || c.matched_after < 0.5 * c.matched_before;
     if (rejected) {
       result.status = CheckStatus::not_converged;
-      result.reason = "the fit raised the robust RMS from " + mm(raised_from) + " to " +
-                      mm(raised_to) + "; no correction is reported";
+      result.reason = c.after > c.before
+                          ? "the fit raised the robust RMS from " + mm(std::sqrt(c.before)) +
+                                " to " + mm(std::sqrt(c.after)) + "; no correction is reported"
+                          : "the fit lost correspondences (" + std::to_string(c.matched_before) +
+                                " -> " + std::to_string(c.matched_after) +
+                                "); no correction is reported";
     }
+    pose = start;
+    c = compare(at_start, at_start, options.huber_m, options.inlier_m);
   }
 
   result.angle_axis = {pose.angle_axis[0], pose.angle_axis[1], pose.angle_axis[2]};
@@ -700,10 +742,11 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   result.scale = pose.scale * result.units.factor;
   result.rotation_deg = pose.angle_axis.norm() * 180.0 / kPi;
   result.translation_mm = pose.t.norm() * 1000.0;
-  result.points = after.matched;
-  result.rms_after_mm = std::sqrt(after.cost) * 1000.0;
+  result.points = c.matched_after;
+  result.rms_before_mm = std::sqrt(c.before) * 1000.0;
+  result.rms_after_mm = std::sqrt(c.after) * 1000.0;
   result.inlier_share =
-      static_cast<double>(after.inliers) / static_cast<double>(finest.points.size());
+      static_cast<double>(c.inliers_after) / static_cast<double>(finest.points.size());
   if (rejected) return result;
 
   if (!converged) {

@@ -62,11 +62,11 @@ struct DepthAlignment {
   double initial_scale = 1.0;   // median GT/raw ratio (the units check's ratio)
   double rotation_deg = 0.0;    // |angle_axis| in degrees
   double translation_mm = 0.0;  // |t| in millimetres
-  // Robust (Huber-equivalent) RMS of the point-to-plane residual over the evaluation points:
-  // sqrt(mean rho(r)) with rho(r) = r^2 below huber_m and 2 huber_m |r| - huber_m^2 above, a point
-  // without a usable correspondence (or beyond the gate) counting as at the gate. Equal to the
-  // plain RMS where every residual is below huber_m. Before: after the units correction, at
-  // identity; after: at the reported solution. The acceptance test compares exactly these, so
+  // Robust (Huber-equivalent) RMS of the point-to-plane residual: sqrt(mean rho(r)) with
+  // rho(r) = r^2 below huber_m and 2 huber_m |r| - huber_m^2 above (the plain RMS where every
+  // residual is below huber_m), over the evaluation points that have a GT correspondence within
+  // the gate both at the start (identity, after the units correction) and at the solution, so the
+  // two figures compare the same points. The acceptance test compares exactly these:
   // rms_after_mm <= rms_before_mm whenever a solution is reported.
   double rms_before_mm = 0.0;
   double rms_after_mm = 0.0;

@@ -1,6 +1,6 @@
 // Recovery table of the alignment checks on generated tabletop frames (scene_generator.h):
 // recovered / total per injected error kind, false alarms on aligned frames.
-//   bench_alignment_recovery [--frames N] [--width W --height H] [--verbose]
+//   bench_alignment_recovery [--frames N] [--first K] [--width W --height H] [--verbose]
 // Frames are checked in parallel (TBB); the table is printed in frame order.
 #include <tbb/parallel_for.h>
 
@@ -17,7 +17,7 @@
 int main(int argc, char** argv) {
   using namespace hdc::calib;
   using namespace hdc::calib::testing;
-  int frames = 112, width = 1280, height = 720;
+  int frames = 112, first = 0, width = 1280, height = 720;
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
     };
     if (arg == "--frames") {
       frames = value();
+    } else if (arg == "--first") {
+      first = value();
     } else if (arg == "--width") {
       width = value();
     } else if (arg == "--height") {
@@ -37,12 +39,12 @@ int main(int argc, char** argv) {
     } else if (arg == "--verbose") {
       verbose = true;
     } else {
-      std::cerr << "usage: bench_alignment_recovery [--frames N] [--width W --height H] "
-                   "[--verbose]\n";
+      std::cerr << "usage: bench_alignment_recovery [--frames N] [--first K] [--width W "
+                   "--height H] [--verbose]\n";
       return 2;
     }
   }
-  if (frames < 1 || width < 64 || height < 64) {
+  if (frames < 1 || first < 0 || width < 64 || height < 64) {
     std::cerr << "bench_alignment_recovery: --frames >= 1, --width/--height >= 64\n";
     return 2;
   }
@@ -50,7 +52,7 @@ int main(int argc, char** argv) {
   std::vector<Verdict> verdicts(static_cast<std::size_t>(frames));
   std::vector<std::string> ids(verdicts.size());
   tbb::parallel_for(0, frames, [&](int i) {
-    const SweepCase c = sweep_case(i, width, height);
+    const SweepCase c = sweep_case(first + i, width, height);
     const GeneratedFrame g = generate_frame(c.spec, c.injection);
     verdicts[static_cast<std::size_t>(i)] = judge(g, check_frame(g.frame));
     ids[static_cast<std::size_t>(i)] =
@@ -59,7 +61,7 @@ int main(int argc, char** argv) {
   RecoveryTable table;
   for (int i = 0; i < frames; ++i) {
     const Verdict& v = verdicts[static_cast<std::size_t>(i)];
-    table.add(sweep_case(i, width, height).injection.kind, v);
+    table.add(sweep_case(first + i, width, height).injection.kind, v);
     if (verbose || !v.recovered || v.false_alarm || v.rms_raised) {
       std::cout << (v.recovered ? "  ok   " : "  MISS ") << ids[static_cast<std::size_t>(i)] << ": "
                 << v.detail << "\n";

@@ -131,6 +131,9 @@ Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances
       break;
     }
   }
+  if (!v.recovered || v.false_alarm) {
+    for (const auto& r : a.reasons) v.detail += "\n      " + r;
+  }
   return v;
 }
 
