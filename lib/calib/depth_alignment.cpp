@@ -274,7 +274,8 @@ bool evaluate_point(const LevelData& d, const Pose& p, const Eigen::Vector3d& ra
   return true;
 }
 
-// Normal-space sampling: valid pixels are binned by their GT normal's (nx, ny); bins are visited
+// Normal-space sampling: valid pixels (with raw and GT normals that agree) are binned by their
+// GT normal's (nx, ny); bins are visited
 // in turn, each giving its next pixel (in a fixed pseudo-random order), until `count` points.
 void sample_points(const Level& l, int count, int bins, std::vector<Eigen::Vector3d>* points,
                    std::vector<Eigen::Vector3d>* normals) {
@@ -293,6 +294,10 @@ void sample_points(const Level& l, int count, int bins, std::vector<Eigen::Vecto
       if (!(r[x] > 0.0f && g[x] > 0.0f && u[x])) continue;
       Eigen::Vector3d n, raw_n;
       if (!gt_normal(l.gt, l.cam, x, y, &n) || !gt_normal(l.raw, l.cam, x, y, &raw_n)) continue;
+      // Raw and GT must see the same kind of surface here: on real sensors the rare normal
+      // directions are otherwise mostly noise and flying pixels, which normal-space sampling
+      // would over-sample.
+      if (n.dot(raw_n) < 0.9) continue;
       const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins), 0, bins - 1);
       const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins), 0, bins - 1);
       std::uint64_t h = (static_cast<std::uint64_t>(y) << 32) ^ static_cast<std::uint64_t>(x);
@@ -701,8 +706,8 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
       converged = r.converged && change_rot < tight && change_t < tight && change_s < tight;
       if (!converged && fine && round + 1 == options.outer_iterations) {
         // Out of rounds: on real data the correspondence set flickers between rounds; accept
-        // movement far below any flagging threshold (0.006 deg, 0.1 mm, 1e-4 in scale).
-        converged = r.converged && change_rot < 1e-4 && change_t < 1e-4 && change_s < 1e-4;
+        // movement far below the tolerances (0.015 deg, 0.25 mm, 2.5e-4 in scale).
+        converged = r.converged && change_rot < 2.5e-4 && change_t < 2.5e-4 && change_s < 2.5e-4;
         last_change = {change_rot, change_t, change_s};
       }
     }

@@ -90,7 +90,9 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   int ok = 0;
   for (const auto& [id, cells] : rows) {
     if (id == "scene1/0/d435") continue;
-    if (!cells[13].empty()) EXPECT_EQ(cells[13], "1") << id;
+    if (!cells[13].empty()) {
+      EXPECT_EQ(cells[13], "1") << id;
+    }
     if ((cells[12] == "ok" || cells[12] == "flagged") && !cells[5].empty() && !cells[6].empty()) {
       EXPECT_LE(std::stod(cells[6]), std::stod(cells[5])) << id << ": rms_after > rms_before";
     }

@@ -70,17 +70,31 @@ TEST(CalibRealClearGrasp, EveryCheckOnRealD435Frames) {
   if (!dataset) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is absent";
   ASSERT_EQ(dataset->size(), 4u);
   IntrinsicsConsistency consistency;
-  int ok = 0;
   for (std::size_t i = 0; i < dataset->size(); ++i) {
     const io::Frame frame = dataset->load(i);
     const FrameAlignment a = check_frame(frame);
     print(a);
-    expect_plausible(a);
     consistency.add(frame.id, frame.camera, frame.intrinsics);
-    ok += a.status == CheckStatus::ok;
+    EXPECT_FALSE(a.depth.units.finding) << a.frame_id;  // metres in both
+    EXPECT_NEAR(a.depth.units.ratio, 1.0, 0.01) << a.frame_id;
+    if (a.depth.status != CheckStatus::insufficient) {
+      EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm) << a.frame_id;
+    }
+    if (frame.id == "real-val/d435/000000153") {
+      // The one capture whose object mask sits ~(5, 5) px off the RGB edges (flagged by the
+      // mask check since the first version). Its transparent objects' wrong raw depth then
+      // reaches past the dilated mask, and the depth fit (0.2 deg / 1.9 mm not_converged in the
+      // first version, ~0.4 deg / ~9 mm now) is not a trustworthy figure: only the verdict is
+      // pinned.
+      EXPECT_EQ(a.status, CheckStatus::flagged);
+      ASSERT_EQ(a.rgb_to_mask.status, CheckStatus::ok);
+      EXPECT_GT(std::hypot(a.rgb_to_mask.dx_px, a.rgb_to_mask.dy_px), 4.0);
+      continue;
+    }
+    expect_plausible(a);
+    EXPECT_EQ(a.status, CheckStatus::ok) << a.frame_id;  // 080, 123, 130
   }
   EXPECT_TRUE(consistency.findings().empty());
-  EXPECT_GE(ok, 2);  // most captures are fine; the log says which are not and why
 }
 
 TEST(CalibRealClearGrasp, SyntheticFramesAreExactlyAligned) {
