@@ -183,7 +183,12 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   result.rms_before_px = rms_distance(field, points, 0.0, 0.0, 1.0, cx, cy, 1.5, nullptr);
   result.rms_after_px = rms_distance(field, points, result.dx_px, result.dy_px, result.scale, cx,
                                      cy, 1.5, &result.matched_share);
-  if (summary.termination_type == ceres::CONVERGENCE) {
+  if (result.matched_share < options.min_matched_share) {
+    result.status = CheckStatus::insufficient;
+    result.reason = "only " + std::to_string(static_cast<int>(100.0 * result.matched_share)) +
+                    " % of the depth/mask edges lie on an RGB edge at the best offset (the colour "
+                    "image does not show this boundary)";
+  } else if (summary.termination_type == ceres::CONVERGENCE) {
     result.status = CheckStatus::ok;
   } else {
     result.status = CheckStatus::not_converged;

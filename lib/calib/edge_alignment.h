@@ -23,6 +23,10 @@ struct EdgeAlignmentOptions {
   int min_points = 50;          // fewer edge pixels in either map -> insufficient
   double huber_px = 1.5;
   int solver_iterations = 50;
+  // At the solution, fewer moving edges than this share within 1.5 px of an RGB edge means the
+  // colour image does not show this boundary (e.g. clear glass on a textured table): the offset
+  // would be a match to unrelated texture, so the check is insufficient instead.
+  double min_matched_share = 0.2;
 };
 
 struct EdgeAlignment {

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "calib/alignment_overlay.h"
+#include "calib/alignment_report.h"
 #include "calib/frame_alignment.h"
 #include "recovery.h"
 #include "scene_generator.h"
@@ -19,6 +21,7 @@ int main(int argc, char** argv) {
   using namespace hdc::calib::testing;
   int frames = 112, first = 0, width = 1280, height = 720;
   bool verbose = false;
+  std::string dump;  // folder for overlay pictures of the frames not recovered
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&]() -> int {
@@ -36,6 +39,8 @@ int main(int argc, char** argv) {
       width = value();
     } else if (arg == "--height") {
       height = value();
+    } else if (arg == "--dump" && i + 1 < argc) {
+      dump = argv[++i];
     } else if (arg == "--verbose") {
       verbose = true;
     } else {
@@ -54,7 +59,11 @@ int main(int argc, char** argv) {
   tbb::parallel_for(0, frames, [&](int i) {
     const SweepCase c = sweep_case(first + i, width, height);
     const GeneratedFrame g = generate_frame(c.spec, c.injection);
-    verdicts[static_cast<std::size_t>(i)] = judge(g, check_frame(g.frame));
+    const FrameAlignment a = check_frame(g.frame);
+    verdicts[static_cast<std::size_t>(i)] = judge(g, a);
+    if (!dump.empty() && !verdicts[static_cast<std::size_t>(i)].recovered) {
+      write_overlay_png(dump, g.frame.id, render_alignment_overlay(g.frame, a));
+    }
     ids[static_cast<std::size_t>(i)] =
         g.frame.id + " (" + std::to_string(c.spec.opaque_objects) + " opaque)";
   });

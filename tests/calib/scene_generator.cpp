@@ -68,6 +68,7 @@ synth::Scene make_scene(const SceneSpec& spec) {
     }
     if (overlaps) continue;
     s.albedo = {rng.uniform(0.15, 0.9), rng.uniform(0.15, 0.9), rng.uniform(0.15, 0.9)};
+
     s.id = ++placed;
     scene.shapes.push_back(s);
   }
@@ -206,6 +207,17 @@ GeneratedFrame generate_frame(const SceneSpec& spec, const Injection& e) {
   f.camera = "d435";
   f.scene_type = "synthetic";
 
+  // Glass as a camera sees it: refraction and rims make the outline visible; the renderer's
+  // see-through shading alone leaves it nearly invisible under this lighting (the mask check
+  // would have nothing to match), so objects in the mask are darkened by a third.
+  auto visible_glass = [](const io::Frame& view_frame) {
+    cv::Mat rgb = view_frame.rgb.clone();
+    cv::Mat darker;
+    rgb.convertTo(darker, -1, 0.65);
+    darker.copyTo(rgb, view_frame.mask);
+    return rgb;
+  };
+  f.rgb = visible_glass(view.frame);
   cv::Mat raw = view.frame.raw_depth;
   if (e.rotation_deg != 0.0 || e.translation_m.norm() > 0.0) {
     Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
@@ -222,7 +234,7 @@ GeneratedFrame generate_frame(const SceneSpec& spec, const Injection& e) {
     shifted.intrinsics.cy += e.dy_px;
     const synth::RenderedView moved = render_view(scene, shifted, sensor(), noise);
     if (e.kind == ErrorKind::kRgbShift) {
-      f.rgb = moved.frame.rgb;
+      f.rgb = visible_glass(moved.frame);
     } else {
       f.mask = moved.frame.mask;
     }
