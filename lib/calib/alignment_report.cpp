@@ -129,6 +129,7 @@ std::string summary_json(const AlignmentReport& r) {
           {"pyramid_levels", d.pyramid_levels},
           {"normal_bins", d.normal_bins},
           {"unobserved_ratio", d.unobserved_ratio},
+          {"scale_separable_ratio", d.scale_separable_ratio},
           {"units_ratio", d.units.units_ratio}}},
         {"edges",
          {{"estimate_scale", e.estimate_scale},

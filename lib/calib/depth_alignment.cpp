@@ -402,7 +402,7 @@ struct Observability {
   double conditioning = 0.0;
 };
 
-Observability analyse(const Matrix7& h, bool estimate_scale, double ratio) {
+Observability analyse(const Matrix7& h, bool estimate_scale, double ratio, double scale_ratio) {
   Observability o;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> rigid(h.topLeftCorner<6, 6>());
   const Eigen::Matrix<double, 6, 1> lambda = rigid.eigenvalues();  // ascending
@@ -423,7 +423,7 @@ Observability analyse(const Matrix7& h, bool estimate_scale, double ratio) {
     schur -= g * g / lambda[i];
     ++column;
   }
-  o.scale_free = estimate_scale && schur >= ratio * largest;
+  o.scale_free = estimate_scale && schur >= scale_ratio * largest;
   o.scale_inseparable = estimate_scale && !o.scale_free;
   if (o.scale_free) o.basis.col(column++) = Vector7::Unit(6);
   o.observed = column;
@@ -562,8 +562,8 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
   {
     ceres::Problem probe;
     build(probe);
-    round.observability =
-        analyse(information(probe, round.matches), o.estimate_scale, o.unobserved_ratio);
+    round.observability = analyse(information(probe, round.matches), o.estimate_scale,
+                                  o.unobserved_ratio, o.scale_separable_ratio);
   }
   if (round.observability.observed == 0) return round;
   space.basis = round.observability.basis;

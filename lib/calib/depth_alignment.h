@@ -45,7 +45,11 @@ struct DepthAlignmentOptions {
   double inlier_m = 0.01;      // |residual| below this after the solve counts as inlier
   // A direction of the normalised information with eigenvalue below this fraction of the
   // largest is unobserved by the geometry and left out of the solve.
-  double unobserved_ratio = 1e-3;
+  double unobserved_ratio = 1e-2;
+  // The scale is solved only where its Schur complement given the observed rigid directions is
+  // at least this fraction of the largest eigenvalue (else it is not separable from an offset
+  // along a normal, and stays 1).
+  double scale_separable_ratio = 1e-3;
   DepthUnitsOptions units;  // mask_dilation_px is taken from above
 };
 

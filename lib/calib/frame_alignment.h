@@ -13,7 +13,8 @@
 
 namespace hdc::calib {
 
-// A frame is flagged when any solved figure exceeds its threshold.
+// A frame is flagged when the depth units check finds a units error (whatever the fit says) or
+// any solved figure exceeds its threshold (the depth scale after the units correction).
 struct AlignmentThresholds {
   double rot_deg = 0.5;
   double trans_mm = 5.0;
@@ -34,7 +35,9 @@ struct FrameAlignment {
   std::string camera;
   // ok | flagged | insufficient (no depth figures, or no colour figure at all) | not_converged
   CheckStatus status = CheckStatus::insufficient;
-  std::vector<std::string> reasons;  // every threshold exceeded / check that could not run
+  // Every finding (a units error, each threshold exceeded), each check that could not run, and
+  // the components a partial depth solve left unobserved.
+  std::vector<std::string> reasons;
   DepthAlignment depth;
   EdgeAlignment rgb_to_depth;                 // RGB edges vs raw-depth discontinuities
   EdgeAlignment rgb_to_mask;                  // RGB edges vs object-mask boundary

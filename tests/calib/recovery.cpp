@@ -31,6 +31,27 @@ bool all_solved_or_flagged(const FrameAlignment& a) {
 
 // Depth figures against the injected pose and scale: the whole pose where every parameter was
 // observed; otherwise the raw table plane (normal and offset) each pose predicts.
+// Whether the injected depth error is visible at all: the whole pose where every parameter is
+// observed, otherwise the raw table plane's tilt and offset along its normal.
+bool depth_error_visible(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances& t) {
+  const Injection& e = g.injected;
+  const AlignmentThresholds limits;
+  if (a.depth.status == CheckStatus::ok && !a.depth.unobserved.empty()) {
+    const Eigen::Matrix3d r_inj =
+        Eigen::AngleAxisd(e.rotation_deg * kPi / 180.0, e.rotation_axis.normalized()).matrix();
+    const Eigen::Vector3d& n = g.table_normal;
+    const double tilt =
+        std::acos(std::clamp(n.dot(r_inj.transpose() * n), -1.0, 1.0)) * 180.0 / kPi;
+    const double offset =
+        (g.table_offset_m - n.dot(e.translation_m)) / e.depth_scale - g.table_offset_m;
+    return tilt > limits.rot_deg + t.rot_deg ||
+           std::abs(offset) * 1000 > limits.trans_mm + t.trans_mm;
+  }
+  return e.rotation_deg > limits.rot_deg + t.rot_deg ||
+         e.translation_m.norm() * 1000 > limits.trans_mm + t.trans_mm ||
+         std::abs(e.depth_scale - 1.0) > limits.scale + t.scale;
+}
+
 bool depth_matches(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances& t,
                    std::string* detail) {
   const DepthAlignment& d = a.depth;
@@ -102,10 +123,7 @@ Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances
     case ErrorKind::kScale: {
       const bool depth_ok = depth_matches(g, a, t, &v.detail);
       // Above the flagging thresholds (plus the tolerance) the frame must be flagged.
-      const AlignmentThresholds limits;
-      const bool must_flag = e.rotation_deg > limits.rot_deg + t.rot_deg ||
-                             e.translation_m.norm() * 1000 > limits.trans_mm + t.trans_mm ||
-                             std::abs(e.depth_scale - 1.0) > limits.scale + t.scale;
+      const bool must_flag = depth_error_visible(g, a, t);
       v.recovered = depth_ok && (!must_flag || flagged);
       break;
     }
@@ -123,8 +141,13 @@ Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances
       // reads (-dx, -dy) and rgb-to-depth stays 0.
       const bool mask_ok = shift_matches(a.rgb_to_mask, rgb ? e.dx_px : -e.dx_px,
                                          rgb ? e.dy_px : -e.dy_px, t.px, "mask", &v.detail);
+      // Without opaque objects the raw depth has no discontinuities to compare with the RGB
+      // edges (holes are not edges): rgb-to-depth may rightly be insufficient there.
+      const bool no_depth_edges =
+          g.spec.opaque_objects == 0 && a.rgb_to_depth.status == CheckStatus::insufficient;
       const bool depth_ok = shift_matches(a.rgb_to_depth, rgb ? e.dx_px : 0.0, rgb ? e.dy_px : 0.0,
-                                          t.px, "depth", &v.detail);
+                                          t.px, "depth", &v.detail) ||
+                            no_depth_edges;
       const bool must_flag =
           std::max(std::abs(e.dx_px), std::abs(e.dy_px)) > AlignmentThresholds{}.px + t.px;
       v.recovered = mask_ok && depth_ok && (!must_flag || flagged);

@@ -14,8 +14,9 @@ namespace {
 
 using namespace testing;
 
-// Every error kind once per layout, object counts varying (sweep cases 0..13, 84..97 cover
-// 3, 2 opaque... see sweep_case); kept small: the tests also run under ASan.
+// Every error kind once in each layout: sweep cases 0..6 (ClearGrasp real, 3 opaque objects)
+// and 49..55 (TransCG, no opaque object: a bare table with glass on it). Kept small: the tests
+// also run under ASan.
 TEST(CalibSceneSweep, EveryKindRecoveredWithinTolerance) {
   RecoveryTable table;
   for (int i : {0, 1, 2, 3, 4, 5, 6, 49, 50, 51, 52, 53, 54, 55}) {
