@@ -721,8 +721,38 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   // (5) Monotone acceptance: the robust cost over the finest level's evaluation points matched
   // both at the start and at the solution must not rise, and the solution must keep at least
   // half the correspondences the start had (no "better" fit by losing the points).
-  Comparison c = compare(at_start, residuals_at(finest, pose, options.gate_m), options.huber_m,
-                         options.inlier_m);
+  std::vector<double> at_solution = residuals_at(finest, pose, options.gate_m);
+  // Gauge: the solve rotates about the points' centroid, so a rotation shows up with a
+  // translation (c - R c) partly along unobserved directions (in-plane, on a bare table). Those
+  // components carry no information; report the pose without them where that fits as well.
+  {
+    // Pure translations within the unobserved subspace N: combinations a with no rotation part.
+    const Eigen::MatrixXd& n = last.observability.unobserved_rigid;
+    Pose gauged = pose;
+    if (n.cols() > 0) {
+      const Eigen::MatrixXd w = n.topRows(3);
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(w, Eigen::ComputeFullV);
+      std::vector<Eigen::Vector3d> basis;
+      for (Eigen::Index j = 0; j < n.cols(); ++j) {
+        const double sv = j < svd.singularValues().size() ? svd.singularValues()[j] : 0.0;
+        if (sv > 0.05) continue;
+        Eigen::Vector3d u = n.bottomRows(3) * svd.matrixV().col(j);
+        for (const auto& b : basis) u -= b * b.dot(u);
+        if (u.norm() > 0.5) basis.push_back(u.normalized());
+      }
+      for (const auto& u : basis) gauged.t -= u * u.dot(gauged.t);
+    }
+    if ((gauged.t - pose.t).norm() > 0.0) {
+      // Kept where it passes the same acceptance test as the solution itself.
+      std::vector<double> at_gauged = residuals_at(finest, gauged, options.gate_m);
+      const Comparison g = compare(at_start, at_gauged, options.huber_m, options.inlier_m);
+      if (g.after <= g.before && g.matched_after >= 0.5 * g.matched_before) {
+        pose = gauged;
+        at_solution = std::move(at_gauged);
+      }
+    }
+  }
+  Comparison c = compare(at_start, at_solution, options.huber_m, options.inlier_m);
   bool rejected = false;
   if (c.after > c.before || c.matched_after < 0.5 * c.matched_before) {
     // Equal within rounding: the start was already the optimum (an exactly aligned frame).

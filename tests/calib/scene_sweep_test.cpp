@@ -37,8 +37,7 @@ TEST(CalibSceneSweep, EveryKindRecoveredWithinTolerance) {
 TEST(CalibSceneSweep, BareTableShowsTiltScaleAndNamesTheUnobserved) {
   SceneSpec spec;
   spec.seed = 77;
-  spec.opaque_objects = 0;
-  spec.transparent_objects = 0;
+  spec.opaque_objects = 0;  // the glass is masked out: the depth check sees one plane
   for (const ErrorKind kind : {ErrorKind::kAligned, ErrorKind::kRotation, ErrorKind::kScale}) {
     Injection e;
     e.kind = kind;
@@ -51,8 +50,15 @@ TEST(CalibSceneSweep, BareTableShowsTiltScaleAndNamesTheUnobserved) {
     const FrameAlignment a = check_frame(g.frame);
     const Verdict v = judge(g, a);
     std::cout << to_string(kind) << ": " << v.detail << "\n  " << a.depth.reason << "\n";
-    EXPECT_TRUE(v.recovered) << v.detail;
     ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+    if (kind == ErrorKind::kAligned) {
+      // (the frame may be insufficient as a whole where its colour checks find no edges)
+      EXPECT_NE(a.status, CheckStatus::flagged) << v.detail;
+      EXPECT_LT(a.depth.rotation_deg, 0.1);
+      EXPECT_LT(a.depth.translation_mm, 1.0);
+    } else {
+      EXPECT_TRUE(v.recovered) << v.detail;
+    }
     EXPECT_FALSE(a.depth.unobserved.empty());
     EXPECT_NE(a.depth.reason.find("unobserved"), std::string::npos) << a.depth.reason;
     EXPECT_NE(a.depth.reason.find("scale"), std::string::npos) << a.depth.reason;
