@@ -8,8 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
-#include <iostream>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -692,13 +690,6 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
         return result;
       }
       last = r;
-      if (std::getenv("HDC_CALIB_DEBUG")) {
-        std::cerr << "level " << li << " round " << round << " matches " << r.matches
-                  << " observed " << r.observability.observed << " cond "
-                  << r.observability.conditioning << " conv " << r.converged << " w "
-                  << pose.angle_axis.transpose() * 180 / kPi << " t " << pose.t.transpose() * 1000
-                  << " s " << pose.scale << "\n";
-      }
       const double change_rot = (pose.angle_axis - previous.angle_axis).cwiseAbs().maxCoeff();
       const double change_t = (pose.t - previous.t).cwiseAbs().maxCoeff();
       const double change_s = std::abs(pose.scale - previous.scale);

@@ -14,12 +14,12 @@ namespace {
 
 using namespace testing;
 
-// Every error kind once in each layout: sweep cases 0..6 (ClearGrasp real, 3 opaque objects)
-// and 49..55 (TransCG, no opaque object: a bare table with glass on it). Kept small: the tests
-// also run under ASan.
+// Every error kind once, the layouts alternating (sweep cases 0, 2, 4, 6: ClearGrasp real;
+// 8, 10, 12: TransCG; three opaque objects), the bare table in the next test. Kept small: the
+// tests also run under ASan; bench_alignment_recovery runs the >= 100-frame sweep.
 TEST(CalibSceneSweep, EveryKindRecoveredWithinTolerance) {
   RecoveryTable table;
-  for (int i : {0, 1, 2, 3, 4, 5, 6, 49, 50, 51, 52, 53, 54, 55}) {
+  for (int i : {0, 8, 2, 10, 4, 12, 6}) {
     const SweepCase c = sweep_case(i);
     const GeneratedFrame g = generate_frame(c.spec, c.injection);
     const FrameAlignment a = check_frame(g.frame);
