@@ -25,19 +25,9 @@ import torch
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "tools"))
+sys.path.insert(0, HERE)
 from hdc_models.weights_io import load_model  # noqa: E402  (our own reference module)
-
-
-def frames_of(root):
-    with open(os.path.join(root, "metadata.json")) as f:
-        meta = json.load(f)
-    ids = []
-    for scene in sorted(set(meta["train"]) | set(meta["test"])):
-        with open(os.path.join(root, f"scene{scene}", "metadata.json")) as f:
-            sm = json.load(f)
-        ids += [f"scene{scene}/{p}/d435" for p in sm["D435_valid_perspective_list"]]
-        ids += [f"scene{scene}/{p}/l515" for p in sm["L515_valid_perspective_list"]]
-    return ids
+from upstream_presets_reference import frames_of  # noqa: E402  (the loader's frame order)
 
 
 def nearest(a, w, h):
