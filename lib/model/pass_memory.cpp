@@ -117,7 +117,8 @@ PassMemoryScope::~PassMemoryScope() { current_pass = memory_.outer_; }
 
 MemoryPlans::~MemoryPlans() {
   for (auto& [key, entry] : entries_)
-    for (char* a : entry.idle_arenas) buffer_pool().release(a, entry.plan->arena_bytes);
+    if (entry.plan)
+      for (char* a : entry.idle_arenas) buffer_pool().release(a, entry.plan->arena_bytes);
 }
 
 void MemoryPlans::run_erased(const Key& key, const std::function<void()>& pass) {
@@ -164,7 +165,9 @@ void MemoryPlans::run_erased(const Key& key, const std::function<void()>& pass) 
       self.last_from_arena_ = memory.from_arena();
       self.last_from_pool_ = memory.from_pool();
       if (memory.diverged() && e.plan == plan) {
-        e.plan.reset();  // the next pass records again
+        e.plan.reset();  // the next pass records again; the idle arenas have the old size
+        for (char* a : e.idle_arenas) buffer_pool().release(a, plan->arena_bytes);
+        e.idle_arenas.clear();
         ++self.replans_;
       }
       if (!arena) return;
@@ -173,7 +176,6 @@ void MemoryPlans::run_erased(const Key& key, const std::function<void()>& pass) 
         retired_arenas().push_back(arena);
       } else if (e.plan == plan) {
         e.idle_arenas.push_back(arena);
-        e.arenas = std::max(e.arenas, e.idle_arenas.size());
       } else {
         buffer_pool().release(arena, plan->arena_bytes);
       }

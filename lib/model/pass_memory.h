@@ -94,8 +94,7 @@ class MemoryPlans {
  private:
   struct Entry {
     std::shared_ptr<const MemoryPlan> plan;
-    std::vector<char*> idle_arenas;
-    std::size_t arenas = 0;
+    std::vector<char*> idle_arenas;  // each plan->arena_bytes long
   };
   void run_erased(const Key& key, const std::function<void()>& pass);
 

@@ -15,6 +15,7 @@
 #include "model/buffer_pool.h"
 #include "model/memory_plan.h"
 #include "model/model.h"
+#include "model/pass_memory.h"
 #include "model/weights_file.h"
 #include "support/test_support.h"
 
@@ -123,6 +124,63 @@ TEST(MemoryPlan, ChainOfLayersNeedsExactlyItsLargestLivePair) {
   const MemoryPlan plan = plan_memory(t);
   EXPECT_EQ(plan.peak_live_bytes, (8u + 4u) << 20);
   EXPECT_EQ(plan.arena_bytes, plan.peak_live_bytes);
+}
+
+bool inside(const void* p, const std::vector<char>& arena) {
+  return p >= static_cast<const void*>(arena.data()) &&
+         p < static_cast<const void*>(arena.data() + arena.size());
+}
+
+TEST(PassMemory, ReplayFollowsThePlanAndLeavesItAtTheFirstDifference) {
+  constexpr std::size_t mb = 1u << 20;
+  PassMemory recording;
+  {
+    const PassMemoryScope scope(recording);
+    void* a = acquire_buffer(mb);
+    void* b = acquire_buffer(2 * mb);
+    release_buffer(a, mb);
+    void* c = acquire_buffer(mb);
+    release_buffer(b, 2 * mb);
+    release_buffer(c, mb);
+  }
+  const MemoryPlan plan = plan_memory(recording.take_trace());
+  ASSERT_EQ(plan.trace.sizes.size(), 3u);
+  std::vector<char> arena(plan.arena_bytes);
+
+  PassMemory same(plan, arena.data());
+  {
+    const PassMemoryScope scope(same);
+    void* a = acquire_buffer(mb);
+    void* b = acquire_buffer(2 * mb);
+    EXPECT_TRUE(inside(a, arena) && inside(b, arena));
+    release_buffer(a, mb);
+    void* c = acquire_buffer(mb);
+    EXPECT_TRUE(inside(c, arena));
+    release_buffer(b, 2 * mb);
+    release_buffer(c, mb);
+  }
+  EXPECT_FALSE(same.diverged());
+  EXPECT_EQ(same.from_arena(), 3u);
+  EXPECT_EQ(same.arena_blocks_held(), 0u);
+
+  // The second request has another size: from there on everything comes from the pool, so the
+  // block still held from the arena (a) is never handed out twice.
+  PassMemory other(plan, arena.data());
+  {
+    const PassMemoryScope scope(other);
+    void* a = acquire_buffer(mb);
+    void* b = acquire_buffer(3 * mb);
+    void* c = acquire_buffer(mb);
+    EXPECT_TRUE(inside(a, arena));
+    EXPECT_FALSE(inside(b, arena));
+    EXPECT_FALSE(inside(c, arena));
+    release_buffer(c, mb);
+    release_buffer(b, 3 * mb);
+    EXPECT_EQ(other.arena_blocks_held(), 1u);
+    release_buffer(a, mb);
+  }
+  EXPECT_TRUE(other.diverged());
+  EXPECT_EQ(other.arena_blocks_held(), 0u);
 }
 
 std::filesystem::path golden(const std::string& name) {
