@@ -21,15 +21,18 @@
 
 // Counts the large allocations made through operator new while counting is on (the buffers a
 // planned pass must not make; small ones, such as shape vectors, come from the heap's free lists).
+// Not under AddressSanitizer, whose own operator new must pair with its delete (and where every
+// pooled buffer is an operator new anyway).
 namespace {
 std::atomic<bool> counting{false};
 std::atomic<long> large_news{0};
 constexpr std::size_t kLarge = 64u << 10;
-void note(std::size_t n) {
+[[maybe_unused]] void note(std::size_t n) {
   if (counting.load(std::memory_order_relaxed) && n >= kLarge) large_news.fetch_add(1);
 }
 }  // namespace
 
+#if !defined(__SANITIZE_ADDRESS__)
 void* operator new(std::size_t n) {
   note(n);
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -45,6 +48,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#endif
 
 namespace hdc::model {
 namespace {
