@@ -226,7 +226,7 @@ TEST(MemoryPlan, PlannedPassAllocatesNothingAndMatchesTheUnplannedOutput) {
     counting = true;
     const Tensor again = m.forward(g.at("rgb"), g.at("depth"));
     counting = false;
-    const long faulted = minor_faults() - faults;
+    [[maybe_unused]] const long faulted = minor_faults() - faults;
     EXPECT_TRUE(bit_identical(again, want)) << name;
 #if !defined(__SANITIZE_ADDRESS__)  // there every pooled buffer (the output too) is an operator new
     EXPECT_EQ(large_news.load(), 0) << name << ": large operator new calls in a planned pass";
