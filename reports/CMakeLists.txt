@@ -26,5 +26,5 @@ add_library(hdc_reports STATIC
 # Only io/frame.h (header-only) is used from lib/io, so hdc_io is not linked.
 target_include_directories(hdc_reports PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_reports
-  PUBLIC opencv_core opencv_imgproc nlohmann_json::nlohmann_json
+  PUBLIC hdc_core opencv_core opencv_imgproc nlohmann_json::nlohmann_json
   PRIVATE opencv_imgcodecs)

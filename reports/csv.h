@@ -6,6 +6,8 @@
 #include <string_view>
 #include <vector>
 
+#include "core/csv.h"
+
 namespace hdc::reports {
 
 struct CsvTable {
@@ -20,9 +22,8 @@ struct CsvTable {
 // file and line for a missing file, an empty file or a row with the wrong number of cells.
 CsvTable read_csv(const std::filesystem::path& path);
 
-// One field quoted if it contains a comma, quote, CR or LF.
-std::string csv_field(std::string_view text);
-// A row joined with commas and terminated by '\n'.
-std::string csv_row(const std::vector<std::string>& cells);
+// Writing: the project's one CSV quoting (lib/core/csv.h).
+using core::csv_field;
+using core::csv_row;
 
 }  // namespace hdc::reports

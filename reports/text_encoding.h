@@ -4,10 +4,12 @@
 #include <string>
 #include <string_view>
 
+#include "core/html_escape.h"
+
 namespace hdc::reports {
 
-// & < > " ' -> entities; safe in element content and in quoted attributes.
-std::string html_escape(std::string_view text);
+// & < > " ' -> entities (the project's one HTML escaping, lib/core/html_escape.h).
+using core::html_escape;
 // LaTeX special characters (\ & % $ # _ { } ~ ^) made literal.
 std::string latex_escape(std::string_view text);
 // Markdown table cell: '|' and '\' escaped, newlines -> spaces.

@@ -13,4 +13,4 @@ add_library(hdc_calib STATIC
 target_include_directories(hdc_calib PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_calib
   PUBLIC hdc_io Ceres::ceres opencv_core opencv_imgproc
-  PRIVATE hdc_reports opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json)
+  PRIVATE hdc_core opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json)

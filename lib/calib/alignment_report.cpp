@@ -7,15 +7,15 @@
 #include <sstream>
 
 #include "calib/error.h"
+#include "core/csv.h"
+#include "core/html_escape.h"
 #include "io/atomic_file.h"
-#include "reports/csv.h"
-#include "reports/text_encoding.h"
 
 namespace hdc::calib {
 namespace {
 
-using reports::csv_field;
-using reports::html_escape;
+using core::csv_field;
+using core::html_escape;
 
 std::string number(double value, int precision) {
   if (!std::isfinite(value)) return "";

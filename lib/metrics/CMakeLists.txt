@@ -18,5 +18,5 @@ add_library(hdc_metrics STATIC
 )
 target_include_directories(hdc_metrics PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_metrics
-  PUBLIC hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
+  PUBLIC hdc_core hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
   PRIVATE opencv_photo TBB::tbb)

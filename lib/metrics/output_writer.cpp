@@ -2,26 +2,18 @@
 
 #include <cstdio>
 
+#include "core/csv.h"
 #include "io/atomic_file.h"
 
 namespace hdc::metrics {
 namespace {
 
+using core::csv_field;
+
 nlohmann::json values_json(const std::optional<MetricValues>& v) {
   if (!v) return nullptr;
   return {{"rmse", v->rmse}, {"rel", v->rel},   {"mae", v->mae},
           {"d105", v->d105}, {"d110", v->d110}, {"d125", v->d125}};
-}
-
-// CSV field quoting (RFC 4180) for ids that could hold a comma or quote.
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
 }
 
 void append_values(std::string& line, const std::optional<MetricValues>& v) {
