@@ -9,6 +9,7 @@ add_library(hdc_calib STATIC
   frame_alignment.cpp
   alignment_overlay.cpp
   alignment_report.cpp
+  solver_options.cpp
 )
 target_include_directories(hdc_calib PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_calib

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "calib/error.h"
+#include "calib/solver_options.h"
 
 namespace hdc::calib {
 namespace {
@@ -519,6 +520,7 @@ struct Round {
   bool failed = false;  // Ceres failed (message in `message`)
   bool converged = false;
   int matches = 0;
+  Matrix7 information = Matrix7::Zero();  // J^T J / N at the round's start, internal coordinates
   Observability observability;
   std::string message;
 };
@@ -560,8 +562,9 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
   {
     ceres::Problem probe;
     build(probe);
-    round.observability = analyse(information(probe, round.matches), o.estimate_scale,
-                                  o.unobserved_ratio, o.scale_separable_ratio);
+    round.information = information(probe, round.matches);
+    round.observability =
+        analyse(round.information, o.estimate_scale, o.unobserved_ratio, o.scale_separable_ratio);
   }
   if (round.observability.observed == 0) return round;
   space.basis = round.observability.basis;
@@ -573,15 +576,8 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
     for (int i = round.observability.observed; i < kParameters; ++i) fixed.push_back(i);
     problem.SetManifold(z, new ceres::SubsetManifold(kParameters, fixed));
   }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = o.solver_iterations;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.function_tolerance = 1e-10;
-  solver_options.parameter_tolerance = 1e-10;
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
+  ceres::Solve(small_dense_solver_options(o.solver_iterations), &problem, &summary);
   if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable()) {
     round.failed = true;
     round.message = "Ceres failed: " + summary.message;
@@ -662,6 +658,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   bool converged = false;
   Round last;
   std::array<double, 3> last_change{0.0, 0.0, 0.0};
+  std::vector<Vector7> fine_path;  // the finest level's poses, round by round (internal coords)
   for (int li = static_cast<int>(levels.size()) - 1; li >= 0; --li) {
     const LevelData& d = levels[static_cast<std::size_t>(li)];
     const bool fine = li == 0;
@@ -695,6 +692,38 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
       const double change_s = std::abs(pose.scale - previous.scale);
       const double tight = fine ? 2e-5 : 1e-4;
       converged = r.converged && change_rot < tight && change_t < tight && change_s < tight;
+      if (fine) {
+        fine_path.push_back(to_internal(pose, gauge));
+        if (!converged && r.converged) {
+          // Convergence in what the data measure: the RMS motion of the residuals that a step
+          // causes, sqrt(dy^T H dy) with H the round's information. A step along a direction the
+          // data barely observe moves the parameters but not the fit; and where the
+          // correspondence selection (gating, normal test, smooth-support test, depth
+          // quantisation) alternates between two sets, the rounds visit two poses in turn: then
+          // the two-round step is the one that vanishes, and the centre of the cycle is the
+          // answer (each visited pose is the fixed-correspondence optimum of one of the sets).
+          const auto motion = [&](const Vector7& a, const Vector7& b) {
+            const Vector7 dy = a - b;
+            return std::sqrt(std::max(dy.dot(r.information * dy), 0.0));
+          };
+          const std::size_t k = fine_path.size() - 1;
+          if (k >= 1 && motion(fine_path[k], fine_path[k - 1]) < options.converged_motion_m) {
+            converged = true;
+          } else if (k >= 2 &&
+                     motion(fine_path[k], fine_path[k - 2]) < options.converged_motion_m) {
+            const Vector7 centre = 0.5 * (fine_path[k] + fine_path[k - 1]);
+            const Vector7 half = 0.5 * (fine_path[k] - fine_path[k - 1]);
+            const Pose c = to_pose(centre, gauge), e = to_pose(centre + half, gauge);
+            // Accepted where the cycle is narrow against the tolerances (each visited
+            // pose within 0.05 deg, 0.5 mm and 0.001 in scale of the centre).
+            if ((e.angle_axis - c.angle_axis).cwiseAbs().maxCoeff() < 8.7e-4 &&
+                (e.t - c.t).cwiseAbs().maxCoeff() < 5e-4 && std::abs(e.scale - c.scale) < 1e-3) {
+              pose = c;
+              converged = true;
+            }
+          }
+        }
+      }
       if (!converged && fine && round + 1 == options.outer_iterations) {
         // Out of rounds: on real data the correspondence set flickers between rounds; accept
         // movement far below the tolerances (0.015 deg, 0.25 mm, 2.5e-4 in scale).

@@ -43,6 +43,10 @@ struct DepthAlignmentOptions {
   double huber_m = 0.004;      // robust loss scale on the point-to-plane residual
   double gate_m = 0.05;        // correspondences further than this are dropped (finest level)
   double inlier_m = 0.01;      // |residual| below this after the solve counts as inlier
+  // The finest level has converged when a round's step (or, where the correspondence selection
+  // alternates between two sets, the two-round step) moves the residuals by less than this RMS
+  // (sqrt(dy^T H dy), H the information): far below the noise of any depth sensor.
+  double converged_motion_m = 5e-5;
   // A direction of the normalised information with eigenvalue below this fraction of the
   // largest is unobserved by the geometry and left out of the solve.
   double unobserved_ratio = 1e-2;

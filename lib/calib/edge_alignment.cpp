@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "calib/error.h"
+#include "calib/solver_options.h"
 
 namespace hdc::calib {
 namespace {
@@ -167,15 +168,8 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
     problem.SetParameterLowerBound(offset, i, -r - 1.0);
     problem.SetParameterUpperBound(offset, i, r + 1.0);
   }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.solver_iterations;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.function_tolerance = 1e-10;
-  solver_options.parameter_tolerance = 1e-10;
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
+  ceres::Solve(small_dense_solver_options(options.solver_iterations), &problem, &summary);
 
   result.dx_px = offset[0];
   result.dy_px = offset[1];

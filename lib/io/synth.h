@@ -113,6 +113,12 @@ RenderedView render_view(const Scene& scene, const Camera& camera, const SensorM
 // rendering depth from a displaced camera when injecting misalignment.
 cv::Mat render_depth(const Scene& scene, const Camera& camera);
 
+// The renderer's ray-shape intersection: the nearest t > 0 with origin + t * direction on
+// `shape`'s surface, and the outward normal there; false where the ray misses (or starts inside
+// a box). For test renderers that build their own scenes from these shapes.
+bool intersect(const Shape& shape, const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+               double* t, Eigen::Vector3d* normal);
+
 // ---- Dataset writers ----------------------------------------------------------------------
 
 struct SynthOptions {

@@ -137,19 +137,7 @@ Hit cast(const Scene& scene, const Vector3d& o, const Vector3d& d, bool skip_tra
     if (skip_transparent && s.material == Material::kTransparent) continue;
     double t = kInf;
     Vector3d n = Vector3d::Zero();
-    bool ok = false;
-    switch (s.type) {
-      case ShapeType::kSphere:
-        ok = hit_sphere(s, o, d, t, n);
-        break;
-      case ShapeType::kBox:
-        ok = hit_box(s, o, d, t, n);
-        break;
-      case ShapeType::kCylinder:
-        ok = hit_cylinder(s, o, d, t, n);
-        break;
-    }
-    if (ok && t < hit.t) {
+    if (intersect(s, o, d, &t, &n) && t < hit.t) {
       hit.t = t;
       hit.normal = n;
       hit.shape = static_cast<int>(i);
@@ -190,6 +178,19 @@ std::uint8_t to_srgb8(double linear, double dither) {
 }
 
 }  // namespace
+
+bool intersect(const Shape& shape, const Vector3d& origin, const Vector3d& direction, double* t,
+               Vector3d* normal) {
+  switch (shape.type) {
+    case ShapeType::kSphere:
+      return hit_sphere(shape, origin, direction, *t, *normal);
+    case ShapeType::kBox:
+      return hit_box(shape, origin, direction, *t, *normal);
+    case ShapeType::kCylinder:
+      return hit_cylinder(shape, origin, direction, *t, *normal);
+  }
+  return false;
+}
 
 Camera Camera::look_at(const Intrinsics& intrinsics, const Eigen::Vector3d& eye,
                        const Eigen::Vector3d& target) {

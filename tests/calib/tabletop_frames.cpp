@@ -6,18 +6,12 @@
 #include <random>
 #include <vector>
 
+#include "io/synth.h"
+
 namespace hdc::calib::testing {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-struct Box {
-  Eigen::Vector3d centre;
-  Eigen::Vector3d half;
-  double yaw;
-  Eigen::Vector3d colour;
-  bool transparent;
-};
 
 struct Hit {
   double t = std::numeric_limits<double>::infinity();
@@ -26,12 +20,29 @@ struct Hit {
   int surface = -1;  // -1 none, 0 table, 1 wall, 2+ boxes
 };
 
-const std::vector<Box>& boxes() {
-  static const std::vector<Box> b = {
-      {{-0.13, 0.06, 0.05}, {0.06, 0.04, 0.05}, 0.35, {0.8, 0.2, 0.15}, false},
-      {{0.14, 0.13, 0.08}, {0.04, 0.04, 0.08}, -0.5, {0.15, 0.3, 0.8}, false},
-      {{0.03, 0.25, 0.04}, {0.08, 0.03, 0.04}, 0.1, {0.2, 0.7, 0.25}, false},
-      {{0.02, -0.07, 0.045}, {0.035, 0.025, 0.045}, 0.7, {0.92, 0.92, 0.95}, true},
+// Boxes as lib/io's renderer describes them, so its ray-shape intersection is the one used.
+io::synth::Shape box(const Eigen::Vector3d& centre, const Eigen::Vector3d& half, double yaw,
+                     const Eigen::Vector3d& colour, bool transparent) {
+  io::synth::Shape s;
+  s.type = io::synth::ShapeType::kBox;
+  s.material = transparent ? io::synth::Material::kTransparent : io::synth::Material::kOpaque;
+  s.center = centre;
+  s.half_extents = half;
+  s.yaw = yaw;
+  s.albedo = colour;
+  return s;
+}
+
+bool transparent(const io::synth::Shape& s) {
+  return s.material == io::synth::Material::kTransparent;
+}
+
+const std::vector<io::synth::Shape>& boxes() {
+  static const std::vector<io::synth::Shape> b = {
+      box({-0.13, 0.06, 0.05}, {0.06, 0.04, 0.05}, 0.35, {0.8, 0.2, 0.15}, false),
+      box({0.14, 0.13, 0.08}, {0.04, 0.04, 0.08}, -0.5, {0.15, 0.3, 0.8}, false),
+      box({0.03, 0.25, 0.04}, {0.08, 0.03, 0.04}, 0.1, {0.2, 0.7, 0.25}, false),
+      box({0.02, -0.07, 0.045}, {0.035, 0.025, 0.045}, 0.7, {0.92, 0.92, 0.95}, true),
   };
   return b;
 }
@@ -48,39 +59,13 @@ void intersect_plane(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const E
   }
 }
 
-void intersect_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Box& box, int surface,
-                   Hit* hit) {
-  const Eigen::Matrix3d rot = Eigen::AngleAxisd(box.yaw, Eigen::Vector3d::UnitZ()).matrix();
-  const Eigen::Vector3d lo = rot.transpose() * (o - box.centre);
-  const Eigen::Vector3d ld = rot.transpose() * d;
-  double t_near = -std::numeric_limits<double>::infinity();
-  double t_far = std::numeric_limits<double>::infinity();
-  int axis = -1;
-  double sign = 0;
-  for (int i = 0; i < 3; ++i) {
-    if (std::abs(ld[i]) < 1e-12) {
-      if (std::abs(lo[i]) > box.half[i]) return;
-      continue;
-    }
-    double t1 = (-box.half[i] - lo[i]) / ld[i];
-    double t2 = (box.half[i] - lo[i]) / ld[i];
-    double s = -1.0;
-    if (t1 > t2) {
-      std::swap(t1, t2);
-      s = 1.0;
-    }
-    if (t1 > t_near) {
-      t_near = t1;
-      axis = i;
-      sign = s;
-    }
-    t_far = std::min(t_far, t2);
-  }
-  if (axis < 0 || t_near > t_far || t_near <= 1e-6 || t_near >= hit->t) return;
-  Eigen::Vector3d n = Eigen::Vector3d::Zero();
-  n[axis] = sign;
-  hit->t = t_near;
-  hit->normal = rot * n;
+void intersect_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const io::synth::Shape& box,
+                   int surface, Hit* hit) {
+  double t;
+  Eigen::Vector3d n;
+  if (!io::synth::intersect(box, o, d, &t, &n) || t <= 1e-6 || t >= hit->t) return;
+  hit->t = t;
+  hit->normal = n;
   hit->surface = surface;
 }
 
@@ -99,7 +84,7 @@ Hit cast(const View& view, double u, double v, bool with_transparent) {
   intersect_plane(view.eye, d, Eigen::Vector3d::UnitZ(), 0.0, 0, &hit);
   intersect_plane(view.eye, d, -Eigen::Vector3d::UnitY(), -0.45, 1, &hit);
   for (std::size_t i = 0; i < boxes().size(); ++i) {
-    if (!with_transparent && boxes()[i].transparent) continue;
+    if (!with_transparent && transparent(boxes()[i])) continue;
     intersect_box(view.eye, d, boxes()[i], static_cast<int>(i) + 2, &hit);
   }
   if (hit.surface >= 0) hit.point = view.eye + hit.t * d;
@@ -134,7 +119,7 @@ Eigen::Vector3d shade(const Hit& hit) {
   } else if (hit.surface == 1) {
     albedo = {0.55, 0.6, 0.62};
   } else if (hit.surface >= 2) {
-    albedo = boxes()[hit.surface - 2].colour;
+    albedo = boxes()[hit.surface - 2].albedo;
   } else {
     return {0.1, 0.1, 0.12};
   }
@@ -176,7 +161,7 @@ io::Frame make_tabletop_frame(const InjectedErrors& e, int width, int height) {
       const Hit g = cast(gt, x, y, true);
       frame.gt_depth.at<float>(y, x) = g.surface >= 0 ? static_cast<float>(g.t) : 0.0f;
       frame.mask.at<unsigned char>(y, x) =
-          g.surface >= 2 && boxes()[g.surface - 2].transparent ? 255 : 0;
+          g.surface >= 2 && transparent(boxes()[g.surface - 2]) ? 255 : 0;
 
       const Hit c = cast(rgb_view, x, y, true);
       const Eigen::Vector3d colour = shade(c);
@@ -186,7 +171,7 @@ io::Frame make_tabletop_frame(const InjectedErrors& e, int width, int height) {
 
       const Hit r = cast(raw_view, x, y, true);
       float raw = 0.0f;
-      const bool hole = r.surface >= 2 && boxes()[r.surface - 2].transparent;
+      const bool hole = r.surface >= 2 && transparent(boxes()[r.surface - 2]);
       if (r.surface >= 0 && !hole) {
         const double n = e.noise_m > 0.0 ? noise(random) : 0.0;
         raw = static_cast<float>((r.t + n) / e.depth_scale);
