@@ -10,9 +10,11 @@
 // own finding and the raw depth is multiplied by its factor before anything else. (2) Points are
 // chosen by normal-space sampling (Rusinkiewicz & Levoy 2001: equal shares per bin of GT normal
 // direction), so a few small objects on a large table carry as much weight as the table.
-// (3) Coarse to fine over an image pyramid. (4) Each round measures which parameter directions
-// the geometry observes (eigen-analysis of the normalised Gauss-Newton information); only those
-// are solved, the rest stay at their start and are named (a bare plane observes its tilt and
+// (3) Coarse to fine over an image pyramid; the finest level has converged when a round's step
+// moves the residuals by a negligible RMS, or, where the correspondence selection alternates
+// between two sets, when the two-round step does (the cycle's centre is reported). (4) Each
+// round measures which parameter directions the geometry observes (eigen-analysis of the
+// normalised Gauss-Newton information); only those are solved, the rest stay at their start and are named (a bare plane observes its tilt and
 // the offset along its normal, not in-plane translation, rotation about the normal, or a scale
 // apart from that offset). (5) Monotone acceptance: the solution is kept only if it does not
 // raise the robust cost over the evaluation points; otherwise the start is reported with

@@ -67,5 +67,21 @@ TEST(CalibSceneSweep, BareTableShowsTiltScaleAndNamesTheUnobserved) {
   }
 }
 
+// The two sweep frames whose finest-level rounds alternated between two correspondence sets
+// (0.6 mm / 0.3 mm apart) and ended `not_converged`: the two-round step vanishes there, and the
+// centre of the cycle is reported, within the tolerances.
+TEST(CalibSceneSweep, AlternatingCorrespondenceSetsConvergeToTheCycleCentre) {
+  for (int i : {79, 109}) {  // transcg translation (2 opaque), transcg units (bare table)
+    const SweepCase c = sweep_case(i);
+    const GeneratedFrame g = generate_frame(c.spec, c.injection);
+    const FrameAlignment a = check_frame(g.frame);
+    const Verdict v = judge(g, a);
+    std::cout << g.frame.id << ": " << v.detail << "\n";
+    EXPECT_EQ(a.depth.status, CheckStatus::ok) << g.frame.id << ": " << a.depth.reason;
+    EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
+    EXPECT_FALSE(v.rms_raised) << g.frame.id;
+  }
+}
+
 }  // namespace
 }  // namespace hdc::calib

@@ -125,5 +125,24 @@ TEST(CalibSynthFrames, AlignedFrameIsOk) {
   EXPECT_EQ(a.status, CheckStatus::ok);
 }
 
+// lib/io's ray-shape intersection (the one the calib test renderer uses): a yawed box is hit on
+// the face towards the ray, with the face's outward normal; a ray past it misses.
+TEST(SynthIntersect, BoxFaceAndNormal) {
+  io::synth::Shape box;
+  box.type = io::synth::ShapeType::kBox;
+  box.center = {0.0, 0.0, 0.1};
+  box.half_extents = {0.05, 0.05, 0.1};
+  box.yaw = kPi / 2;  // a quarter turn: the same box
+  double t = 0.0;
+  Eigen::Vector3d n;
+  ASSERT_TRUE(io::synth::intersect(box, {0.0, 0.0, 1.0}, {0.0, 0.0, -1.0}, &t, &n));
+  EXPECT_NEAR(t, 0.8, 1e-12);
+  EXPECT_NEAR((n - Eigen::Vector3d::UnitZ()).norm(), 0.0, 1e-12);
+  ASSERT_TRUE(io::synth::intersect(box, {-1.0, 0.01, 0.1}, {1.0, 0.0, 0.0}, &t, &n));
+  EXPECT_NEAR(t, 0.95, 1e-12);
+  EXPECT_NEAR((n + Eigen::Vector3d::UnitX()).norm(), 0.0, 1e-12);
+  EXPECT_FALSE(io::synth::intersect(box, {-1.0, 0.2, 0.1}, {1.0, 0.0, 0.0}, &t, &n));
+}
+
 }  // namespace
 }  // namespace hdc::calib
