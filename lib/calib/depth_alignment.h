@@ -14,11 +14,11 @@
 // moves the residuals by a negligible RMS, or, where the correspondence selection alternates
 // between two sets, when the two-round step does (the cycle's centre is reported). (4) Each
 // round measures which parameter directions the geometry observes (eigen-analysis of the
-// normalised Gauss-Newton information); only those are solved, the rest stay at their start and are named (a bare plane observes its tilt and
-// the offset along its normal, not in-plane translation, rotation about the normal, or a scale
-// apart from that offset). (5) Monotone acceptance: the solution is kept only if it does not
-// raise the robust cost over the evaluation points; otherwise the start is reported with
-// `not_converged`.
+// normalised Gauss-Newton information); only those are solved, the rest stay at their start and are
+// named (a bare plane observes its tilt and the offset along its normal, not in-plane translation,
+// rotation about the normal, or a scale apart from that offset). (5) Monotone acceptance: the
+// solution is kept only if it does not raise the robust cost over the evaluation points; otherwise
+// the start is reported with `not_converged`.
 #pragma once
 
 #include <array>
