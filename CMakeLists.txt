@@ -102,6 +102,7 @@ add_subdirectory(lib/metrics)
 add_subdirectory(lib/calib)
 add_subdirectory(lib/model)
 add_subdirectory(reports)
+add_subdirectory(lib/jobs)
 add_subdirectory(cli)
 
 if(HDC_BUILD_TESTS)

@@ -7,9 +7,7 @@ add_executable(hdc-eval
   run_model_command.cpp
   report_command.cpp
   evaluate_command.cpp
-  evaluation_report.cpp
   evaluation_run.cpp
-  model_predictor.cpp
   progress_meter.cpp
   merge_command.cpp
   ablate_command.cpp
@@ -25,4 +23,4 @@ target_link_libraries(hdc-eval PRIVATE hdc_reports)
 target_link_libraries(hdc-eval PRIVATE TBB::tbb)
 target_link_libraries(hdc-eval PRIVATE hdc_metrics)
 target_link_libraries(hdc-eval PRIVATE hdc_calib)
-target_link_libraries(hdc-eval PRIVATE OpenSSL::Crypto)
+target_link_libraries(hdc-eval PRIVATE hdc_jobs)

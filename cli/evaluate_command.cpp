@@ -1,7 +1,7 @@
 // The main job: `hdc-eval --dataset transcg|cleargrasp --root DIR [--weights NAME=FILE.h5 ...]
 // [--pred NAME=PATH ...] [--method raw|inpaint] --out OUTDIR` runs models, scores stored
 // predictions and built-in baselines under a named protocol and writes the OUTDIR contract
-// (cli/evaluation_run.h). Options live on the root app; the run happens when no subcommand was
+// (jobs/evaluation_run.h). Options live on the root app; the run happens when no subcommand was
 // given.
 #include <memory>
 
@@ -18,7 +18,7 @@ void add_evaluate_options(CLI::App& app) {
     if (args->dataset.dataset.empty()) throw CLI::CallForHelp();
     std::vector<ModelSpec> models;
     for (const std::string& w : args->weights) models.push_back(split_assignment(w, "--weights"));
-    run_evaluation(*args, models, reports::ReportOptions{});
+    run_evaluation_job(job_options(*args, models, reports::ReportOptions{}));
   });
 }
 

@@ -1,45 +1,18 @@
 #include "cli/evaluation_run.h"
 
 #include <cstdio>
-#include <fstream>
 #include <iostream>
-#include <memory>
-#include <set>
-#include <stdexcept>
+#include <tuple>
 
-#include "cli/evaluation_report.h"
-#include "cli/model_predictor.h"
 #include "cli/progress_meter.h"
-#include "io/load_policy.h"
-#include "io/prediction_store.h"
+#include "jobs/command_line.h"
+#include "jobs/evaluation_run.h"
 #include "metrics/evaluation.h"
-#include "metrics/output_writer.h"
-#include "metrics/predictor.h"
 #include "metrics/protocol.h"
-#include "metrics/provenance.h"
-#include "metrics/run_journal.h"
-#include "metrics/run_record.h"
 
 namespace hdc::cli {
 namespace fs = std::filesystem;
 namespace {
-
-metrics::Protocol build_protocol(const EvaluationArgs& args) {
-  return metrics::make_protocol(
-      args.protocol.empty() ? metrics::default_protocol_for(args.dataset.dataset) : args.protocol,
-      metrics::ProtocolOverrides{args.min_depth, args.max_depth, args.compat, args.empty_mask,
-                                 args.failed_frame, args.rgb_input});
-}
-
-// "K/N" with 1 <= K <= N -> (K - 1, N).
-std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
-  unsigned long k = 0, n = 0;
-  char tail = 0;
-  if (text.empty()) return {0, 1};
-  if (std::sscanf(text.c_str(), "%lu/%lu%c", &k, &n, &tail) != 2 || k < 1 || n < 1 || k > n)
-    throw std::runtime_error("--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/8");
-  return {k - 1, n};
-}
 
 std::string cell(const std::optional<metrics::MetricValues>& v, double metrics::MetricValues::*f,
                  int decimals) {
@@ -77,16 +50,6 @@ void print_summary(const metrics::EvaluationResult& result, std::ostream& out) {
 }
 
 }  // namespace
-
-std::string command_line() {
-  std::ifstream in("/proc/self/cmdline", std::ios::binary);
-  std::vector<std::string> parts;
-  std::string part;
-  while (std::getline(in, part, '\0')) parts.push_back(part);
-  std::vector<const char*> argv;
-  for (const auto& p : parts) argv.push_back(p.c_str());
-  return metrics::quoted_command_line(static_cast<int>(argv.size()), argv.data());
-}
 
 std::pair<std::string, std::string> split_assignment(const std::string& text,
                                                      const std::string& option) {
@@ -206,133 +169,43 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
       ->group(group);
 }
 
-void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>& models,
-                    const reports::ReportOptions& report) {
-  EvaluationArgs args = args_in;
-  if (args.dataset.dataset.empty()) throw std::runtime_error("--dataset is required");
-  if (args.dataset.root.empty()) throw std::runtime_error("--root is required with --dataset");
-  if (args.out.empty()) throw std::runtime_error("--out is required with --dataset");
-  metrics::Protocol protocol = build_protocol(args);
-  // A protocol that names its frame set selects it; an explicit --subset must agree.
-  metrics::resolve_frame_set(protocol, args.dataset);
-  const auto [shard_index, shard_count] = parse_shard(args.shard);
+jobs::EvaluationRunOptions job_options(const EvaluationArgs& args,
+                                       const std::vector<ModelSpec>& models,
+                                       const reports::ReportOptions& report) {
+  jobs::EvaluationRunOptions o;
+  o.dataset = args.dataset;
+  o.protocol = args.protocol;
+  o.overrides = metrics::ProtocolOverrides{args.min_depth,  args.max_depth,    args.compat,
+                                           args.empty_mask, args.failed_frame, args.rgb_input};
+  o.models = models;
+  for (const std::string& spec : args.predictions)
+    o.predictions.push_back(split_assignment(spec, "--pred"));
+  o.methods = args.methods;
+  o.exclude = args.exclude;
+  o.on_error = io::parse_on_error(args.on_error);
+  o.threads = args.threads;
+  o.precision = model::parse_precision(args.precision);
+  o.out = args.out;
+  std::tie(o.shard_index, o.shard_count) = jobs::parse_shard(args.shard);
+  o.save_predictions = args.save_predictions;
+  o.restart = args.restart;
+  o.checkpoint_seconds = args.checkpoint_seconds;
+  o.write_report = args.report;
+  o.report = report;
+  return o;
+}
 
-  // Methods: models first, then stored predictions, then the built-in baselines.
-  std::vector<std::unique_ptr<metrics::Predictor>> methods;
-  metrics::Provenance provenance;
-  nlohmann::json method_list = nlohmann::json::array();
-  std::vector<std::string> kept;
-  for (const auto& [name, file] : models) {
-    ModelMethod m = make_model_method(name, file, protocol, args.threads,
-                                      model::parse_precision(args.precision));
-    provenance.weights[name] = m.provenance;
-    method_list.push_back({{"name", name},
-                           {"kind", "model"},
-                           {"source", m.predictor->source()},
-                           {"sha256", m.provenance.sha256},
-                           {"precision", m.provenance.precision}});
-    kept.push_back(name);
-    methods.push_back(std::move(m.predictor));
-  }
-  for (const std::string& spec : args.predictions) {
-    const auto [name, path] = split_assignment(spec, "--pred");
-    methods.push_back(metrics::make_store_predictor(name, io::PredictionSource::open(path, name)));
-    method_list.push_back({{"name", name},
-                           {"kind", methods.back()->kind()},
-                           {"source", methods.back()->source()},
-                           {"file", fs::absolute(path).lexically_normal().string()}});
-  }
-  for (const std::string& m : args.methods) {
-    if (m == "raw") {
-      methods.push_back(metrics::make_raw_predictor());
-    } else if (m == "inpaint") {
-      methods.push_back(metrics::make_inpaint_predictor());
-    } else {
-      throw std::runtime_error("--method '" + m + "': built-in methods are raw and inpaint");
-    }
-    method_list.push_back({{"name", methods.back()->name()},
-                           {"kind", methods.back()->kind()},
-                           {"source", methods.back()->source()}});
-  }
-  if (methods.empty())
-    throw std::runtime_error("no method to evaluate (give --weights, --pred or --method)");
-  if (args.save_predictions) {
-    kept.clear();
-    for (const auto& m : methods) kept.push_back(m->name());
-  }
-
-  const std::unique_ptr<io::Dataset> dataset = io::open_dataset(args.dataset);
-
-  metrics::EvaluationOptions options;
-  options.protocol = protocol;
-  options.on_error = io::parse_on_error(args.on_error);
-  options.threads = args.threads;
-  options.shard_index = shard_index;
-  options.shard_count = shard_count;
-  if (!args.exclude.empty()) options.exclude = metrics::read_frame_list(args.exclude);
-  options.keep_predictions = std::set<std::string>(kept.begin(), kept.end());
-
-  // Everything that decides the results: resuming is allowed only into the same run.
-  const std::string root = fs::absolute(args.dataset.root).lexically_normal().string();
-  const nlohmann::json fingerprint =
-      metrics::run_fingerprint(args.dataset, protocol, method_list, kept, options.exclude,
-                               args.on_error, shard_index, shard_count);
-
-  fs::create_directories(args.out);
-  if (args.restart) fs::remove_all(args.out / ".hdc-partial");
-  metrics::RunJournalOptions journal_options;
-  journal_options.methods = methods.size();
-  journal_options.bins =
-      protocol.depth_bin_edges.size() >= 2 ? protocol.depth_bin_edges.size() - 1 : 0;
-  for (const auto& m : methods) journal_options.method_names.push_back(m->name());
-  journal_options.kept_methods = kept;
-  journal_options.batch_seconds = args.checkpoint_seconds;
-  if (args.checkpoint_seconds == 0.0) journal_options.batch_frames = 1;
-  metrics::RunJournal journal(args.out, fingerprint, journal_options);
-  if (journal.resumed()) {
-    std::cerr << "hdc-eval: resuming the unfinished run in " << args.out.string() << ": "
-              << journal.previous().size() << " frame(s) already done\n";
-  }
-  options.previous = &journal.previous();
-  options.on_frame = [&journal](const metrics::FrameResults& f, const std::vector<cv::Mat>& p) {
-    journal.add(f, p);
-  };
-
+void run_evaluation_job(jobs::EvaluationRunOptions options, const EvaluationJob& job) {
   ProgressMeter meter("hdc-eval");
+  options.command = jobs::process_command_line();
   options.progress_interval_seconds = meter.interval_seconds();
   options.progress = [&meter](const metrics::EvaluationProgress& p) { meter.update(p); };
-  const metrics::EvaluationResult result = metrics::evaluate(*dataset, methods, options);
-  meter.finish();
-
-  if (result.unknown_excludes) {
-    std::cerr << "hdc-eval: warning: " << result.unknown_excludes << " id(s) in "
-              << args.exclude.string() << " are not in the selected frames\n";
-  }
-  for (const auto& m : result.methods) {
-    if (!m.skipped_frames.empty()) {
-      std::cerr << "hdc-eval: warning: method " << m.name << ": skipped " << m.skipped_frames.size()
-                << " frame(s), first: " << m.skipped_frames.front().message << "\n";
-    }
-  }
-
-  provenance.hdc_eval_version = HDC_EVAL_VERSION;
-  provenance.git_commit = HDC_GIT_COMMIT;
-  provenance.dataset_root = root;
-  provenance.date = metrics::utc_timestamp();
-  provenance.command = command_line();
-  nlohmann::json weights = nlohmann::json::object();
-  for (const auto& [name, w] : provenance.weights) weights[name] = metrics::to_json(w);
-  journal.finish({{"selection", metrics::run_selection(result)},
-                  {"weights", weights},
-                  {"report", {{"reported", report.reported}, {"ablation", report.ablation}}}});
-  metrics::write_evaluation_outputs(result, provenance, args.out);
-  print_summary(result, std::cout);
-  std::cout << "wrote " << args.out.string() << "/summary.json\n";
-  if (args.report) {
-    write_evaluation_report(*dataset, fingerprint, protocol, args.out, report);
-    std::cout << "wrote " << args.out.string() << "/report.html\n";
-  }
-  journal.close();
+  options.progress_done = [&meter] { meter.finish(); };
+  options.notice = [](const std::string& text) { std::cerr << "hdc-eval: " << text << "\n"; };
+  const jobs::EvaluationRunResult run = job(options);
+  print_summary(run.result, std::cout);
+  std::cout << "wrote " << options.out.string() << "/summary.json\n";
+  if (!run.report.empty()) std::cout << "wrote " << options.out.string() << "/report.html\n";
 }
 
 }  // namespace hdc::cli

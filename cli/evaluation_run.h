@@ -1,9 +1,10 @@
-// The main job's machinery, shared by `hdc-eval --dataset ...`, `ablate` and `compare`: the
-// evaluation options, building the methods, the resumable run (metrics/run_journal.h), the
-// OUTDIR contract and the report.
+// The main job's command-line side, shared by `hdc-eval --dataset ...`, `ablate` and `compare`:
+// the evaluation options, their translation into the job's typed options
+// (jobs/evaluation_run.h, which does the work), progress display and the printed summary.
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -11,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "io/dataset.h"
+#include "jobs/evaluation_run.h"
 #include "reports/report.h"
 
 namespace hdc::cli {
@@ -45,22 +47,23 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& args, const std::stri
                             bool with_weights);
 
 // A model method: NAME and weights file.
-using ModelSpec = std::pair<std::string, std::filesystem::path>;
-
-// The command line as the kernel saw it, shell-quoted (for provenance; argv is not reachable from
-// a CLI11 callback).
-std::string command_line();
+using ModelSpec = jobs::NamedPath;
 
 // "NAME=VALUE" -> (NAME, VALUE); throws std::runtime_error naming `option` otherwise.
 std::pair<std::string, std::string> split_assignment(const std::string& text,
                                                      const std::string& option);
 
-// Runs the evaluation of `models` (first, in order), then args' --pred and --method methods, and
-// writes OUTDIR: summary.json, per_frame.csv, summary.csv, frames.csv, frame_scores.jsonl,
-// run.json, predictions.h5 (the models' predictions, and every method's with
-// --save-predictions) and, unless --no-report, the report written with `report`.
-// An unfinished run of the same command in OUTDIR is resumed.
-void run_evaluation(const EvaluationArgs& args, const std::vector<ModelSpec>& models,
-                    const reports::ReportOptions& report);
+// The job's options for `args`, with `models` (first, in order) and the report layout; the
+// command line and the progress meter's interval are filled in by run_evaluation_job below.
+jobs::EvaluationRunOptions job_options(const EvaluationArgs& args,
+                                       const std::vector<ModelSpec>& models,
+                                       const reports::ReportOptions& report);
+
+// Runs `job` (jobs::run_evaluation, run_ablation or run_comparison over `options`) with the
+// command line recorded, a progress meter and notices on stderr, then prints the summary table
+// and the files written.
+using EvaluationJob = std::function<jobs::EvaluationRunResult(const jobs::EvaluationRunOptions&)>;
+void run_evaluation_job(jobs::EvaluationRunOptions options,
+                        const EvaluationJob& job = jobs::run_evaluation);
 
 }  // namespace hdc::cli

@@ -1,22 +1,13 @@
-// `hdc-eval info`: opens a dataset, decodes every selected frame and reports per-frame facts
-// (size, intrinsics, valid/non-finite depth counts, value ranges) plus a summary.
-#include <tbb/parallel_for.h>
-
-#include <cmath>
-#include <exception>
+// `hdc-eval info`: per-frame facts of a dataset and a summary (jobs/info.h), as a text table or
+// JSON.
 #include <iomanip>
 #include <iostream>
-#include <limits>
-#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <sstream>
 
 #include "cli/commands.h"
-#include "io/dataset.h"
-#include "io/error.h"
-#include "io/load_policy.h"
+#include "jobs/info.h"
 
 namespace hdc::cli {
 namespace {
@@ -28,57 +19,6 @@ struct InfoArgs {
   std::string on_error = "fail";
   std::string format = "text";
 };
-
-struct DepthStats {
-  long long valid = 0;
-  double min = 0, max = 0;
-};
-
-// Valid = finite and > 0 (the readers already turned non-finite values into 0).
-DepthStats depth_stats(const cv::Mat& depth) {
-  DepthStats s;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (int y = 0; y < depth.rows; ++y) {
-    const float* p = depth.ptr<float>(y);
-    for (int x = 0; x < depth.cols; ++x)
-      if (std::isfinite(p[x]) && p[x] > 0) {
-        ++s.valid;
-        lo = std::min(lo, static_cast<double>(p[x]));
-        hi = std::max(hi, static_cast<double>(p[x]));
-      }
-  }
-  if (s.valid) {
-    s.min = lo;
-    s.max = hi;
-  }
-  return s;
-}
-
-json frame_facts(const io::Frame& f) {
-  const DepthStats raw = depth_stats(f.raw_depth), gt = depth_stats(f.gt_depth);
-  auto range = [](const DepthStats& s, bool max) -> json {
-    if (!s.valid) return nullptr;
-    return max ? s.max : s.min;
-  };
-  return {{"id", f.id},
-          {"camera", f.camera},
-          {"scene_type", f.scene_type},
-          {"width", f.width()},
-          {"height", f.height()},
-          {"fx", f.intrinsics.fx},
-          {"fy", f.intrinsics.fy},
-          {"cx", f.intrinsics.cx},
-          {"cy", f.intrinsics.cy},
-          {"raw_valid", raw.valid},
-          {"raw_nan", f.raw_non_finite},
-          {"gt_valid", gt.valid},
-          {"gt_nan", f.gt_non_finite},
-          {"mask_pixels", cv::countNonZero(f.mask)},
-          {"raw_min", range(raw, false)},
-          {"raw_max", range(raw, true)},
-          {"gt_min", range(gt, false)},
-          {"gt_max", range(gt, true)}};
-}
 
 std::string number(const json& v, int precision) {
   if (v.is_null()) return "-";
@@ -123,40 +63,7 @@ void print_text(const json& report, std::ostream& out) {
 }
 
 void run_info(const InfoArgs& args) {
-  const io::OnError policy = io::parse_on_error(args.on_error);
-  const std::unique_ptr<io::Dataset> dataset = io::open_dataset(args.dataset);
-  const std::size_t n = dataset->size();
-  std::vector<json> facts(n);
-  std::vector<std::exception_ptr> errors(n);
-  io::SkipLog skips;
-  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
-    try {
-      const std::optional<io::Frame> frame = io::load_frame(*dataset, i, policy, &skips);
-      if (frame) facts[i] = frame_facts(*frame);
-    } catch (...) {
-      errors[i] = std::current_exception();
-    }
-  });
-  // Report the first failing frame in dataset order, whatever order the threads ran in.
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
-
-  json report = {{"dataset", dataset->name()}, {"root", args.dataset.root.string()}};
-  report["frames"] = json::array();
-  std::map<std::string, int> by_split, by_camera, by_scene_type;
-  for (std::size_t i = 0; i < n; ++i) {
-    const io::FrameRecord& r = dataset->record(i);
-    ++by_split[r.split];
-    ++by_camera[r.camera];
-    ++by_scene_type[r.scene_type];
-    if (!facts[i].is_null()) report["frames"].push_back(std::move(facts[i]));
-  }
-  report["skipped"] = json::array();
-  for (const auto& entry : skips.entries())
-    report["skipped"].push_back({{"id", entry.frame_id}, {"error", entry.message}});
-  report["summary"] = {{"frames_indexed", n},      {"frames_read", report["frames"].size()},
-                       {"skipped", skips.count()}, {"by_split", by_split},
-                       {"by_camera", by_camera},   {"by_scene_type", by_scene_type}};
+  const json report = jobs::dataset_info({args.dataset, io::parse_on_error(args.on_error), 0});
   if (args.format == "json")
     std::cout << report.dump(2) << "\n";
   else

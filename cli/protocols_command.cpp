@@ -10,9 +10,9 @@
 
 #include "cli/commands.h"
 #include "cli/evaluation_run.h"
-#include "cli/model_predictor.h"
 #include "io/dataset.h"
 #include "io/prediction_store.h"
+#include "jobs/model_method.h"
 #include "metrics/evaluation.h"
 #include "metrics/predictor.h"
 #include "metrics/protocol.h"
@@ -92,7 +92,7 @@ std::vector<std::unique_ptr<metrics::Predictor>> build_methods(const ProtocolsAr
   std::vector<std::unique_ptr<metrics::Predictor>> methods;
   for (const std::string& spec : args.weights) {
     const auto [name, file] = split_assignment(spec, "--weights");
-    methods.push_back(make_model_method(name, file, protocol, args.threads).predictor);
+    methods.push_back(jobs::make_model_method(name, file, protocol, args.threads).predictor);
   }
   for (const std::string& spec : args.predictions) {
     const auto eq = spec.find('=');

@@ -9,6 +9,7 @@
 #include "io/error.h"
 #include "io/image.h"
 #include "io/npy.h"
+#include "jobs/model_tensor.h"
 #include "model/model.h"
 
 namespace hdc::cli {
@@ -31,14 +32,7 @@ model::Tensor load_rgb(const std::string& path) {
       throw io::IoError(path, "rgb array must have shape (1, 3, H, W) or (3, H, W)");
     return model::Tensor({1, 3, s[s.size() - 2], s[s.size() - 1]}, std::move(a.data));
   }
-  const cv::Mat img = io::read_rgb(path);
-  model::Tensor t = model::Tensor::map(3, img.rows, img.cols);
-  for (int y = 0; y < img.rows; ++y)
-    for (int x = 0; x < img.cols; ++x) {
-      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
-      for (int c = 0; c < 3; ++c) t.at(c, y, x) = static_cast<float>(p[c]) / 255.0f;
-    }
-  return t;
+  return jobs::rgb_tensor(io::read_rgb(path));
 }
 
 // (1, H, W) metres.
@@ -50,12 +44,7 @@ model::Tensor load_depth(const std::string& path, double scale) {
       throw io::IoError(path, "depth array must have shape (1, H, W) or (H, W)");
     return model::Tensor({1, s[s.size() - 2], s[s.size() - 1]}, std::move(a.data));
   }
-  const cv::Mat d = io::read_depth(path, io::DepthUnits(1.0 / scale));
-  model::Tensor t({1, d.rows, d.cols});
-  for (int y = 0; y < d.rows; ++y)
-    for (int x = 0; x < d.cols; ++x)
-      t[static_cast<std::int64_t>(y) * d.cols + x] = d.at<float>(y, x);
-  return t;
+  return jobs::depth_tensor(io::read_depth(path, io::DepthUnits(1.0 / scale)));
 }
 
 void write_prediction(const std::string& path, const model::Tensor& pred, double scale) {

@@ -27,4 +27,4 @@ add_library(hdc_reports STATIC
 target_include_directories(hdc_reports PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_reports
   PUBLIC opencv_core opencv_imgproc nlohmann_json::nlohmann_json
-  PRIVATE opencv_imgcodecs)
+  PRIVATE hdc_core opencv_imgcodecs)

@@ -1,5 +1,5 @@
-// Atomic file output: every report file is written to a temporary file in the same folder and
-// renamed over the target, so a reader never sees a half-written table or image.
+// Atomic file output for the reports (core/atomic_file.h: a temporary file renamed over the
+// target), so a reader never sees a half-written table or image.
 #pragma once
 
 #include <filesystem>
@@ -7,7 +7,7 @@
 
 namespace hdc::reports {
 
-// Creates missing parent folders. Throws ReportsError naming the file on failure.
+// core::write_file_atomically, its failures as ReportsError naming the file.
 void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
 
 }  // namespace hdc::reports

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Configures and builds one tree. Usage: scripts/build.sh BUILD_DIR [extra cmake args...]
+# HDC_TARGET=NAME builds only that target (scripts/setup.sh: hdc-eval), default everything.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=$1; shift
@@ -10,4 +11,4 @@ if command -v ccache >/dev/null 2>&1; then
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
 fi
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$@" >/dev/null
-cmake --build "$dir" -j "${HDC_JOBS:-$(nproc)}"
+cmake --build "$dir" -j "${HDC_JOBS:-$(nproc)}" ${HDC_TARGET:+--target "$HDC_TARGET"}

@@ -1,8 +1,20 @@
 #!/usr/bin/env bash
-# From a fresh Debian 12 machine: installs the packages, builds hdc-eval (Release) and runs the
-# main job on the bundled default data.
+# From a fresh Debian 12 machine: installs the packages, builds hdc-eval (Release; only the
+# `hdc-eval` target, which is all the main job needs: the tests and benchmarks are built by
+# scripts/test.sh) and runs the main job on the bundled default data. Says how long each step took.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh
-bash scripts/build.sh build
-bash scripts/demo.sh build
+
+step() {
+  local name=$1; shift
+  local start=$SECONDS
+  echo "== $name"
+  "$@"
+  echo "== $name: $((SECONDS - start)) s"
+}
+
+total=$SECONDS
+step "install packages" bash scripts/install-deps.sh
+step "configure and build hdc-eval" env HDC_TARGET=hdc-eval bash scripts/build.sh build
+step "demo (main job on the bundled data)" bash scripts/demo.sh build
+echo "== setup done in $((SECONDS - total)) s"

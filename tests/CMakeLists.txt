@@ -26,7 +26,7 @@ function(hdc_add_gtest name)
     PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" LABELS "${T_LABELS}")
 endfunction()
 
-foreach(dir core io metrics calib model reports cli tools)
+foreach(dir core io metrics calib model reports jobs cli tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

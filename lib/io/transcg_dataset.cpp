@@ -1,4 +1,4 @@
-// TransCG reader (layout and units: /work/shared/spec/datasets.md, summarised in datasets.md).
+// TransCG reader (layout and units: datasets.md).
 #include <algorithm>
 #include <array>
 #include <set>

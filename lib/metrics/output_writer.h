@@ -1,6 +1,6 @@
 // The evaluation output folder (OUTDIR) contract that reports and other tools read:
-// summary.json, per_frame.csv, summary.csv, frames.csv (see /work/brief/interfaces.md), every
-// file written atomically (temporary file in OUTDIR + rename).
+// summary.json, per_frame.csv, summary.csv, frames.csv (docs/formats.md), every file written
+// atomically (core/atomic_file.h).
 #pragma once
 
 #include <filesystem>

@@ -1,5 +1,5 @@
 // What the evaluation loop scores: a source of one depth prediction per frame. Stored
-// predictions, the built-in baselines and (later) model inference all implement this.
+// predictions, the built-in baselines and model inference (jobs/model_method.h) implement this.
 #pragma once
 
 #include <memory>

@@ -30,7 +30,8 @@ enum class RgbInput { kU8Bilinear, kF32Bilinear, kF32Nearest };
 enum class FailedFrameRule { kExclude, kCountAsZero };
 
 // All fields are named and serialised into summary.json, so a table always says which protocol
-// produced it. See /work/shared/spec/protocols.md for where each value comes from.
+// produced it. Where each value comes from upstream: metrics/protocol_rules.h (`hdc-eval
+// protocols --show NAME`) and datasets.md.
 struct Protocol {
   std::string name;         // "transcg" | "cleargrasp" | "cleargrasp-real-test" | ...
   std::string description;  // one line for humans

@@ -1,7 +1,7 @@
 // What an evaluation writes beside the metrics contract so that `hdc-eval merge` can combine it
 // and a resumed run can check it: the run's fingerprint (OUTDIR/run.json "fingerprint") and the
 // per-frame record (OUTDIR/frame_scores.jsonl). One definition for the main job, merge and the
-// Python module's Evaluator, so their OUTDIRs are interchangeable.
+// Python module's Evaluator, so their OUTDIRs are interchangeable. The files: docs/formats.md.
 #pragma once
 
 #include <cstddef>

@@ -9,6 +9,7 @@
 
 #include "bindings.h"
 #include "frame_object.h"
+#include "jobs/model_tensor.h"
 #include "json_values.h"
 #include "metrics/model_input.h"
 #include "model/model.h"
@@ -161,14 +162,9 @@ void register_model(py::module_& m) {
             model::Tensor out;
             {
               py::gil_scoped_release release;
-              const metrics::ModelInput input = metrics::model_input(frame.frame, p);
-              model::Tensor rgb = model::Tensor::map(3, input.height, input.width);
-              std::copy(input.rgb.begin(), input.rgb.end(), rgb.data());
-              model::Tensor depth({1, input.height, input.width});
-              for (int y = 0; y < input.height; ++y)
-                std::copy(input.depth.ptr<float>(y), input.depth.ptr<float>(y) + input.width,
-                          depth.data() + static_cast<std::ptrdiff_t>(y) * input.width);
-              out = self.forward(rgb, depth);
+              const jobs::ModelTensors input =
+                  jobs::model_tensors(metrics::model_input(frame.frame, p));
+              out = self.forward(input.rgb, input.depth);
             }
             return to_array(out);
           },

@@ -1,4 +1,4 @@
-#include "cli/model_predictor.h"
+#include "jobs/model_method.h"
 
 #include <openssl/evp.h>
 #include <tbb/task_arena.h>
@@ -11,10 +11,11 @@
 #include <vector>
 
 #include "io/error.h"
+#include "jobs/model_tensor.h"
 #include "metrics/model_input.h"
 #include "model/model.h"
 
-namespace hdc::cli {
+namespace hdc::jobs {
 namespace {
 
 class ModelPredictor final : public metrics::Predictor {
@@ -36,29 +37,16 @@ class ModelPredictor final : public metrics::Predictor {
   bool needs_rgb() const override { return true; }
 
   cv::Mat predict(const io::Frame& frame, const metrics::ScoringReference&) const override {
-    const metrics::ModelInput input = metrics::model_input(frame, protocol_);
-    const int w = input.width, h = input.height;
-    model::Tensor rgb_t = model::Tensor::map(3, h, w);
-    std::copy(input.rgb.begin(), input.rgb.end(), rgb_t.data());
-    model::Tensor depth_t({1, h, w});
-    for (int y = 0; y < h; ++y) {
-      const float* d = input.depth.ptr<float>(y);
-      std::copy(d, d + w, depth_t.data() + static_cast<std::ptrdiff_t>(y) * w);
-    }
+    const ModelTensors input = model_tensors(metrics::model_input(frame, protocol_));
     model::Tensor out;
     {
       // One frame at a time: the runner uses every thread it was given. isolate() keeps this
       // thread from taking another pipeline task (which would wait on the same mutex) while
       // the forward pass waits for its workers.
       std::lock_guard<std::mutex> lock(mutex_);
-      tbb::this_task_arena::isolate([&] { out = model_.forward(rgb_t, depth_t); });
+      tbb::this_task_arena::isolate([&] { out = model_.forward(input.rgb, input.depth); });
     }
-    const int oh = static_cast<int>(out.dim(out.rank() - 2)),
-              ow = static_cast<int>(out.dim(out.rank() - 1));
-    cv::Mat prediction(oh, ow, CV_32FC1);
-    std::copy(out.data(), out.data() + static_cast<std::ptrdiff_t>(oh) * ow,
-              prediction.ptr<float>());
-    return prediction;
+    return prediction_image(out);
   }
 
  private:
@@ -111,4 +99,4 @@ ModelMethod make_model_method(const std::string& name, const std::filesystem::pa
   return method;
 }
 
-}  // namespace hdc::cli
+}  // namespace hdc::jobs

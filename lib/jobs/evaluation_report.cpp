@@ -1,4 +1,4 @@
-#include "cli/evaluation_report.h"
+#include "jobs/evaluation_report.h"
 
 #include <algorithm>
 #include <map>
@@ -15,7 +15,7 @@
 #include "reports/eval_run.h"
 #include "reports/report.h"
 
-namespace hdc::cli {
+namespace hdc::jobs {
 
 namespace {
 
@@ -74,4 +74,4 @@ void write_evaluation_report(const io::Dataset& dataset, const nlohmann::json& r
   reports::write_report({out}, options, out);
 }
 
-}  // namespace hdc::cli
+}  // namespace hdc::jobs

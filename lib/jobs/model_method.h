@@ -1,5 +1,6 @@
 // Model inference as an evaluation method: a weights file run by the CPU runner (lib/model) on
-// every frame, preprocessed the way the TransCG-family networks were trained.
+// every frame, preprocessed the way the TransCG-family networks were trained, with the weights'
+// provenance (SHA-256, architecture, fusion flags, precision) for run.json and summary.json.
 #pragma once
 
 #include <filesystem>
@@ -10,7 +11,7 @@
 #include "metrics/provenance.h"
 #include "model/precision.h"
 
-namespace hdc::cli {
+namespace hdc::jobs {
 
 struct ModelMethod {
   std::unique_ptr<metrics::Predictor> predictor;
@@ -32,4 +33,4 @@ ModelMethod make_model_method(const std::string& name, const std::filesystem::pa
 // Hex SHA-256 of a file (throws io::IoError naming it).
 std::string file_sha256(const std::filesystem::path& file);
 
-}  // namespace hdc::cli
+}  // namespace hdc::jobs

@@ -1,5 +1,5 @@
-// The main job's own report: the error-map gallery and report.html (with its tables) written
-// into the evaluation's OUTDIR right after the metrics outputs.
+// The report of an evaluation (the main job, merge): the error-map gallery and report.html (with
+// its tables) written into the evaluation's OUTDIR right after the metrics outputs.
 #pragma once
 
 #include <filesystem>
@@ -10,7 +10,7 @@
 #include "metrics/protocol.h"
 #include "reports/report.h"
 
-namespace hdc::cli {
+namespace hdc::jobs {
 
 // Reads OUTDIR's metrics outputs back (so the report shows exactly what was written), renders
 // each method's worst frames plus a few fixed frames to OUTDIR/error_maps/, and writes the
@@ -22,4 +22,4 @@ void write_evaluation_report(const io::Dataset& dataset, const nlohmann::json& r
                              const metrics::Protocol& protocol, const std::filesystem::path& out,
                              const reports::ReportOptions& options);
 
-}  // namespace hdc::cli
+}  // namespace hdc::jobs

@@ -1,0 +1,21 @@
+# hdc_jobs: the jobs hdc-eval runs (as COLMAP's controllers/ between exe/ and the libraries):
+# one file per job, each a typed options struct in and a typed result out, callable from C++,
+# the CLI (cli/ only parses options, shows progress and prints) and the Python module.
+add_library(hdc_jobs STATIC
+  ablation.cpp
+  alignment_run.cpp
+  command_line.cpp
+  comparison.cpp
+  evaluation_report.cpp
+  evaluation_run.cpp
+  info.cpp
+  merge.cpp
+  model_method.cpp
+  model_tensor.cpp
+)
+target_include_directories(hdc_jobs PUBLIC ${HDC_INCLUDE_DIRS})
+target_compile_definitions(hdc_jobs PRIVATE
+  HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
+target_link_libraries(hdc_jobs
+  PUBLIC hdc_metrics hdc_io hdc_model hdc_reports hdc_calib opencv_core nlohmann_json::nlohmann_json
+  PRIVATE hdc_core OpenSSL::Crypto TBB::tbb)

@@ -1,0 +1,77 @@
+#include "jobs/ablation.h"
+
+#include <map>
+
+#include "jobs/error.h"
+#include "model/model.h"
+
+namespace hdc::jobs {
+namespace {
+
+struct Flags {
+  bool smfm, btmfm;
+};
+
+const std::map<std::string, Flags>& variant_labels() {
+  static const std::map<std::string, Flags> labels = {{"none", {false, false}},
+                                                      {"smfm", {true, false}},
+                                                      {"btmfm", {false, true}},
+                                                      {"both", {true, true}}};
+  return labels;
+}
+
+std::string describe(const Flags& f) {
+  return std::string("SMFM ") + (f.smfm ? "on" : "off") + ", BTMFM " + (f.btmfm ? "on" : "off");
+}
+
+std::string label_for(const Flags& f) {
+  for (const auto& [label, flags] : variant_labels())
+    if (flags.smfm == f.smfm && flags.btmfm == f.btmfm) return label;
+  return "?";
+}
+
+NamedPath check_variant(const std::string& label, const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const auto it = variant_labels().find(label);
+  if (it == variant_labels().end())
+    throw JobError("--variant '" + label + "=" + file +
+                   "': the label must be none, smfm, btmfm or both");
+  const model::Model m = model::Model::load(path);
+  // HDCNet with both modules off is TDCNet (models.md), so `none` may be a tdcnet file.
+  const bool arch_ok = m.arch() == "hdcnet" || (m.arch() == "tdcnet" && label == "none");
+  if (!arch_ok)
+    throw JobError("--variant " + label + " (" + file + "): the weights are " + m.arch() +
+                   ", the ablation is of hdcnet (tdcnet only as 'none')");
+  const Flags recorded{m.config().value("smfm", false), m.config().value("btmfm", false)};
+  if (recorded.smfm != it->second.smfm || recorded.btmfm != it->second.btmfm) {
+    throw JobError("--variant " + label + " (" + file + ") is labelled " + describe(it->second) +
+                   " but its weights record " + describe(recorded) +
+                   " (config smfm=" + (recorded.smfm ? "true" : "false") +
+                   ", btmfm=" + (recorded.btmfm ? "true" : "false") + "): label it '" +
+                   label_for(recorded) + "'");
+  }
+  return {"hdcnet-" + label, path};
+}
+
+}  // namespace
+
+std::vector<NamedPath> ablation_models(const std::vector<NamedPath>& variants) {
+  std::vector<NamedPath> models;
+  std::map<std::string, std::string> seen;
+  for (const auto& [label, file] : variants) {
+    NamedPath spec = check_variant(label, file);
+    if (!seen.emplace(spec.first, label).second)
+      throw JobError("--variant '" + label + "=" + file.string() + "': label given twice");
+    models.push_back(std::move(spec));
+  }
+  return models;
+}
+
+EvaluationRunResult run_ablation(const AblationOptions& options) {
+  EvaluationRunOptions run = options.run;
+  run.models = ablation_models(options.variants);
+  run.report.ablation = true;
+  return run_evaluation(run);
+}
+
+}  // namespace hdc::jobs

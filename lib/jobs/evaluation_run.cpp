@@ -1,0 +1,184 @@
+#include "jobs/evaluation_run.h"
+
+#include <charconv>
+#include <cmath>
+#include <memory>
+#include <string_view>
+#include <system_error>
+
+#include "io/prediction_store.h"
+#include "jobs/error.h"
+#include "jobs/evaluation_report.h"
+#include "jobs/model_method.h"
+#include "metrics/output_writer.h"
+#include "metrics/predictor.h"
+#include "metrics/protocol.h"
+#include "metrics/run_journal.h"
+
+namespace hdc::jobs {
+namespace fs = std::filesystem;
+
+std::string EvaluationRunOptions::invalid_reason() const {
+  if (dataset.dataset.empty()) return "--dataset is required";
+  if (dataset.root.empty()) return "--root is required with --dataset";
+  if (out.empty()) return "--out is required with --dataset";
+  if (shard_count < 1 || shard_index >= shard_count)
+    return "--shard " + std::to_string(shard_index + 1) + "/" + std::to_string(shard_count) +
+           ": expected K/N with 1 <= K <= N";
+  if (std::isnan(overrides.min_depth)) return "--min-depth: not a number";
+  if (std::isnan(overrides.max_depth)) return "--max-depth: not a number";
+  if (!std::isfinite(checkpoint_seconds) || checkpoint_seconds < 0.0)
+    return "--checkpoint-seconds must be a number >= 0";
+  for (const std::string& m : methods)
+    if (m != "raw" && m != "inpaint")
+      return "--method '" + m + "': built-in methods are raw and inpaint";
+  return {};
+}
+
+std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
+  if (text.empty()) return {0, 1};
+  // Digits only (no sign, no space), each number within range: sscanf's %lu would take "-2" as
+  // a huge N and saturate an overflowing one silently.
+  const auto number = [&text](std::string_view digits) {
+    std::size_t value = 0;
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size())
+      throw JobError("--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/8");
+    return value;
+  };
+  const auto slash = text.find('/');
+  if (slash == std::string::npos)
+    throw JobError("--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/8");
+  const std::string_view view(text);
+  const std::size_t k = number(view.substr(0, slash)), n = number(view.substr(slash + 1));
+  if (k < 1 || n < 1 || k > n)
+    throw JobError("--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/8");
+  return {k - 1, n};
+}
+
+EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
+  if (const std::string reason = args.invalid_reason(); !reason.empty()) throw JobError(reason);
+  const auto notice = [&args](const std::string& text) {
+    if (args.notice) args.notice(text);
+  };
+  io::DatasetOptions selection = args.dataset;
+  metrics::Protocol protocol = metrics::make_protocol(
+      args.protocol.empty() ? metrics::default_protocol_for(selection.dataset) : args.protocol,
+      args.overrides);
+  // A protocol that names its frame set selects it; an explicit --subset must agree.
+  metrics::resolve_frame_set(protocol, selection);
+
+  // Methods: models first, then stored predictions, then the built-in baselines.
+  std::vector<std::unique_ptr<metrics::Predictor>> methods;
+  metrics::Provenance provenance;
+  nlohmann::json method_list = nlohmann::json::array();
+  std::vector<std::string> kept;
+  for (const auto& [name, file] : args.models) {
+    ModelMethod m = make_model_method(name, file, protocol, args.threads, args.precision);
+    provenance.weights[name] = m.provenance;
+    method_list.push_back({{"name", name},
+                           {"kind", "model"},
+                           {"source", m.predictor->source()},
+                           {"sha256", m.provenance.sha256},
+                           {"precision", m.provenance.precision}});
+    kept.push_back(name);
+    methods.push_back(std::move(m.predictor));
+  }
+  for (const auto& [name, path] : args.predictions) {
+    methods.push_back(metrics::make_store_predictor(name, io::PredictionSource::open(path, name)));
+    method_list.push_back({{"name", name},
+                           {"kind", methods.back()->kind()},
+                           {"source", methods.back()->source()},
+                           {"file", fs::absolute(path).lexically_normal().string()}});
+  }
+  for (const std::string& m : args.methods) {
+    methods.push_back(m == "raw" ? metrics::make_raw_predictor()
+                                 : metrics::make_inpaint_predictor());
+    method_list.push_back({{"name", methods.back()->name()},
+                           {"kind", methods.back()->kind()},
+                           {"source", methods.back()->source()}});
+  }
+  if (methods.empty()) throw JobError("no method to evaluate (give --weights, --pred or --method)");
+  if (args.save_predictions) {
+    kept.clear();
+    for (const auto& m : methods) kept.push_back(m->name());
+  }
+
+  const std::unique_ptr<io::Dataset> dataset = io::open_dataset(selection);
+
+  metrics::EvaluationOptions options;
+  options.protocol = protocol;
+  options.on_error = args.on_error;
+  options.threads = args.threads;
+  options.shard_index = args.shard_index;
+  options.shard_count = args.shard_count;
+  if (!args.exclude.empty()) options.exclude = metrics::read_frame_list(args.exclude);
+  options.keep_predictions = std::set<std::string>(kept.begin(), kept.end());
+
+  // Everything that decides the results: resuming is allowed only into the same run.
+  const std::string on_error = args.on_error == io::OnError::kSkip ? "skip" : "fail";
+  const nlohmann::json fingerprint =
+      metrics::run_fingerprint(selection, protocol, method_list, kept, options.exclude, on_error,
+                               args.shard_index, args.shard_count);
+
+  fs::create_directories(args.out);
+  if (args.restart) fs::remove_all(args.out / ".hdc-partial");
+  metrics::RunJournalOptions journal_options;
+  journal_options.methods = methods.size();
+  journal_options.bins =
+      protocol.depth_bin_edges.size() >= 2 ? protocol.depth_bin_edges.size() - 1 : 0;
+  for (const auto& m : methods) journal_options.method_names.push_back(m->name());
+  journal_options.kept_methods = kept;
+  journal_options.batch_seconds = args.checkpoint_seconds;
+  if (args.checkpoint_seconds == 0.0) journal_options.batch_frames = 1;
+  metrics::RunJournal journal(args.out, fingerprint, journal_options);
+  EvaluationRunResult run;
+  run.resumed_frames = journal.previous().size();
+  if (journal.resumed()) {
+    notice("resuming the unfinished run in " + args.out.string() + ": " +
+           std::to_string(journal.previous().size()) + " frame(s) already done");
+  }
+  options.previous = &journal.previous();
+  options.on_frame = [&journal](const metrics::FrameResults& f, const std::vector<cv::Mat>& p) {
+    journal.add(f, p);
+  };
+  options.progress_interval_seconds = args.progress_interval_seconds;
+  options.progress = args.progress;
+  run.result = metrics::evaluate(*dataset, methods, options);
+  if (args.progress_done) args.progress_done();
+  const metrics::EvaluationResult& result = run.result;
+
+  if (result.unknown_excludes) {
+    notice("warning: " + std::to_string(result.unknown_excludes) + " id(s) in " +
+           args.exclude.string() + " are not in the selected frames");
+  }
+  for (const auto& m : result.methods) {
+    if (!m.skipped_frames.empty()) {
+      notice("warning: method " + m.name + ": skipped " + std::to_string(m.skipped_frames.size()) +
+             " frame(s), first: " + m.skipped_frames.front().message);
+    }
+  }
+
+  provenance.hdc_eval_version = HDC_EVAL_VERSION;
+  provenance.git_commit = HDC_GIT_COMMIT;
+  provenance.dataset_root = fs::absolute(selection.root).lexically_normal().string();
+  provenance.date = metrics::utc_timestamp();
+  provenance.command = args.command;
+  nlohmann::json weights = nlohmann::json::object();
+  for (const auto& [name, w] : provenance.weights) weights[name] = metrics::to_json(w);
+  journal.finish(
+      {{"selection", metrics::run_selection(result)},
+       {"weights", weights},
+       {"report", {{"reported", args.report.reported}, {"ablation", args.report.ablation}}}});
+  metrics::write_evaluation_outputs(result, provenance, args.out);
+  run.summary = args.out / "summary.json";
+  if (args.write_report) {
+    write_evaluation_report(*dataset, fingerprint, protocol, args.out, args.report);
+    run.report = args.out / "report.html";
+  }
+  journal.close();
+  run.protocol = protocol;
+  return run;
+}
+
+}  // namespace hdc::jobs
