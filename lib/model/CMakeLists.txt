@@ -1,43 +1,61 @@
-# hdc_model: the CPU inference engine (tensor, layers, TDCNet/HDCNet/DFNet, HDF5 weights loader).
-# Deliberately free of OpenCV and of lib/io: images and .npy files are the CLI's business.
+# hdc_model: the CPU inference engine, in three layers (as ggml sits apart from whisper.cpp):
+#   lib/model/          the public facade: model.h, tensor.h, precision.h, forward_stats.h,
+#                       error.h, weights_file.h (+ buffer_pool.h, memory_plan.h, which they use);
+#                       other targets include these as "model/<name>.h";
+#   lib/model/engine/   the networks (TDCNet/HDCNet/DFNet) and their layers, "engine/<name>.h";
+#   lib/model/kernels/  the compute kernels: oneDNN primitives, one file each, and the
+#                       hand-written loops, "kernels/<name>.h"; they know nothing of the engine.
+# The engine and kernel headers are on hdc_model's private include path only. Deliberately free
+# of OpenCV and of lib/io: images and .npy files are the CLI's business.
 add_library(hdc_model STATIC
-  activations.cpp
-  attention.cpp
-  attention_kernel.cpp
-  batch_norm.cpp
   buffer_pool.cpp
-  conv.cpp
-  decoder.cpp
-  dfnet.cpp
   forward_stats.cpp
-  fusion.cpp
-  hdcnet.cpp
-  layout.cpp
-  linear.cpp
   memory_plan.cpp
-  mamba.cpp
   model.cpp
-  onednn.cpp
-  parallel.cpp
-  pass_memory.cpp
-  pooling.cpp
   precision.cpp
-  resnet.cpp
-  small_matmul.cpp
-  swin.cpp
-  swin_window.cpp
   tensor.cpp
-  weight_source.cpp
   weights_file.cpp
+  engine/activations.cpp
+  engine/attention.cpp
+  engine/batch_norm.cpp
+  engine/conv.cpp
+  engine/decoder.cpp
+  engine/dfnet.cpp
+  engine/fusion.cpp
+  engine/hdcnet.cpp
+  engine/layout.cpp
+  engine/linear.cpp
+  engine/mamba.cpp
+  engine/pass_memory.cpp
+  engine/pooling.cpp
+  engine/resnet.cpp
+  engine/swin.cpp
+  engine/swin_window.cpp
+  engine/weight_source.cpp
+  kernels/attention_kernel.cpp
+  kernels/attention_primitive.cpp
+  kernels/conv_kernel.cpp
+  kernels/deconv_kernel.cpp
+  kernels/direct_conv.cpp
+  kernels/elementwise.cpp
+  kernels/matmul_kernel.cpp
+  kernels/onednn_runtime.cpp
+  kernels/parallel.cpp
+  kernels/small_matmul.cpp
 )
-target_include_directories(hdc_model PUBLIC ${HDC_INCLUDE_DIRS})
+# Public: lib/ (for "model/..." and the "core/..." it uses); private: this folder (for
+# "engine/..." and "kernels/...").
+target_include_directories(hdc_model
+  PUBLIC ${CMAKE_SOURCE_DIR}/lib
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hdc_model
   PUBLIC hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE hdf5::hdf5 Threads::Threads hdc_dnnl OpenMP::OpenMP_CXX)
 
-# Opt-in: compile the engine for the build machine's CPU. Eigen then uses AVX2/AVX-512 in the
-# matrix products (measured ~2.3x less CPU time for TDCNet at 240x320); the binary will not run on
-# CPUs without those instructions, hence off by default.
+# Opt-in: compile the engine for the build machine's CPU. The heavy kernels are oneDNN's, which
+# picks AVX2 / AVX-512 / AMX code at run time whatever this says; -march=native only lets the
+# compiler vectorise the engine's own loops (and Eigen's products in the Mamba scan) for this
+# CPU, and the binary then will not run on CPUs without those instructions, hence off by default.
 option(HDC_MODEL_NATIVE "Compile hdc_model with -march=native" OFF)
 if(HDC_MODEL_NATIVE)
   target_compile_options(hdc_model PRIVATE -march=native)

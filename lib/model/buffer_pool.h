@@ -17,7 +17,7 @@ namespace hdc::model {
 BufferPool& buffer_pool();
 
 // What the runner's storage calls: a buffer from the current pass's arena where a planned pass
-// runs on this thread (model/pass_memory.h), from buffer_pool() otherwise.
+// runs on this thread (engine/pass_memory.h), from buffer_pool() otherwise.
 void* acquire_buffer(std::size_t bytes);
 void release_buffer(void* p, std::size_t bytes) noexcept;
 

@@ -1,16 +1,74 @@
 #include "model/model.h"
 
 #include <omp.h>
-#include <cmath>
 
-#include "model/dfnet.h"
-#include "model/hdcnet.h"
-#include "model/onednn.h"
-#include "model/parallel.h"
-#include "model/pass_memory.h"
-#include "model/weight_source.h"
+#include <cmath>
+#include <fstream>
+#include <new>
+#include <sstream>
+#include <string>
+
+#include "engine/dfnet.h"
+#include "engine/hdcnet.h"
+#include "engine/pass_memory.h"
+#include "engine/weight_source.h"
+#include "kernels/onednn.h"
+#include "kernels/parallel.h"
 
 namespace hdc::model {
+namespace {
+
+// MemAvailable from /proc/meminfo, in bytes; 0 where the system does not say.
+std::int64_t available_memory() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  std::int64_t kb = 0;
+  std::string unit;
+  while (in >> key >> kb) {
+    std::getline(in, unit);
+    if (key == "MemAvailable:") return kb * 1024;
+  }
+  return 0;
+}
+
+std::string megabytes(double bytes) {
+  std::ostringstream s;
+  s.precision(bytes < 10e6 ? 2 : 0);
+  s << std::fixed << bytes / 1e6 << " MB";
+  return s.str();
+}
+
+}  // namespace
+
+bool RunOptions::is_valid(std::string* error) const {
+  std::string why;
+  if (threads < 0 || threads > kMaxThreads)
+    why = "threads " + std::to_string(threads) + " is out of range: use 1 to " +
+          std::to_string(kMaxThreads) + ", or 0 for all cores";
+  else if (memory_limit < 0)
+    why = "memory limit " + std::to_string(memory_limit) +
+          " bytes is negative (0 = the memory available)";
+  if (error) *error = why;
+  return why.empty();
+}
+
+void Model::set_threads(int threads) {
+  RunOptions o = options_;
+  o.threads = threads;
+  std::string error;
+  if (!o.is_valid(&error)) throw ModelError(error);
+  options_ = o;
+}
+
+void Model::set_memory_limit(std::int64_t bytes) {
+  RunOptions o = options_;
+  o.memory_limit = bytes;
+  std::string error;
+  if (!o.is_valid(&error)) throw ModelError(error);
+  options_ = o;
+}
+
+std::int64_t Model::min_input_size() const { return network_->min_input_size(); }
 
 Model::~Model() = default;
 Model::Model(Model&&) noexcept = default;
@@ -62,6 +120,14 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats
   if (!depth_ok)
     throw ModelError("depth input has shape " + shape_string(ds) + ", expected (1, " +
                      std::to_string(h) + ", " + std::to_string(w) + ") to match rgb");
+  const std::int64_t min = network_->min_input_size();
+  if (h < min || w < min) {
+    const std::string reason = network_->min_input_reason();
+    throw ModelError("input " + std::to_string(w) + "x" + std::to_string(h) +
+                     " (width x height) is smaller than " + arch_ + "'s minimum of " +
+                     std::to_string(min) + "x" + std::to_string(min) +
+                     (reason.empty() ? "" : " (" + reason + ")"));
+  }
   Tensor rgb = rgb_in.reshaped({1, 3, h, w});
   for (std::int64_t i = 0; i < rgb.size(); ++i)
     if (!std::isfinite(rgb[i])) throw ModelError("rgb input holds a non-finite value (NaN or inf)");
@@ -69,16 +135,37 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats
   for (std::int64_t i = 0; i < depth.size(); ++i)
     if (!std::isfinite(depth[i])) depth[i] = 0.0f;  // NaN/inf = no depth, like 0
   Tensor out;
-  run_with_threads(threads_, [&] {
-    const ForwardStatsScope scope(stats);
-    const PrecisionScope precision(precision_);
-    if (!plan_memory_) {
-      out = network_->forward(rgb, depth);
-      return;
-    }
-    const MemoryPlans::Key key{h, w, omp_get_max_threads(), static_cast<std::int64_t>(precision_)};
-    out = plans_->run<Tensor>(key, [&] { return network_->forward(rgb, depth); });
-  });
+  const std::int64_t limit =
+      options_.memory_limit > 0 ? options_.memory_limit : (plan_memory_ ? available_memory() : 0);
+  const std::string size = std::to_string(w) + "x" + std::to_string(h);
+  // 0 = all cores, at most kMaxThreads of them.
+  const int threads = options_.threads == 0 && omp_get_max_threads() > RunOptions::kMaxThreads
+                          ? RunOptions::kMaxThreads
+                          : options_.threads;
+  try {
+    run_with_threads(threads, [&] {
+      const ForwardStatsScope scope(stats);
+      const PrecisionScope precision(precision_);
+      if (!plan_memory_) {
+        out = network_->forward(rgb, depth);
+        return;
+      }
+      const MemoryPlans::Key key{h, w, omp_get_max_threads(),
+                                 static_cast<std::int64_t>(precision_)};
+      out = plans_->run<Tensor>(
+          key, [&] { return network_->forward(rgb, depth); }, static_cast<std::size_t>(limit));
+    });
+  } catch (const PassMemory::LimitExceeded& e) {
+    throw ModelError("input " + size + ": a forward pass needs more than " +
+                     megabytes(static_cast<double>(e.needed)) + " of memory, " +
+                     (options_.memory_limit > 0 ? "above the limit of " : "and only ") +
+                     megabytes(static_cast<double>(e.limit)) +
+                     (options_.memory_limit > 0 ? "" : " is available"));
+  } catch (const std::bad_alloc&) {
+    throw ModelError(
+        "input " + size + ": out of memory during the forward pass" +
+        (limit > 0 ? " (" + megabytes(static_cast<double>(limit)) + " available)" : std::string()));
+  }
   return out.reshaped({1, h, w});
 }
 

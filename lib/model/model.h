@@ -9,6 +9,7 @@
 // field, unusable input) is a one-line hdc::model::ModelError.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -25,6 +26,19 @@ namespace hdc::model {
 class MemoryPlans;
 class Network;
 
+// What forward() runs with, checked as Ceres checks its Solver::Options: is_valid() says what is
+// wrong in one line, and Model's setters refuse such a value with that line as a ModelError.
+struct RunOptions {
+  static constexpr int kMaxThreads = 1024;  // as the main job caps --threads
+  // 1..kMaxThreads, or 0 = all cores (at most kMaxThreads).
+  int threads = 0;
+  // The most bytes a pass's planned buffers may hold at once; 0 = the memory the system has
+  // available when an input size is first planned (MemAvailable). An input that needs more is
+  // a ModelError instead of std::bad_alloc or the out-of-memory killer.
+  std::int64_t memory_limit = 0;
+  bool is_valid(std::string* error) const;
+};
+
 class Model {
  public:
   static Model load(const std::filesystem::path& weights);
@@ -36,8 +50,11 @@ class Model {
   const nlohmann::json& config() const { return config_; }
   const std::filesystem::path& path() const { return path_; }
 
-  // Threads used by forward(); <= 0 means all cores.
-  void set_threads(int threads) { threads_ = threads; }
+  // Threads used by forward(): 1..1024, or 0 = all cores; anything else is a ModelError.
+  void set_threads(int threads);
+  // RunOptions::memory_limit; negative is a ModelError.
+  void set_memory_limit(std::int64_t bytes);
+  const RunOptions& run_options() const { return options_; }
   // Precision of the convolutions and linear layers (model/precision.h); F32 by default. BF16 on
   // a CPU without native bf16 arithmetic is a ModelError.
   void set_precision(Precision p);
@@ -51,11 +68,13 @@ class Model {
 
   // rgb: (1, 3, H, W) or (3, H, W), values in [0, 1]; depth: (1, H, W), (H, W) or (1, 1, H, W),
   // metres, 0 or NaN = no depth (NaN/inf are treated as holes). Returns (1, H, W) metres.
-  // Any H, W works for which the network's smallest map is at least 4x4 (H, W >= 49 for
-  // TDCNet/HDCNet).
+  // Any H, W from min_input_size() up works (TDCNet/HDCNet: 49, where their smallest map, 1/16
+  // of the input, is 4x4; DFNet: 1); a smaller input is a ModelError naming the minimum.
   Tensor forward(const Tensor& rgb, const Tensor& depth) const;
   // The same, also adding this call's time and FLOP per layer kind to *stats (may be nullptr).
   Tensor forward(const Tensor& rgb, const Tensor& depth, ForwardStats* stats) const;
+  // The smallest height and width forward() takes.
+  std::int64_t min_input_size() const;
 
  private:
   Model() = default;
@@ -63,7 +82,7 @@ class Model {
   std::string arch_;
   nlohmann::json config_;
   std::unique_ptr<Network> network_;
-  int threads_ = 0;
+  RunOptions options_;
   Precision precision_ = Precision::F32;
   std::unique_ptr<MemoryPlans> plans_;
 #if defined(__SANITIZE_ADDRESS__)

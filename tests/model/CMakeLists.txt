@@ -2,7 +2,7 @@
 # committed reduced-width goldens (no python: these also run under the sanitizers).
 hdc_add_gtest(hdc_model_tests
   SOURCES layers_test.cpp swin_window_test.cpp mamba_test.cpp weights_test.cpp golden_test.cpp
-    runner_test.cpp
+    runner_test.cpp run_options_test.cpp
   LIBS hdc_model hdf5::hdf5)
 
 # Its own program: it replaces operator new to count the allocations of a planned pass.
@@ -21,3 +21,10 @@ hdc_add_gtest(hdc_model_python_tests
   SOURCES upstream_parity_test.cpp
   LIBS hdc_model hdc_io opencv_imgcodecs
   LABELS python)
+
+# These test the engine's layers and kernels directly: they see lib/model's private include root
+# ("engine/...", "kernels/..."), which other targets do not.
+foreach(t hdc_model_tests hdc_model_memory_plan_tests hdc_model_weight_transform_tests
+    hdc_model_python_tests)
+  target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/lib/model)
+endforeach()

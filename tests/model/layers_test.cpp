@@ -3,17 +3,17 @@
 
 #include <cmath>
 
-#include "model/activations.h"
-#include "model/attention.h"
-#include "model/batch_norm.h"
-#include "model/conv.h"
-#include "model/decoder.h"
-#include "model/dfnet.h"
+#include "engine/activations.h"
+#include "engine/attention.h"
+#include "engine/batch_norm.h"
+#include "engine/conv.h"
+#include "engine/decoder.h"
+#include "engine/dfnet.h"
+#include "engine/layout.h"
+#include "engine/linear.h"
+#include "engine/pooling.h"
+#include "engine/swin.h"
 #include "model/error.h"
-#include "model/layout.h"
-#include "model/linear.h"
-#include "model/pooling.h"
-#include "model/swin.h"
 
 namespace hdc::model {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "model/mamba.h"
+#include "engine/mamba.h"
 
 namespace hdc::model {
 namespace {

@@ -12,10 +12,10 @@
 #include <random>
 #include <thread>
 
+#include "engine/pass_memory.h"
 #include "model/buffer_pool.h"
 #include "model/memory_plan.h"
 #include "model/model.h"
-#include "model/pass_memory.h"
 #include "model/weights_file.h"
 #include "support/test_support.h"
 

@@ -9,10 +9,10 @@
 #include <random>
 #include <thread>
 
-#include "model/attention.h"
-#include "model/conv.h"
+#include "engine/attention.h"
+#include "engine/conv.h"
+#include "engine/linear.h"
 #include "model/forward_stats.h"
-#include "model/linear.h"
 #include "model/model.h"
 #include "model/weights_file.h"
 #include "support/test_support.h"
@@ -128,6 +128,40 @@ TEST(RunnerConv, FewOutputChannelsDirectPathMatchesPlainLoops) {
   }
 }
 
+TEST(RunnerConv, BlockedMapsChainBetweenConvolutionsAndKeepTheirPaddingZero) {
+  // 20 -> 12 channels (padded to a whole block) -> 24 with a residual, blocked from end to end:
+  // the same values as the plain calls, and the padding channels written as zeros over NaN.
+  using onednn::MapLayout;
+  const std::int64_t h = 9, w = 11, hw = h * w, b = onednn::channel_block();
+  ASSERT_TRUE(b == 8 || b == 16) << b;
+  const Tensor x = random_tensor({1, 20, h, w}, 30), r = random_tensor({1, 24, h, w}, 31);
+  Conv2d a({20, 12, 3, 1, 1, 1, PadMode::Zeros, true}, random_tensor({12, 20, 3, 3}, 32),
+           std::vector<float>(12, 0.05f));
+  Conv2d c({12, 24, 1, 1, 0, 1, PadMode::Zeros, true}, random_tensor({24, 12, 1, 1}, 33), {});
+  const Tensor ya = a.forward(x, Activation::ReLU), yc = c.forward(ya, Activation::ReLU, &r);
+
+  auto blocked = [&](std::int64_t ch) {
+    return Tensor({1, onednn::blocked_channels(ch), h, w}, std::nanf(""));
+  };
+  Tensor xb = blocked(20), rb = blocked(24), ab = blocked(12), cb = blocked(24);
+  onednn::reorder_map(x.data(), MapLayout::Plain, xb.data(), MapLayout::Blocked, 20, h, w);
+  onednn::reorder_map(r.data(), MapLayout::Plain, rb.data(), MapLayout::Blocked, 24, h, w);
+  a.run(xb.data(), MapLayout::Blocked, h, w, ab.data(), MapLayout::Blocked, Activation::ReLU);
+  for (std::int64_t ch = 12; ch < onednn::blocked_channels(12); ++ch)
+    for (std::int64_t p = 0; p < hw; ++p)
+      ASSERT_EQ(ab[((ch / b) * hw + p) * b + ch % b], 0.0f) << "padding channel " << ch;
+  c.run(ab.data(), MapLayout::Blocked, h, w, cb.data(), MapLayout::Blocked, Activation::ReLU,
+        rb.data());
+  Tensor back = Tensor::map(24, h, w);
+  onednn::reorder_map(cb.data(), MapLayout::Blocked, back.data(), MapLayout::Plain, 24, h, w);
+  EXPECT_LE(max_abs_diff(back, yc), 1e-4);  // another kernel, another summation order
+  // Plain in, blocked out.
+  Tensor ab2 = blocked(12), a_plain = Tensor::map(12, h, w);
+  a.run(x.data(), MapLayout::Plain, h, w, ab2.data(), MapLayout::Blocked, Activation::ReLU);
+  onednn::reorder_map(ab2.data(), MapLayout::Blocked, a_plain.data(), MapLayout::Plain, 12, h, w);
+  EXPECT_LE(max_abs_diff(a_plain, ya), 1e-5);
+}
+
 TEST(RunnerConv, LeakyReluThenResidualAndStridedConv) {
   const Tensor x = random_tensor({1, 5, 9, 11}, 4), wt = random_tensor({6, 5, 3, 3}, 5);
   std::vector<float> b(6, 0.25f);
@@ -229,7 +263,7 @@ TEST(RunnerAttention, MaskedWindowsMatchPlainSoftmax) {
   check_attention(1, 1100, 1, 8, false, 70);  // one group beyond the fused kernel's limit
 }
 
-// The direct few-channel matmul (model/small_matmul.h) and oneDNN's path (the same Linear shapes
+// The direct few-channel matmul (kernels/small_matmul.h) and oneDNN's path (the same Linear shapes
 // with more channels) against a double-precision loop: the Swin stage-1 shapes (24 -> 72, 96 ->
 // 24), odd sizes, row counts that leave partial row blocks, with and without bias, with GELU.
 TEST(RunnerLinear, FewChannelLayersMatchPlainProducts) {

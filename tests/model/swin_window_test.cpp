@@ -2,8 +2,8 @@
 // and the relative position index of a 2x2 window, all worked out by hand.
 #include <gtest/gtest.h>
 
-#include "model/attention.h"
-#include "model/swin_window.h"
+#include "engine/attention.h"
+#include "engine/swin_window.h"
 
 namespace hdc::model {
 namespace {
