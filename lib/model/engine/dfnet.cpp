@@ -50,19 +50,6 @@ DenseBlock::DenseBlock(WeightSource& w, const std::string& p, std::int64_t in, s
   }
 }
 
-Tensor DenseBlock::forward(const Tensor& x) const {
-  if (x.rank() != 4 || x.channels() != in_)
-    throw ModelError("dense block: input " + shape_string(x.shape()) + " does not have " +
-                     std::to_string(in_) + " channels");
-  const std::int64_t h = x.height(), w = x.width();
-  Tensor grown = Tensor::uninitialized_map(grown_channels(), h, w);
-  onednn::reorder_map(x.data(), kPlain, grown.data(), kBlocked, in_, h, w);
-  const Tensor last = run(grown, h, w);
-  Tensor out = Tensor::uninitialized_map(k_, h, w);
-  onednn::reorder_map(last.data(), kBlocked, out.data(), kPlain, k_, h, w);
-  return out;
-}
-
 Tensor DenseBlock::run(Tensor& grown, std::int64_t h, std::int64_t w) const {
   if (grown.size() != grown_channels() * h * w)
     throw ModelError("dense block: the grown map holds " + std::to_string(grown.size()) +

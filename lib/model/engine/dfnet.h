@@ -17,14 +17,12 @@ namespace hdc::model {
 // block input fills its first blocks, each layer's output is written straight into the next
 // whole blocks, and each layer's 1x1 convolution reads the prefix of blocks that is its input.
 // Nothing is copied or reordered per layer; the price is the zero channels that pad each part to
-// a whole block, which the 1x1 weights skip with zero columns.
+// a whole block, met by zero columns in the 1x1 weights (a few more multiply-adds).
 class DenseBlock {
  public:
   DenseBlock(WeightSource& w, const std::string& prefix, std::int64_t in, std::int64_t layers,
              std::int64_t k);
-  // x: (1, input_channels(), H, W) -> (1, k, H, W), plain NCHW.
-  Tensor forward(const Tensor& x) const;
-  // The same from a blocked map of grown_channels() x H x W floats whose first
+  // From a blocked map of grown_channels() x H x W floats whose first
   // input_channels() channels (their padding zero) hold the input; the block writes the rest.
   // Returns the last layer's output, blocked (onednn::blocked_channels(k) channels).
   Tensor run(Tensor& grown, std::int64_t h, std::int64_t w) const;
