@@ -10,7 +10,10 @@
 #include "cli/evaluation_report.h"
 #include "cli/model_predictor.h"
 #include "cli/progress_meter.h"
+#include "io/atomic_file.h"
+#include "io/input_fingerprint.h"
 #include "io/load_policy.h"
+#include "io/path_checks.h"
 #include "io/prediction_store.h"
 #include "metrics/evaluation.h"
 #include "metrics/output_writer.h"
@@ -74,6 +77,30 @@ void print_summary(const metrics::EvaluationResult& result, std::ostream& out) {
                   cell(v, &metrics::MetricValues::d125, 2).c_str());
     out << line;
   }
+}
+
+// True when `out` holds the finished result of the run `fingerprint` describes and no input file
+// of the dataset changed after it was written: a resubmitted Slurm task has nothing to do.
+bool finished_run_is_current(const fs::path& out, const nlohmann::json& fingerprint,
+                             const io::Dataset& dataset) {
+  std::error_code ec;
+  const fs::path run_file = out / "run.json";
+  if (fs::exists(out / ".hdc-partial", ec) || !fs::exists(out / "summary.json", ec) ||
+      !fs::exists(run_file, ec))
+    return false;
+  try {
+    if (nlohmann::json::parse(io::read_file(run_file)).at("fingerprint") != fingerprint)
+      return false;
+  } catch (const std::exception&) {
+    return false;
+  }
+  const auto finished = fs::last_write_time(run_file, ec);
+  for (std::size_t i = 0; i < dataset.size(); ++i) {
+    const io::FrameSources& s = dataset.record(i).sources;
+    for (const std::string* f : {&s.rgb, &s.raw_depth, &s.gt_depth, &s.mask, &s.intrinsics})
+      if (!f->empty() && (ec || fs::last_write_time(*f, ec) > finished || ec)) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -212,6 +239,7 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
   if (args.dataset.dataset.empty()) throw std::runtime_error("--dataset is required");
   if (args.dataset.root.empty()) throw std::runtime_error("--root is required with --dataset");
   if (args.out.empty()) throw std::runtime_error("--out is required with --dataset");
+  io::require_utf8_path(args.out, "OUTDIR");  // before any scoring: JSON outputs hold UTF-8
   metrics::Protocol protocol = build_protocol(args);
   // A protocol that names its frame set selects it; an explicit --subset must agree.
   metrics::resolve_frame_set(protocol, args.dataset);
@@ -278,6 +306,12 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
       metrics::run_fingerprint(args.dataset, protocol, method_list, kept, options.exclude,
                                args.on_error, shard_index, shard_count);
 
+  if (!args.restart && finished_run_is_current(args.out, fingerprint, *dataset)) {
+    std::cout << "hdc-eval: " << args.out.string()
+              << " already holds the finished result of this command; nothing to do (--restart "
+                 "computes it again)\n";
+    return;
+  }
   fs::create_directories(args.out);
   if (args.restart) fs::remove_all(args.out / ".hdc-partial");
   metrics::RunJournalOptions journal_options;
@@ -288,7 +322,15 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
   journal_options.kept_methods = kept;
   journal_options.batch_seconds = args.checkpoint_seconds;
   if (args.checkpoint_seconds == 0.0) journal_options.batch_frames = 1;
+  journal_options.input_fingerprint = [&dataset](const std::string& id) {
+    const auto index = dataset->find(id);
+    return index ? io::input_fingerprint(dataset->record(*index).sources) : std::string();
+  };
   metrics::RunJournal journal(args.out, fingerprint, journal_options);
+  if (!journal.changed().empty())
+    std::cerr << "hdc-eval: " << journal.changed().size()
+              << " finished frame(s) whose input files changed since are scored again (first: "
+              << journal.changed().front() << ")\n";
   if (journal.resumed()) {
     std::cerr << "hdc-eval: resuming the unfinished run in " << args.out.string() << ": "
               << journal.previous().size() << " frame(s) already done\n";

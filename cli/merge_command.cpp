@@ -15,6 +15,7 @@
 #include "cli/evaluation_run.h"
 #include "io/atomic_file.h"
 #include "io/dataset.h"
+#include "io/path_checks.h"
 #include "io/prediction_store.h"
 #include "metrics/evaluation.h"
 #include "metrics/output_writer.h"
@@ -59,6 +60,7 @@ ShardRun read_shard(const fs::path& dir) {
 }
 
 void run_merge(const std::vector<fs::path>& inputs, const fs::path& out, bool report) {
+  io::require_utf8_path(out, "--out");  // JSON outputs hold only UTF-8
   std::vector<ShardRun> shards;
   for (const auto& dir : inputs) shards.push_back(read_shard(dir));
   const ShardRun& first = shards.front();

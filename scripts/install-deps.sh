@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git ccache
   libopencv-dev libopenimageio-dev openimageio-tools libopenexr-dev libhdf5-dev libeigen3-dev
-  libceres-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev libtbb-dev libdeflate-dev
+  libceres-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev libtbb-dev libdeflate-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev
   libssl-dev
   python3 python3-numpy python3-torch python3-h5py python3-opencv python3-onnx

@@ -1,9 +1,13 @@
 add_library(hdc_io STATIC
   error.cpp
   atomic_file.cpp
+  stale_temp_files.cpp
+  path_checks.cpp
+  input_fingerprint.cpp
   npy.cpp
   image.cpp
   png_gray.cpp
+  png_libpng.cpp
   pixel_pool.cpp
   load_policy.cpp
   dataset.cpp
@@ -16,5 +20,5 @@ add_library(hdc_io STATIC
 )
 target_include_directories(hdc_io PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_io PUBLIC hdc_core opencv_core opencv_imgproc Eigen3::Eigen
-  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdf5::hdf5 TBB::tbb
-  PkgConfig::LIBDEFLATE)
+  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdc_hdf5 TBB::tbb
+  PkgConfig::LIBDEFLATE PNG::PNG)

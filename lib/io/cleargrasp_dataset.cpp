@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -48,6 +50,24 @@ std::vector<std::string> frame_numbers(const fs::path& dir, const std::string& s
   return numbers;
 }
 
+// The frame numbers of any of these (folder, suffix) pairs, sorted and unique: a frame is listed
+// when any of its files is there, so one whose RGB file is missing is an error at load (like a
+// missing depth or mask), not a frame silently gone from the list. A folder that is not there
+// lists nothing (its frames' files are then reported missing at load).
+std::vector<std::string> frame_numbers_of_any(
+    const std::vector<std::pair<fs::path, std::string>>& parts) {
+  std::vector<std::string> all;
+  std::error_code ec;
+  for (const auto& [dir, suffix] : parts) {
+    if (!fs::is_directory(dir, ec)) continue;
+    const std::vector<std::string> numbers = frame_numbers(dir, suffix);
+    all.insert(all.end(), numbers.begin(), numbers.end());
+  }
+  std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end()), all.end());
+  return all;
+}
+
 double yaml_number(const YAML::Node& root, const std::string& key, const std::string& file) {
   const YAML::Node node = root[key];
   if (!node) throw IoError(file, "missing key '" + key + "'", "", key);
@@ -69,6 +89,15 @@ Intrinsics read_yaml_intrinsics(const fs::path& path) {
     throw IoError(file, std::string("malformed YAML: ") + e.what());
   }
   if (!root.IsMap()) throw IoError(file, "expected a YAML mapping with xres, yres, fx, fy, cx, cy");
+  // yaml-cpp keeps both entries of a repeated key and answers lookups with one of them: which
+  // value was meant is unknowable.
+  std::vector<std::string> keys;
+  for (const auto& item : root) {
+    const std::string key = item.first.IsScalar() ? item.first.Scalar() : std::string("?");
+    if (std::find(keys.begin(), keys.end(), key) != keys.end())
+      throw IoError(file, "key '" + key + "' appears twice", "", key);
+    keys.push_back(key);
+  }
   const double xres = yaml_number(root, "xres", file);
   const double yres = yaml_number(root, "yres", file);
   if (xres < 1 || yres < 1 || xres > 1e5 || yres > 1e5 || xres != std::floor(xres) ||
@@ -126,35 +155,27 @@ class ClearGraspDataset final : public Dataset {
   const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
 
   using Dataset::load;
-  Frame load(std::size_t index, const LoadParts& parts) const override {
+
+ protected:
+  void decode_pixels(std::size_t index, const LoadParts& parts, Frame& frame) const override {
     const Entry& entry = entries_.at(index);
-    Frame frame;
-    frame.id = entry.record.id;
-    frame.dataset = "cleargrasp";
-    frame.camera = entry.record.camera;
-    frame.scene_type = entry.record.scene_type;
-    frame.sources = entry.record.sources;
-    Intrinsics k = entry.intrinsics;
-    try {
-      if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
-      frame.gt_depth = read_depth(frame.sources.gt_depth, DepthUnits(1.0), &frame.gt_non_finite);
-      frame.mask = read_mask(frame.sources.mask);
-      if (entry.real) {
-        frame.raw_depth =
-            read_depth(frame.sources.raw_depth, DepthUnits(1.0), &frame.raw_non_finite);
-      } else {
-        // No sensor depth in the synthetic data: the protocol deletes the object pixels.
-        frame.raw_depth = frame.gt_depth.clone();
-        frame.raw_non_finite = frame.gt_non_finite;
-        k = read_fov_intrinsics(frame.sources.intrinsics);
-      }
-    } catch (const IoError& e) {
-      throw IoError(e.file(), e.problem(), frame.id, e.field());
+    if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
+    frame.gt_depth = read_depth(frame.sources.gt_depth, DepthUnits(1.0), &frame.gt_non_finite);
+    frame.mask = read_mask(frame.sources.mask);
+    if (entry.real) {
+      frame.raw_depth = read_depth(frame.sources.raw_depth, DepthUnits(1.0), &frame.raw_non_finite);
+      frame.intrinsics = entry.intrinsics;
+    } else {
+      // No sensor depth in the synthetic data: the protocol deletes the object pixels (after the
+      // size check, in after_check).
+      frame.raw_depth = frame.gt_depth.clone();
+      frame.raw_non_finite = frame.gt_non_finite;
+      frame.intrinsics = read_fov_intrinsics(frame.sources.intrinsics);
     }
-    check_frame_consistency(frame);
-    if (!entry.real) frame.raw_depth.setTo(0.0f, frame.mask);
-    frame.intrinsics = k.scaled_to(frame.width(), frame.height());
-    return frame;
+  }
+
+  void after_check(std::size_t index, Frame& frame) const override {
+    if (!entries_.at(index).real) frame.raw_depth.setTo(0.0f, frame.mask);
   }
 
  private:
@@ -166,7 +187,10 @@ void add_real_folder(const fs::path& root, const std::string& top, const fs::pat
   const std::string camera = dir.filename().string();
   const fs::path yaml = dir / "camera_intrinsics.yaml";
   const Intrinsics k = read_yaml_intrinsics(yaml);
-  for (const std::string& n : frame_numbers(dir, "-transparent-rgb-img.jpg")) {
+  for (const std::string& n : frame_numbers_of_any({{dir, "-transparent-rgb-img.jpg"},
+                                                    {dir, "-transparent-depth-img.exr"},
+                                                    {dir, "-opaque-depth-img.exr"},
+                                                    {dir, "-mask.png"}})) {
     Entry e;
     e.real = true;
     e.intrinsics = k;
@@ -192,7 +216,10 @@ void add_synthetic_folder(const std::string& top, const fs::path& dir,
   std::error_code ec;
   if (!fs::is_directory(rgb_dir, ec))
     throw IoError(rgb_dir.string(), "folder not found (not a ClearGrasp synthetic folder?)");
-  for (const std::string& n : frame_numbers(rgb_dir, "-rgb.jpg")) {
+  for (const std::string& n :
+       frame_numbers_of_any({{rgb_dir, "-rgb.jpg"},
+                             {dir / "depth-imgs-rectified", "-depth-rectified.exr"},
+                             {dir / "segmentation-masks", "-segmentation-mask.png"}})) {
     Entry e;
     e.real = false;
     e.record.id = top + "/" + object + "/" + n;

@@ -4,6 +4,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/path_checks.h"
 #include "io/reader_support.h"
 
 namespace hdc::io {
@@ -18,6 +19,31 @@ std::optional<std::size_t> Dataset::find(std::string_view id) const {
   return it->second;
 }
 
+Frame Dataset::load(std::size_t index, const LoadParts& parts) const {
+  const FrameRecord& record = this->record(index);
+  Frame frame;
+  frame.id = record.id;
+  frame.dataset = name();
+  frame.camera = record.camera;
+  frame.scene_type = record.scene_type;
+  frame.sources = record.sources;
+  try {
+    // The decoders check the files they read; an RGB file left undecoded must be there too, or
+    // a frame without one would pass a scoring-only run and fail another.
+    if (!parts.rgb && !frame.sources.rgb.empty()) require_regular_file(frame.sources.rgb);
+    decode_pixels(index, parts, frame);
+  } catch (const IoError& e) {
+    throw IoError(e.file(), e.problem(), frame.id, e.field());
+  }
+  detail::check_frame_consistency(frame);
+  after_check(index, frame);
+  if (frame.intrinsics.width > 0 && frame.intrinsics.height > 0)
+    frame.intrinsics = frame.intrinsics.scaled_to(frame.width(), frame.height());
+  return frame;
+}
+
+void Dataset::after_check(std::size_t, Frame&) const {}
+
 Frame Dataset::load(std::string_view id, const LoadParts& parts) const {
   const auto index = find(id);
   if (!index) throw IoError(name(), "no frame with this id in the dataset", std::string(id));
@@ -25,6 +51,7 @@ Frame Dataset::load(std::string_view id, const LoadParts& parts) const {
 }
 
 std::unique_ptr<Dataset> open_dataset(const DatasetOptions& options) {
+  require_utf8_path(options.root, "dataset root");
   if (options.dataset == "transcg") return detail::open_transcg(options);
   if (options.dataset == "cleargrasp") return detail::open_cleargrasp(options);
   throw IoError(options.root.string(),
@@ -45,6 +72,7 @@ nlohmann::json parse_json(const std::string& text, const std::string& name) {
 }
 
 nlohmann::json read_json(const std::filesystem::path& path) {
+  require_regular_file(path);
   return parse_json(read_file(path), path.string());
 }
 

@@ -50,9 +50,12 @@ class Dataset {
   virtual std::string name() const = 0;  // "transcg" | "cleargrasp"
   virtual std::size_t size() const = 0;
   virtual const FrameRecord& record(std::size_t index) const = 0;
-  // Decodes the selected parts of one frame. Thread-safe: frames may be loaded concurrently.
-  // Throws IoError.
-  virtual Frame load(std::size_t index, const LoadParts& parts) const = 0;
+  // Decodes the selected parts of one frame: fills the header from record(index), checks that
+  // every listed source file is there (an RGB file too when it is not decoded: a frame is whole
+  // or an error), lets the reader decode the pixels (decode_pixels), names the frame in any
+  // error, checks that the parts agree in size and scales the intrinsics to the frame.
+  // Thread-safe: frames may be loaded concurrently. Throws IoError.
+  Frame load(std::size_t index, const LoadParts& parts) const;
   // Decodes the whole frame.
   Frame load(std::size_t index) const { return load(index, LoadParts{}); }
 
@@ -64,6 +67,13 @@ class Dataset {
   Frame load(const char* id, const LoadParts& parts = {}) const {
     return load(std::string_view(id), parts);
   }
+
+ protected:
+  // The reader's part of load(): decode the selected parts into `frame` (whose header and
+  // sources are filled) and set frame.intrinsics at the resolution they are given in.
+  virtual void decode_pixels(std::size_t index, const LoadParts& parts, Frame& frame) const = 0;
+  // Runs after the consistency check (e.g. edits that need matching sizes). Default: nothing.
+  virtual void after_check(std::size_t index, Frame& frame) const;
 
  private:
   mutable std::once_flag ids_once_;

@@ -10,7 +10,9 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/path_checks.h"
 #include "io/png_gray.h"
+#include "io/png_libpng.h"
 
 namespace hdc::io {
 namespace {
@@ -33,8 +35,7 @@ struct OpenedImage {
 };
 
 OpenedImage open_image(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path.string(), "file not found");
+  require_regular_file(path);
   OpenedImage image;
   // Keep stored values as they are: without this OpenImageIO premultiplies RGB by alpha.
   OIIO::ImageSpec config;
@@ -59,6 +60,12 @@ std::string describe(const OIIO::ImageSpec& spec) {
 void read_channels(OpenedImage& image, const std::filesystem::path& path, int chbegin, int chend,
                    OIIO::TypeDesc type, cv::Mat& out) {
   if (!image.input->read_image(0, 0, chbegin, chend, type, out.data)) {
+    throw IoError(path.string(), "corrupt or truncated image: " + oiio_error(image.input.get()));
+  }
+  // Some decoders recover from damage and only leave a message: libjpeg fills the rest of a
+  // truncated JPEG with grey ("Premature end of JPEG file") and reports success. Pixels that are
+  // partly invented are no data to score.
+  if (image.input->has_error()) {
     throw IoError(path.string(), "corrupt or truncated image: " + oiio_error(image.input.get()));
   }
   image.input->close();
@@ -119,9 +126,26 @@ void require(const cv::Mat& mat, int type, const std::filesystem::path& path, co
     throw IoError(path.string(), std::string("cannot write: ") + what);
 }
 
+// "3-channel uint16", as describe() says it for OpenImageIO's files.
+std::string describe(const cv::Mat& m) {
+  return std::to_string(m.channels()) + "-channel " + (m.depth() == CV_16U ? "uint16" : "uint8");
+}
+
 }  // namespace
 
 cv::Mat read_rgb(const std::filesystem::path& path) {
+  if (has_png_extension(path)) {
+    require_regular_file(path);
+    cv::Mat png = read_png_libpng(path);
+    if (png.depth() != CV_8U || png.channels() < 3)
+      throw IoError(path.string(),
+                    "expected an 8-bit RGB image (3 or 4 channels), got " + describe(png));
+    if (png.channels() == 3) return png;
+    cv::Mat rgb(png.size(), CV_8UC3);
+    const int from_to[] = {0, 0, 1, 1, 2, 2};
+    cv::mixChannels(&png, 1, &rgb, 1, from_to, 3);
+    return rgb;
+  }
   OpenedImage image = open_image(path);
   const auto& spec = image.spec;
   if (spec.format != OIIO::TypeDesc::UINT8 || (spec.nchannels != 3 && spec.nchannels != 4))
@@ -133,9 +157,28 @@ cv::Mat read_rgb(const std::filesystem::path& path) {
 }
 
 cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units, std::size_t* non_finite) {
+  require_regular_file(path);  // before the fast path opens it (a FIFO would block)
   // Invalid units are reported by the OpenImageIO path (after the file's own problems).
   if (cv::Mat depth; valid_units(units) && has_png_extension(path) &&
                      read_png_depth(path, static_cast<float>(units.units_per_metre), depth)) {
+    if (non_finite) *non_finite = 0;
+    return depth;
+  }
+  if (has_png_extension(path)) {
+    const cv::Mat png = read_png_libpng(path);
+    if (png.depth() == CV_8U)
+      throw IoError(path.string(),
+                    "8-bit image where 16-bit depth is expected (" + describe(png) + ")");
+    if (png.channels() != 1)
+      throw IoError(path.string(), "expected a 1-channel 16-bit depth image, got " + describe(png));
+    check_depth_units(units, path);
+    const auto divisor = static_cast<float>(units.units_per_metre);
+    cv::Mat depth(png.size(), CV_32FC1);
+    for (int row = 0; row < png.rows; ++row) {
+      const std::uint16_t* src = png.ptr<std::uint16_t>(row);
+      float* dst = depth.ptr<float>(row);
+      for (int col = 0; col < png.cols; ++col) dst[col] = static_cast<float>(src[col]) / divisor;
+    }
     if (non_finite) *non_finite = 0;
     return depth;
   }
@@ -191,7 +234,18 @@ cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units, std::siz
 }
 
 cv::Mat read_mask(const std::filesystem::path& path) {
+  require_regular_file(path);  // before the fast path opens it (a FIFO would block)
   if (cv::Mat mask; has_png_extension(path) && read_png_mask(path, mask)) return mask;
+  if (has_png_extension(path)) {
+    const cv::Mat png = read_png_libpng(path);
+    if (png.depth() != CV_8U)
+      throw IoError(path.string(), "expected an 8-bit mask, got " + describe(png));
+    cv::Mat mask(png.size(), CV_8UC1);
+    const int from_to[] = {0, 0};
+    cv::mixChannels(&png, 1, &mask, 1, from_to, 1);
+    binarise_mask(mask);
+    return mask;
+  }
   OpenedImage image = open_image(path);
   const auto& spec = image.spec;
   if (spec.format != OIIO::TypeDesc::UINT8)

@@ -8,6 +8,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/path_checks.h"
 
 namespace hdc::io {
 namespace {
@@ -267,6 +268,7 @@ NpyArray parse_npy(const std::string& bytes, const std::string& name) {
 
 std::vector<double> read_npy_f64(const std::filesystem::path& path,
                                  std::vector<std::int64_t>* shape) {
+  require_regular_file(path);
   const std::string bytes = read_file(path);
   const Layout layout = parse_layout(bytes, path.string());
   std::vector<double> out;
@@ -276,6 +278,7 @@ std::vector<double> read_npy_f64(const std::filesystem::path& path,
 }
 
 NpyArray read_npy(const std::filesystem::path& path) {
+  require_regular_file(path);
   return parse_npy(read_file(path), path.string());
 }
 

@@ -10,37 +10,22 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/hdf5_handle.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/image.h"
 #include "io/npy.h"
+#include "io/stale_temp_files.h"
 
 namespace hdc::io {
 namespace {
 
-// Every HDF5 call of this file runs under this lock: the library keeps global state, and
-// serialising here keeps us correct whether or not it was built thread-safe.
-std::mutex& hdf5_mutex() {
-  static std::mutex m;
-  return m;
-}
+using core::Hdf5Handle;
+using core::Hdf5Lock;
 
-// Owns one HDF5 identifier and closes it with the matching function.
-class H5Handle {
- public:
-  H5Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  ~H5Handle() {
-    if (id_ >= 0) close_(id_);
-  }
-  H5Handle(const H5Handle&) = delete;
-  H5Handle& operator=(const H5Handle&) = delete;
-  hid_t get() const { return id_; }
-  bool ok() const { return id_ >= 0; }
-
- private:
-  hid_t id_;
-  herr_t (*close_)(hid_t);
-};
+// A stored prediction larger than this many values is refused before anything is allocated (the
+// image readers' limit): a corrupt or hostile store must not ask for terabytes.
+constexpr unsigned long long kMaxValues = 1ULL << 28;
 
 // "/" + id, built with append: GCC 12 warns falsely (-Wrestrict) on "/" + std::string.
 std::string slash(const std::string& id) {
@@ -49,13 +34,17 @@ std::string slash(const std::string& id) {
   return p;
 }
 
-void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
 void check_id(const std::string& id, const std::string& where) {
   if (id.empty() || id.front() == '/' || id.find("..") != std::string::npos ||
       id.find('\\') != std::string::npos) {
     throw IoError(where, "invalid frame id '" + id + "'", id);
   }
+}
+
+// ": <OS reason>" from the HDF5 error stack, or empty (call under the lock).
+std::string with_detail() {
+  const std::string detail = core::hdf5_error_detail();
+  return detail.empty() ? std::string() : ": " + detail;
 }
 
 bool is_hdf5_name(const std::filesystem::path& p) {
@@ -134,15 +123,29 @@ constexpr const char* kMethodsAttribute = "hdc_methods";
 std::optional<std::vector<std::string>> read_methods_attribute(hid_t file,
                                                                const std::string& where) {
   if (H5Aexists(file, kMethodsAttribute) <= 0) return std::nullopt;
-  H5Handle attr(H5Aopen(file, kMethodsAttribute, H5P_DEFAULT), H5Aclose);
-  H5Handle type(attr.ok() ? H5Aget_type(attr.get()) : -1, H5Tclose);
-  if (!type.ok() || H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0)
-    throw IoError(where, std::string("attribute ") + kMethodsAttribute +
-                             " is not a fixed-length string");
-  std::string text(H5Tget_size(type.get()), '\0');
-  if (H5Aread(attr.get(), type.get(), text.data()) < 0)
-    throw IoError(where, std::string("cannot read attribute ") + kMethodsAttribute);
-  text.resize(std::strlen(text.c_str()));
+  Hdf5Handle attr(H5Aopen(file, kMethodsAttribute, H5P_DEFAULT), H5Aclose);
+  Hdf5Handle type(attr.ok() ? H5Aget_type(attr.get()) : -1, H5Tclose);
+  Hdf5Handle space(attr.ok() ? H5Aget_space(attr.get()) : -1, H5Sclose);
+  if (!type.ok() || H5Tget_class(type.get()) != H5T_STRING || !space.ok() ||
+      H5Sget_simple_extent_npoints(space.get()) != 1)
+    throw IoError(where, std::string("attribute ") + kMethodsAttribute + " is not a string");
+  std::string text;
+  if (H5Tis_variable_str(type.get()) > 0) {
+    // What h5py writes by default for a Python str.
+    Hdf5Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
+    char* buffer = nullptr;
+    if (H5Aread(attr.get(), mem.get(), &buffer) < 0 || buffer == nullptr)
+      throw IoError(where, std::string("cannot read attribute ") + kMethodsAttribute);
+    text = buffer;
+    H5free_memory(buffer);
+  } else {
+    text.assign(H5Tget_size(type.get()), '\0');
+    if (H5Aread(attr.get(), type.get(), text.data()) < 0)
+      throw IoError(where, std::string("cannot read attribute ") + kMethodsAttribute);
+    text.resize(std::strlen(text.c_str()));
+  }
   std::vector<std::string> methods;
   try {
     const nlohmann::json j = nlohmann::json::parse(text);
@@ -158,8 +161,7 @@ class Hdf5Source final : public PredictionSource {
  public:
   Hdf5Source(std::filesystem::path file, const std::string& method)
       : PredictionSource(std::move(file)) {
-    std::lock_guard lock(hdf5_mutex());
-    quiet_hdf5();
+    Hdf5Lock lock;
     if (H5Fis_hdf5(path().c_str()) <= 0) {
       throw IoError(path().string(), "not a readable HDF5 file");
     }
@@ -175,9 +177,9 @@ class Hdf5Source final : public PredictionSource {
         } else {
           std::string list;
           for (const auto& m : *methods) list += (list.empty() ? "" : ", ") + m;
-          throw IoError(path().string(), "holds the predictions of " + list + (method.empty()
-                                             ? std::string("; name one (NAME=FILE)")
-                                             : "; not of '" + method + "'"));
+          throw IoError(path().string(), "holds the predictions of " + list +
+                                             (method.empty() ? std::string("; name one (NAME=FILE)")
+                                                             : "; not of '" + method + "'"));
         }
         prefix_ = chosen + "/";
       }
@@ -187,15 +189,14 @@ class Hdf5Source final : public PredictionSource {
     }
   }
   ~Hdf5Source() override {
-    std::lock_guard lock(hdf5_mutex());
+    Hdf5Lock lock;
     H5Fclose(file_);
   }
   Hdf5Source(const Hdf5Source&) = delete;
   Hdf5Source& operator=(const Hdf5Source&) = delete;
 
   bool contains(const std::string& id) const override {
-    std::lock_guard lock(hdf5_mutex());
-    quiet_hdf5();
+    Hdf5Lock lock;
     return is_dataset(prefix_ + id);
   }
 
@@ -210,22 +211,37 @@ class Hdf5Source final : public PredictionSource {
 
  private:
   cv::Mat read_dataset(const std::string& id, const std::string& frame_id) const {
-    std::lock_guard lock(hdf5_mutex());
-    quiet_hdf5();
+    Hdf5Lock lock;
     if (!is_dataset(id)) throw IoError(path().string(), "no dataset " + slash(id), frame_id);
-    H5Handle dset(H5Dopen2(file_, slash(id).c_str(), H5P_DEFAULT), H5Dclose);
+    Hdf5Handle dset(H5Dopen2(file_, slash(id).c_str(), H5P_DEFAULT), H5Dclose);
     if (!dset.ok()) throw IoError(path().string(), "cannot open dataset " + slash(id), frame_id);
-    H5Handle type(H5Dget_type(dset.get()), H5Tclose);
+    Hdf5Handle type(H5Dget_type(dset.get()), H5Tclose);
     if (!type.ok() || H5Tget_class(type.get()) != H5T_FLOAT) {
       throw IoError(path().string(), "dataset " + slash(id) + " is not floating point", frame_id);
     }
-    H5Handle space(H5Dget_space(dset.get()), H5Sclose);
+    Hdf5Handle space(H5Dget_space(dset.get()), H5Sclose);
     const int rank = space.ok() ? H5Sget_simple_extent_ndims(space.get()) : -1;
-    if (rank < 0 || rank > 8) throw IoError(path().string(), "bad dataspace of " + slash(id), frame_id);
+    if (rank < 0 || rank > 8)
+      throw IoError(path().string(), "bad dataspace of " + slash(id), frame_id);
     std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
     H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+    // `id` already holds the method prefix: location() would add it twice.
+    const std::string where = path().string() + ":" + slash(id);
+    // Checked before anything is allocated (and before a dimension can overflow a signed type).
+    unsigned long long values = 1;
+    std::string declared;
+    for (const hsize_t d : dims) {
+      declared += (declared.empty() ? "" : "x") + std::to_string(d);
+      values = (d != 0 && values > kMaxValues / d) ? kMaxValues + 1 : values * d;
+    }
+    if (values > kMaxValues)
+      throw IoError(path().string(),
+                    "dataset " + slash(id) + " declares " + declared +
+                        " values, more than a prediction may hold (" + std::to_string(kMaxValues) +
+                        "); corrupt store?",
+                    frame_id);
     const auto hw =
-        image_shape(std::vector<std::int64_t>(dims.begin(), dims.end()), location(id), frame_id);
+        image_shape(std::vector<std::int64_t>(dims.begin(), dims.end()), where, frame_id);
     cv::Mat m(static_cast<int>(hw[0]), static_cast<int>(hw[1]), CV_32FC1);
     if (H5Dread(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0) {
       throw IoError(path().string(), "cannot read dataset " + slash(id), frame_id);
@@ -258,7 +274,7 @@ class Hdf5Source final : public PredictionSource {
 }  // namespace
 
 std::unique_ptr<PredictionSource> PredictionSource::open(const std::filesystem::path& path,
-                                                        const std::string& method) {
+                                                         const std::string& method) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return std::make_unique<FolderSource>(path);
   if (std::filesystem::is_regular_file(path, ec)) {
@@ -281,16 +297,18 @@ PredictionStoreWriter::PredictionStoreWriter(std::filesystem::path target)
   if (!is_hdf5_name(target_)) {
     throw IoError(target_.string(), "prediction store file must end in .h5 or .hdf5");
   }
+  // A run killed during its final write left its temporary store behind; nothing else will
+  // ever remove it.
+  remove_stale_temp_files(target_);
   impl_ = std::make_unique<Impl>(target_);
-  std::lock_guard lock(hdf5_mutex());
-  quiet_hdf5();
+  Hdf5Lock lock;
   impl_->file = H5Fcreate(impl_->temp.temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (impl_->file < 0) throw IoError(target_.string(), "cannot create HDF5 file");
+  if (impl_->file < 0) throw IoError(target_.string(), "cannot create HDF5 file" + with_detail());
 }
 
 PredictionStoreWriter::~PredictionStoreWriter() {
   if (impl_ && impl_->file >= 0) {
-    std::lock_guard lock(hdf5_mutex());
+    Hdf5Lock lock;
     H5Fclose(impl_->file);
   }
   // impl_->temp removes the unfinished temporary file.
@@ -310,22 +328,23 @@ void PredictionStoreWriter::write(const std::string& id, const cv::Mat& metres) 
   if (!written_.insert(id).second) {
     throw IoError(target_.string(), "prediction written twice", id);
   }
-  std::lock_guard h5lock(hdf5_mutex());
-  quiet_hdf5();
+  Hdf5Lock h5lock;
   const std::array<hsize_t, 2> dims = {static_cast<hsize_t>(m.rows), static_cast<hsize_t>(m.cols)};
-  H5Handle space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
-  H5Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  Hdf5Handle space(H5Screate_simple(2, dims.data(), nullptr), H5Sclose);
+  Hdf5Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
   H5Pset_create_intermediate_group(lcpl.get(), 1);
-  H5Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  Hdf5Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   H5Pset_chunk(dcpl.get(), 2, dims.data());
   H5Pset_shuffle(dcpl.get());
   H5Pset_deflate(dcpl.get(), 1);
-  H5Handle dset(H5Dcreate2(impl_->file, slash(id).c_str(), H5T_IEEE_F32LE, space.get(), lcpl.get(),
-                           dcpl.get(), H5P_DEFAULT),
-                H5Dclose);
+  Hdf5Handle dset(H5Dcreate2(impl_->file, slash(id).c_str(), H5T_IEEE_F32LE, space.get(),
+                             lcpl.get(), dcpl.get(), H5P_DEFAULT),
+                  H5Dclose);
   if (!dset.ok()) throw IoError(target_.string(), "cannot create dataset " + slash(id), id);
-  if (H5Dwrite(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0) {
-    throw IoError(target_.string(), "cannot write dataset " + slash(id), id);
+  // The chunk reaches the file when the dataset is closed: that is where a full disk shows.
+  if (H5Dwrite(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0 ||
+      !dset.close()) {
+    throw IoError(target_.string(), "cannot write dataset " + slash(id) + with_detail(), id);
   }
 }
 
@@ -340,21 +359,24 @@ void PredictionStoreWriter::finish() {
   std::lock_guard lock(mutex_);
   if (!impl_ || impl_->file < 0) throw IoError(target_.string(), "writer already finished");
   {
-    std::lock_guard h5lock(hdf5_mutex());
+    Hdf5Lock h5lock;
     if (multi_method_) {
       const std::string text = nlohmann::json(methods_).dump();
-      H5Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+      Hdf5Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
       H5Tset_size(type.get(), text.size() + 1);
-      H5Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-      H5Handle attr(H5Acreate2(impl_->file, kMethodsAttribute, type.get(), space.get(),
-                               H5P_DEFAULT, H5P_DEFAULT),
-                    H5Aclose);
+      Hdf5Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+      Hdf5Handle attr(H5Acreate2(impl_->file, kMethodsAttribute, type.get(), space.get(),
+                                 H5P_DEFAULT, H5P_DEFAULT),
+                      H5Aclose);
       if (!attr.ok() || H5Awrite(attr.get(), type.get(), text.c_str()) < 0)
         throw IoError(target_.string(), std::string("cannot write attribute ") + kMethodsAttribute);
     }
     const herr_t status = H5Fclose(impl_->file);
     impl_->file = -1;
-    if (status < 0) throw IoError(target_.string(), "cannot close HDF5 file");
+    if (status < 0)
+      throw IoError(target_.string(), "cannot write the HDF5 file (closing " +
+                                          impl_->temp.temp_path().filename().string() + " failed" +
+                                          with_detail() + "); nothing was written");
   }
   impl_->temp.commit();
 }

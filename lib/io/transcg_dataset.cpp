@@ -67,6 +67,8 @@ std::vector<int> scene_list(const json& metadata, const std::string& key, const 
     }
     if (id < 0 || id > 1000000)
       throw IoError(file, "'" + key + "' holds a non-integer or out-of-range scene id", "", key);
+    if (std::find(scenes.begin(), scenes.end(), static_cast<int>(id)) != scenes.end())
+      throw IoError(file, "'" + key + "' lists scene " + std::to_string(id) + " twice", "", key);
     scenes.push_back(static_cast<int>(id));
   }
   return scenes;
@@ -86,6 +88,9 @@ std::vector<std::string> perspective_list(const json& metadata, const std::strin
     } else {
       throw IoError(file, "'" + key + "' holds an invalid perspective id", "", key);
     }
+    // 1 and "1" name the same folder.
+    if (std::find(result.begin(), result.end() - 1, result.back()) != result.end() - 1)
+      throw IoError(file, "'" + key + "' lists perspective " + result.back() + " twice", "", key);
   }
   return result;
 }
@@ -106,28 +111,16 @@ class TransCgDataset final : public Dataset {
   const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
 
   using Dataset::load;
-  Frame load(std::size_t index, const LoadParts& parts) const override {
+
+ protected:
+  void decode_pixels(std::size_t index, const LoadParts& parts, Frame& frame) const override {
     const Entry& entry = entries_.at(index);
-    Frame frame;
-    frame.id = entry.record.id;
-    frame.dataset = "transcg";
-    frame.camera = entry.record.camera;
-    frame.scene_type = entry.record.scene_type;
-    frame.sources = entry.record.sources;
-    try {
-      if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
-      frame.raw_depth =
-          read_depth(frame.sources.raw_depth, entry.camera->units, &frame.raw_non_finite);
-      frame.gt_depth =
-          read_depth(frame.sources.gt_depth, entry.camera->units, &frame.gt_non_finite);
-      frame.mask = read_mask(frame.sources.mask);
-    } catch (const IoError& e) {
-      throw IoError(e.file(), e.problem(), frame.id, e.field());
-    }
-    check_frame_consistency(frame);
-    frame.intrinsics =
-        intrinsics_[entry.camera->index - 1].scaled_to(frame.width(), frame.height());
-    return frame;
+    if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
+    frame.raw_depth =
+        read_depth(frame.sources.raw_depth, entry.camera->units, &frame.raw_non_finite);
+    frame.gt_depth = read_depth(frame.sources.gt_depth, entry.camera->units, &frame.gt_non_finite);
+    frame.mask = read_mask(frame.sources.mask);
+    frame.intrinsics = intrinsics_[entry.camera->index - 1];
   }
 
  private:
@@ -141,6 +134,13 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
   const fs::path& root = options.root;
   const fs::path root_metadata_file = root / "metadata.json";
   const std::string root_file = root_metadata_file.string();
+  // The options first: a wrong name is no fault of metadata.json.
+  if (options.split != "train" && options.split != "test" && options.split != "all")
+    throw IoError(root.string(), "unknown TransCG split '" + options.split +
+                                     "' (the splits are train, test and all)");
+  if (options.camera != "both" && options.camera != "d435" && options.camera != "l515")
+    throw IoError(root.string(), "unknown TransCG camera '" + options.camera +
+                                     "' (the cameras are d435, l515 and both)");
   const json metadata = read_json(root_metadata_file);
 
   std::vector<int> scenes;

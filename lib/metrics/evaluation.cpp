@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "io/error.h"
+#include "io/path_checks.h"
 #include "metrics/error.h"
 
 namespace hdc::metrics {
@@ -54,11 +55,16 @@ std::string trim(const std::string& s) {
 }  // namespace
 
 std::set<std::string> read_frame_list(const std::filesystem::path& path) {
+  io::require_utf8_path(path, "frame list");
   std::ifstream in(path);
   if (!in) throw io::IoError(path.string(), "cannot open frame list");
   std::set<std::string> ids;
   std::string line;
-  while (std::getline(in, line)) {
+  for (int number = 1; std::getline(in, line); ++number) {
+    // Frame ids end up in JSON outputs, which hold only UTF-8.
+    if (!io::is_utf8(line))
+      throw io::IoError(path.string(), "line " + std::to_string(number) +
+                                           " is not valid UTF-8: " + io::escape_invalid_utf8(line));
     const auto hash = line.find('#');
     if (hash != std::string::npos) line.erase(hash);
     line = trim(line);
@@ -237,6 +243,8 @@ EvaluationResult evaluate(const io::Dataset& dataset,
       }
       try {
         cv::Mat raw_prediction = methods[k]->predict(*frame, *reference);
+        check_prediction_shape(raw_prediction.size(), frame->size(), protocol, frame->id,
+                               methods[k]->source());
         const cv::Mat prediction = prediction_at_scoring_size(raw_prediction, protocol, frame->id);
         out.score = score_frame(prediction, *reference, protocol);
         if (keep[k]) work->kept[k] = std::move(raw_prediction);

@@ -153,6 +153,7 @@ void RunJournal::load_previous() {
       if (ec) throw io::IoError(journal.string(), "cannot truncate: " + ec.message());
     }
     std::size_t begin = 0, line_no = 0;
+    std::string unchanged;  // the journal without the lines of changed frames
     while (begin < text.size()) {
       const std::size_t end = text.find('\n', begin);
       ++line_no;
@@ -176,6 +177,13 @@ void RunJournal::load_previous() {
       }
       entry.frame = frame_results_from_json(j.contains("frame") ? j["frame"] : nlohmann::json(),
                                             options_.methods, options_.bins, where);
+      if (j.contains("inputs") && j["inputs"].is_string()) entry.inputs = j["inputs"];
+      if (options_.input_fingerprint &&
+          entry.inputs != options_.input_fingerprint(entry.frame.frame_id)) {
+        changed_.push_back(entry.frame.frame_id);
+        continue;
+      }
+      unchanged.append(line).append(1, '\n');
       for (std::size_t k : entry.predictions) {
         if (k >= options_.methods || !kept_[k])
           throw MetricsError(where + ": prediction of method index " + std::to_string(k) +
@@ -190,6 +198,8 @@ void RunJournal::load_previous() {
       previous_.emplace(entry.frame.frame_id, entry.frame);
       entries_.push_back(std::move(entry));
     }
+    // Rewritten so that the frames scored again are not listed twice at the next resume.
+    if (!changed_.empty()) io::write_file_atomically(journal, unchanged);
   }
   // Batches written after the last journal line (killed in between) are not referenced: drop.
   for (const auto& file : fs::directory_iterator(partial_, ec)) {
@@ -201,7 +211,11 @@ void RunJournal::load_previous() {
 
 void RunJournal::add(const FrameResults& frame, const std::vector<cv::Mat>& predictions) {
   const std::size_t index = entries_.size();
-  entries_.push_back({frame, 0, {}});
+  entries_.push_back(
+      {frame,
+       0,
+       {},
+       options_.input_fingerprint ? options_.input_fingerprint(frame.frame_id) : std::string()});
   pending_.push_back(index);
   for (std::size_t k = 0; k < options_.methods && k < predictions.size(); ++k) {
     if (kept_[k] && !predictions[k].empty()) {
@@ -234,10 +248,10 @@ void RunJournal::write_batch() {
   std::string lines;
   for (std::size_t index : pending_) {
     const Entry& e = entries_[index];
-    lines +=
-        nlohmann::json{
-            {"batch", e.batch}, {"predictions", e.predictions}, {"frame", to_json(e.frame)}}
-            .dump();
+    nlohmann::json line{
+        {"batch", e.batch}, {"predictions", e.predictions}, {"frame", to_json(e.frame)}};
+    if (!e.inputs.empty()) line["inputs"] = e.inputs;
+    lines += line.dump();
     lines += '\n';
   }
   append_durably(partial_ / kJournal, lines);

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -29,6 +30,10 @@ struct RunJournalOptions {
   std::vector<std::string> kept_methods;  // methods whose predictions go to predictions.h5
   std::size_t batch_frames = 32;          // a batch is written after this many frames ...
   double batch_seconds = 10.0;            // ... or this long after the previous one
+  // The current fingerprint of a frame's input files (io::input_fingerprint), recorded with each
+  // finished frame; on resume a frame whose fingerprint changed is dropped from previous() (and
+  // from the journal) so that it is scored again. Empty: no check.
+  std::function<std::string(const std::string& frame_id)> input_fingerprint;
 };
 
 class RunJournal {
@@ -44,6 +49,8 @@ class RunJournal {
   // Frames finished by the interrupted run, by frame id.
   const std::map<std::string, FrameResults>& previous() const { return previous_; }
   bool resumed() const { return !previous_.empty(); }
+  // Frames of the interrupted run left out of previous() because their input files changed.
+  const std::vector<std::string>& changed() const { return changed_; }
 
   // A newly finished frame and its predictions (one per method, empty = none), in frame order
   // (EvaluationOptions::on_frame). Writes a batch when one is due. Throws io::IoError.
@@ -73,7 +80,9 @@ class RunJournal {
     FrameResults frame;
     std::size_t batch = 0;
     std::vector<std::size_t> predictions;  // method indices with a stored prediction
+    std::string inputs;                    // input_fingerprint when the frame was scored
   };
+  std::vector<std::string> changed_;
   std::vector<Entry> entries_;
   std::vector<std::size_t> pending_;                    // indices into entries_ not yet written
   std::map<std::size_t, cv::Mat> pending_predictions_;  // (entry * methods + k) -> prediction

@@ -1,6 +1,9 @@
 #include "metrics/scoring_reference.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 #include "metrics/error.h"
 #include "metrics/nearest_resize.h"
@@ -88,6 +91,39 @@ ScoringReference prepare_reference(const io::Frame& frame, const Protocol& p) {
     ref.input_depth = prepare_input_depth(resize_to_scoring_size(frame.raw_depth, p), p);
   }
   return ref;
+}
+
+namespace {
+
+std::string size_text(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
+
+// w x h is `reference` scaled, up to the rounding of one dimension.
+bool same_aspect(cv::Size a, cv::Size reference) {
+  if (reference.width <= 0 || reference.height <= 0) return false;
+  const long long cross_a = static_cast<long long>(a.width) * reference.height;
+  const long long cross_b = static_cast<long long>(a.height) * reference.width;
+  return std::llabs(cross_a - cross_b) <= std::max(reference.width, reference.height);
+}
+
+}  // namespace
+
+void check_prediction_shape(cv::Size prediction, cv::Size frame, const Protocol& protocol,
+                            const std::string& frame_id, const std::string& source) {
+  const cv::Size loader(protocol.loader_width, protocol.loader_height);
+  const cv::Size scoring(protocol.score_width, protocol.score_height);
+  if (prediction == frame || same_aspect(prediction, frame) || same_aspect(prediction, loader) ||
+      same_aspect(prediction, scoring))
+    return;
+  std::string shapes = "the frame's " + size_text(frame);
+  if (loader.width > 0) shapes += ", the protocol's loader size " + size_text(loader);
+  if (scoring.width > 0) shapes += ", its scoring size " + size_text(scoring);
+  throw MetricsError("frame " + frame_id + ": prediction is " + size_text(prediction) +
+                     (source.empty() ? std::string() : " (" + source + ")") +
+                     ", which has the aspect ratio of none of " + shapes +
+                     "; resizing it would stretch it (a prediction of another frame or a "
+                     "transposed array?)");
 }
 
 cv::Mat prediction_at_scoring_size(const cv::Mat& prediction, const Protocol& p,

@@ -31,6 +31,14 @@ ScoringReference prepare_reference(const io::Frame& frame, const Protocol& proto
 // negative -> 0, below input_min_depth -> 0, above input_max_depth -> 0 or clamped.
 cv::Mat prepare_input_depth(const cv::Mat& raw_depth, const Protocol& protocol);
 
+// Refuses a prediction whose shape no documented resize explains: it must have the aspect ratio
+// (to within a pixel of rounding) of the frame, of the protocol's loader size or of its scoring
+// size; anything else (a 7x1000 or 3x3 array for a 1280x720 frame) would be stretched and scored
+// as if it were a depth map of this frame. Throws MetricsError naming the frame, the sizes and
+// `source` (where the prediction came from).
+void check_prediction_shape(cv::Size prediction, cv::Size frame, const Protocol& protocol,
+                            const std::string& frame_id, const std::string& source);
+
 // A prediction (CV_32FC1 metres, any size; CV_64FC1 accepted and converted) resized to the
 // scoring size (resize_to_scoring_size). Values are not altered: invalid ones are handled by
 // score_frame().

@@ -33,7 +33,7 @@ add_library(hdc_model STATIC
 target_include_directories(hdc_model PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_model
   PUBLIC hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE hdf5::hdf5 Threads::Threads hdc_dnnl OpenMP::OpenMP_CXX)
+  PRIVATE hdc_hdf5 Threads::Threads hdc_dnnl OpenMP::OpenMP_CXX)
 
 # Opt-in: compile the engine for the build machine's CPU. Eigen then uses AVX2/AVX-512 in the
 # matrix products (measured ~2.3x less CPU time for TDCNet at 240x320); the binary will not run on

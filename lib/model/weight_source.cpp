@@ -44,6 +44,9 @@ Tensor WeightSource::take(const std::string& name, const std::vector<std::int64_
                         ", expected " + shape_string(shape));
     return Tensor(shape);
   }
+  if (const auto bad = file_.non_finite.find(name); bad != file_.non_finite.end())
+    problems_.push_back("tensor '" + name + "' holds " + std::to_string(bad->second) +
+                        " non-finite value" + (bad->second == 1 ? "" : "s") + " (NaN or Inf)");
   return it->second;
 }
 

@@ -2,36 +2,16 @@
 
 #include <hdf5.h>
 
-#include <mutex>
+#include <cmath>
 #include <vector>
 
+#include "core/hdf5_handle.h"
 #include "model/error.h"
 
 namespace hdc::model {
 namespace {
 
-// The HDF5 library is not built thread-safe on Debian; serialise our use of it.
-std::mutex& hdf5_mutex() {
-  static std::mutex m;
-  return m;
-}
-
-// Closes an HDF5 id when it goes out of scope.
-class Handle {
- public:
-  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  ~Handle() {
-    if (id_ >= 0) close_(id_);
-  }
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  hid_t get() const { return id_; }
-  bool ok() const { return id_ >= 0; }
-
- private:
-  hid_t id_;
-  herr_t (*close_)(hid_t);
-};
+using Handle = core::Hdf5Handle;
 
 std::string prefix(const std::filesystem::path& path) {
   return "weights file '" + path.string() + "': ";
@@ -140,7 +120,6 @@ std::map<std::string, Tensor> read_group_locked(hid_t file, const std::string& g
 
 hid_t open_file(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw ModelError(prefix(path) + "file does not exist");
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become our exceptions, not stderr dumps
   hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file < 0) throw ModelError(prefix(path) + "not a readable HDF5 file (truncated or corrupt?)");
   return file;
@@ -149,7 +128,7 @@ hid_t open_file(const std::filesystem::path& path) {
 }  // namespace
 
 WeightsFile read_weights_file(const std::filesystem::path& path) {
-  std::lock_guard lock(hdf5_mutex());
+  core::Hdf5Lock lock;
   Handle file(open_file(path), H5Fclose);
   WeightsFile out;
   out.path = path;
@@ -171,12 +150,18 @@ WeightsFile read_weights_file(const std::filesystem::path& path) {
   if (!out.config.is_object())
     throw ModelError(prefix(path) + "attribute 'config_json' is not a JSON object");
   out.tensors = read_group_locked(file.get(), "/tensors", path, true);
+  for (const auto& [name, tensor] : out.tensors) {
+    std::size_t bad = 0;
+    const float* p = tensor.data();
+    for (std::int64_t i = 0; i < tensor.size(); ++i) bad += std::isfinite(p[i]) ? 0 : 1;
+    if (bad > 0) out.non_finite.emplace(name, bad);
+  }
   return out;
 }
 
 std::map<std::string, Tensor> read_tensor_group(const std::filesystem::path& path,
                                                 const std::string& group) {
-  std::lock_guard lock(hdf5_mutex());
+  core::Hdf5Lock lock;
   Handle file(open_file(path), H5Fclose);
   return read_group_locked(file.get(), group, path, false);
 }

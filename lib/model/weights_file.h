@@ -18,6 +18,9 @@ struct WeightsFile {
   std::string arch;
   nlohmann::json config;
   std::map<std::string, Tensor> tensors;
+  // Tensors holding NaN or +-Inf values, with how many: such weights make the network's output
+  // meaningless, so WeightSource reports each one it is asked for (with the other problems).
+  std::map<std::string, std::size_t> non_finite;
 };
 
 // Throws ModelError naming the file (and attribute or dataset) when the file is not a readable

@@ -1,6 +1,7 @@
 hdc_add_gtest(hdc_io_tests
   SOURCES npy_test.cpp image_test.cpp dataset_fixture_test.cpp synth_test.cpp bad_input_test.cpp
-          fuzz_test.cpp cli_test.cpp load_parts_test.cpp lsan_suppressions.cpp
+          fuzz_test.cpp cli_test.cpp load_parts_test.cpp hostile_input_test.cpp cli_hostile_test.cpp
+          lsan_suppressions.cpp
   LIBS hdc_io opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 
 # The fast grey-PNG decoder against OpenImageIO (which io/image.h uses for everything else).
@@ -13,3 +14,14 @@ hdc_add_gtest(hdc_io_python_tests
   SOURCES python_crosscheck_test.cpp
   LIBS hdc_io nlohmann_json::nlohmann_json
   LABELS python)
+
+# The HDF5 prediction store under hostile conditions and the process-wide HDF5 lock.
+hdc_add_gtest(hdc_io_hdf5_tests
+  SOURCES hdf5_store_test.cpp lsan_suppressions.cpp
+  LIBS hdc_io hdc_hdf5 opencv_core)
+
+# The seeded random mutator over the decoders and metadata readers (budget: HDC_FUZZ_ITERATIONS
+# mutants per target, see the file's header).
+hdc_add_gtest(hdc_io_fuzz_tests
+  SOURCES fuzz_readers_test.cpp lsan_suppressions.cpp
+  LIBS hdc_io opencv_core)

@@ -88,8 +88,16 @@ TEST_F(TransCgBadInput, BadSceneIdsAndUnknownOptions) {
   j["test"] = json::array({-3});
   write_json_file(meta, j);
   expect_error([&] { open("test"); }, meta, "scene id");
-  expect_error([&] { open("validation"); }, meta, "unknown split 'validation'");
-  expect_error([&] { open("train", "kinect"); }, meta, "unknown camera 'kinect'");
+  // A wrong option is no fault of metadata.json: the message names the dataset folder and lists
+  // the valid names (issue 18, point 17).
+  expect_error([&] { open("validation"); }, dir.path(),
+               "unknown TransCG split 'validation' (the splits are train, test and all)");
+  expect_error([&] { open("train", "kinect"); }, dir.path(), "unknown TransCG camera 'kinect'");
+  try {
+    open("validation");
+  } catch (const IoError& e) {
+    EXPECT_EQ(std::string(e.what()).find("metadata.json"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(TransCgBadInput, EmptySplitAndEmptySelection) {

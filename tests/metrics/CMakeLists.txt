@@ -1,11 +1,11 @@
 hdc_add_gtest(metrics_core_test
-  SOURCES frame_metrics_test.cpp protocol_test.cpp accumulator_test.cpp
+  SOURCES frame_metrics_test.cpp protocol_test.cpp accumulator_test.cpp prediction_shape_test.cpp
   LIBS hdc_metrics opencv_imgproc)
 hdc_add_gtest(metrics_prediction_store_test
   SOURCES prediction_store_test.cpp
   LIBS hdc_io)
 hdc_add_gtest(metrics_evaluation_test
-  SOURCES evaluation_test.cpp
+  SOURCES evaluation_test.cpp run_journal_inputs_test.cpp
   LIBS hdc_metrics opencv_imgproc)
 hdc_add_gtest(metrics_cli_test
   SOURCES cli_test.cpp

@@ -36,7 +36,10 @@ class MemoryDataset final : public io::Dataset {
   std::string name() const override { return "transcg"; }
   std::size_t size() const override { return records_.size(); }
   const io::FrameRecord& record(std::size_t i) const override { return records_.at(i); }
-  io::Frame load(std::size_t i, const io::LoadParts&) const override {
+  using io::Dataset::load;
+
+ protected:
+  void decode_pixels(std::size_t i, const io::LoadParts&, io::Frame& out) const override {
     const io::FrameRecord& r = records_.at(i);
     if (static_cast<int>(i) == unreadable_) {
       throw io::IoError(r.sources.gt_depth, "truncated PNG", r.id);
@@ -61,7 +64,7 @@ class MemoryDataset final : public io::Dataset {
       cv::rectangle(f.mask, cv::Rect(100 + 10 * static_cast<int>(i), 80, 200, 150), cv::Scalar(255),
                     cv::FILLED);
     f.rgb = cv::Mat::zeros(480, 640, CV_8UC3);
-    return f;
+    out = std::move(f);
   }
 
  private:

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "model/model.h"
@@ -60,6 +62,20 @@ class EditableCopy {
     H5Dwrite(set, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
     H5Dclose(set);
     H5Sclose(space);
+  }
+  // Sets the first `count` values of a float dataset to NaN / +Inf (alternately).
+  void poison(const std::string& link, std::size_t count) {
+    hid_t set = H5Dopen2(file_, link.c_str(), H5P_DEFAULT);
+    ASSERT_GE(set, 0);
+    hid_t space = H5Dget_space(set);
+    std::vector<float> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+    ASSERT_GE(values.size(), count);
+    H5Dread(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    for (std::size_t i = 0; i < count; ++i)
+      values[i] = i % 2 ? std::numeric_limits<float>::infinity() : std::nanf("");
+    ASSERT_GE(H5Dwrite(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+    H5Sclose(space);
+    H5Dclose(set);
   }
   std::string string_attribute(const char* name) {
     hid_t attr = H5Aopen(file_, name, H5P_DEFAULT);
@@ -189,6 +205,22 @@ TEST(WeightsFile, ModuleTensorsWithTheModuleSwitchedOffAreExtra) {
   f.close();
   const std::string msg = load_error(f.path());
   EXPECT_CONTAINS(msg, "unexpected tensor 'smfm.0.");
+}
+
+// Issue 18 point 10: one NaN in a tensor made the network's output a constant that was then
+// scored. Every non-finite tensor is named with its count, in the one line of all problems.
+TEST(WeightsFile, NonFiniteTensorsAreReportedWithTheOtherProblems) {
+  hdc::test::TempDir dir;
+  EditableCopy f(dir, kTdc);
+  f.poison("/tensors/final.3.bias", 1);
+  f.poison("/tensors/decoder.up1._net.0.weight", 3);
+  f.remove("/tensors/final.0.weight");
+  f.close();
+  const std::string msg = load_error(f.path());
+  EXPECT_CONTAINS(msg, "tensor 'final.3.bias' holds 1 non-finite value (NaN or Inf)");
+  EXPECT_CONTAINS(msg, "tensor 'decoder.up1._net.0.weight' holds 3 non-finite values");
+  EXPECT_CONTAINS(msg, "missing tensor 'final.0.weight'");
+  EXPECT_CONTAINS(msg, "3 problems");
 }
 
 TEST(WeightsFile, NonFloatTensor) {

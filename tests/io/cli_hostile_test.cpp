@@ -1,0 +1,102 @@
+// Issue 18 through the built binary: run-model's input range and --out checks (point 13), a
+// non-UTF-8 OUTDIR refused before any scoring (point 14).
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "io/npy.h"
+#include "support/test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using hdc::test::run_command;
+using hdc::test::TempDir;
+
+std::string exe() {
+  std::string quoted(1, '\'');
+  quoted.append(hdc::test::hdc_eval_exe()).append(1, '\'');
+  return quoted;
+}
+
+std::string q(const fs::path& p) {
+  std::string quoted(1, '\'');
+  quoted.append(p.string()).append(1, '\'');
+  return quoted;
+}
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+class RunModelInputs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    weights =
+        hdc::test::source_dir() / "tests" / "model" / "golden" / "hdcnet-smfm0-btmfm0-240x320.h5";
+    std::vector<float> rgb(3 * 128 * 160, 0.5f), depth(128 * 160, 0.8f);
+    hdc::io::write_npy(dir / "rgb.npy", {3, 128, 160}, rgb.data());
+    hdc::io::write_npy(dir / "depth.npy", {128, 160}, depth.data());
+    for (float& v : rgb) v *= 255.0f;
+    hdc::io::write_npy(dir / "rgb255.npy", {3, 128, 160}, rgb.data());
+    for (float& v : depth) v *= 1000.0f;
+    hdc::io::write_npy(dir / "depth_mm.npy", {128, 160}, depth.data());
+  }
+  int run(const std::string& rgb, const std::string& depth, const fs::path& out, std::string* log) {
+    return run_command(exe() + " run-model --weights " + q(weights) + " --rgb " + q(dir / rgb) +
+                           " --depth " + q(dir / depth) + " --out " + q(out) + " --threads 1",
+                       log);
+  }
+  TempDir dir;
+  fs::path weights;
+};
+
+TEST_F(RunModelInputs, RgbIn0To255IsRefused) {
+  std::string log;
+  EXPECT_NE(run("rgb255.npy", "depth.npy", dir / "p.npy", &log), 0) << log;
+  EXPECT_TRUE(contains(log, (dir / "rgb255.npy").string())) << log;
+  EXPECT_TRUE(contains(log, "expects 0..1")) << log;
+  EXPECT_FALSE(fs::exists(dir / "p.npy"));
+}
+
+TEST_F(RunModelInputs, DepthInMillimetresIsRefused) {
+  std::string log;
+  EXPECT_NE(run("rgb.npy", "depth_mm.npy", dir / "p.npy", &log), 0) << log;
+  EXPECT_TRUE(contains(log, (dir / "depth_mm.npy").string())) << log;
+  EXPECT_TRUE(contains(log, "millimetres where metres are expected")) << log;
+}
+
+TEST_F(RunModelInputs, OutEqualToAnInputIsRefused) {
+  std::string log;
+  const std::string before = [&] {
+    std::ifstream in(dir / "depth.npy", std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }();
+  EXPECT_NE(run("rgb.npy", "depth.npy", dir / "." / "depth.npy", &log), 0) << log;
+  EXPECT_TRUE(contains(log, "--out is an input of this command")) << log;
+  std::ifstream in(dir / "depth.npy", std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()),
+            before);
+  EXPECT_EQ(run("rgb.npy", "depth.npy", dir / "p.npy", &log), 0) << log;  // in range: runs
+}
+
+TEST(MainJob, NonUtf8OutdirIsRefusedBeforeScoring) {
+  TempDir dir;
+  std::string log;
+  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out " + q(dir / "t") +
+                            " --scenes 2 --perspectives 1 --width 64 --height 36",
+                        &log),
+            0)
+      << log;
+  const fs::path out = dir.path().string() + "/out-\xff";
+  EXPECT_NE(run_command(exe() + " --dataset transcg --root " + q(dir / "t") +
+                            " --split all --method raw --out " + q(out),
+                        &log),
+            0);
+  EXPECT_TRUE(contains(log, "OUTDIR path is not valid UTF-8")) << log;
+  EXPECT_TRUE(contains(log, "out-\\xFF")) << log;
+  EXPECT_FALSE(contains(log, "json")) << log;
+  EXPECT_FALSE(fs::exists(out));  // refused before anything was created or scored
+}
+
+}  // namespace

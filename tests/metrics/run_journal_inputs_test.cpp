@@ -1,0 +1,76 @@
+// Issue 18 point 6: resuming a run re-scores a finished frame whose input files changed since it
+// was scored (the journal records each frame's input fingerprint).
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "io/frame.h"
+#include "io/input_fingerprint.h"
+#include "metrics/run_journal.h"
+#include "support/test_support.h"
+
+namespace hdc::metrics {
+namespace {
+
+namespace fs = std::filesystem;
+
+FrameResults frame(std::size_t position, const std::string& id) {
+  FrameResults f;
+  f.position = position;
+  f.frame_id = id;
+  f.camera = "d435";
+  f.scene_type = "isolated";
+  f.methods.resize(1);
+  f.methods[0].error = "no score";  // a failed frame: the simplest valid results
+  return f;
+}
+
+TEST(RunJournalInputs, ChangedInputFilesAreScoredAgain) {
+  hdc::test::TempDir dir;
+  const fs::path out = dir / "out";
+  std::map<std::string, io::FrameSources> sources;
+  for (const char* id : {"a", "b", "c"}) {
+    sources[id].gt_depth = (dir / (std::string(id) + "-gt.png")).string();
+    std::ofstream(sources[id].gt_depth) << "gt of " << id;
+  }
+  RunJournalOptions options;
+  options.methods = 1;
+  options.method_names = {"raw"};
+  options.batch_frames = 1;
+  options.input_fingerprint = [&](const std::string& id) {
+    return io::input_fingerprint(sources.at(id));
+  };
+  const nlohmann::json fingerprint = {{"command", "test"}};
+  {
+    RunJournal journal(out, fingerprint, options);
+    journal.add(frame(0, "a"), {});
+    journal.add(frame(1, "b"), {});
+    // killed here: no finish()
+  }
+  {
+    RunJournal journal(out, fingerprint, options);
+    EXPECT_EQ(journal.previous().size(), 2u);
+    EXPECT_TRUE(journal.changed().empty());
+  }
+  std::ofstream(sources["b"].gt_depth) << "a new, longer ground truth";  // b's GT replaced
+  {
+    RunJournal journal(out, fingerprint, options);
+    EXPECT_EQ(journal.previous().size(), 1u);
+    EXPECT_TRUE(journal.previous().count("a"));
+    ASSERT_EQ(journal.changed(), std::vector<std::string>{"b"});
+    journal.add(frame(1, "b"), {});  // scored again
+  }
+  {
+    // Resumed once more: b is there once (its old line was dropped), nothing is listed twice.
+    RunJournal journal(out, fingerprint, options);
+    EXPECT_EQ(journal.previous().size(), 2u);
+    EXPECT_TRUE(journal.changed().empty());
+    journal.add(frame(2, "c"), {});
+    journal.finish(nlohmann::json::object());
+    journal.close();
+  }
+  EXPECT_FALSE(fs::exists(out / ".hdc-partial"));
+}
+
+}  // namespace
+}  // namespace hdc::metrics
