@@ -61,7 +61,11 @@ class HeaderParser {
 
  private:
   [[noreturn]] void fail(const std::string& what) const {
-    throw IoError(file_, "malformed .npy header: " + what);
+    // The message may quote header bytes: control characters would break its one line.
+    std::string text = what;
+    for (char& c : text)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+    throw IoError(file_, "malformed .npy header: " + text);
   }
   void skip_space() {
     while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
