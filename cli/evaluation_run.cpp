@@ -203,6 +203,7 @@ void run_evaluation_job(jobs::EvaluationRunOptions options, const EvaluationJob&
   options.progress_done = [&meter] { meter.finish(); };
   options.notice = [](const std::string& text) { std::cerr << "hdc-eval: " << text << "\n"; };
   const jobs::EvaluationRunResult run = job(options);
+  if (run.already_finished) return;
   print_summary(run.result, std::cout);
   std::cout << "wrote " << options.out.string() << "/summary.json\n";
   if (!run.report.empty()) std::cout << "wrote " << options.out.string() << "/report.html\n";

@@ -8,6 +8,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/path_checks.h"
 
 namespace hdc::io {
 namespace {
@@ -60,7 +61,11 @@ class HeaderParser {
 
  private:
   [[noreturn]] void fail(const std::string& what) const {
-    throw IoError(file_, "malformed .npy header: " + what);
+    // The message may quote header bytes: control characters would break its one line.
+    std::string text = what;
+    for (char& c : text)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+    throw IoError(file_, "malformed .npy header: " + text);
   }
   void skip_space() {
     while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
@@ -267,6 +272,7 @@ NpyArray parse_npy(const std::string& bytes, const std::string& name) {
 
 std::vector<double> read_npy_f64(const std::filesystem::path& path,
                                  std::vector<std::int64_t>* shape) {
+  require_regular_file(path);
   const std::string bytes = read_file(path);
   const Layout layout = parse_layout(bytes, path.string());
   std::vector<double> out;
@@ -276,6 +282,7 @@ std::vector<double> read_npy_f64(const std::filesystem::path& path,
 }
 
 NpyArray read_npy(const std::filesystem::path& path) {
+  require_regular_file(path);
   return parse_npy(read_file(path), path.string());
 }
 

@@ -6,6 +6,9 @@
 #include <string_view>
 #include <system_error>
 
+#include "core/atomic_file.h"
+#include "io/input_fingerprint.h"
+#include "io/path_checks.h"
 #include "io/prediction_store.h"
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
@@ -17,6 +20,33 @@
 
 namespace hdc::jobs {
 namespace fs = std::filesystem;
+namespace {
+
+// True when `out` holds the finished result of the run `fingerprint` describes and no input file
+// of the dataset changed after it was written: a resubmitted Slurm task has nothing to do.
+bool finished_run_is_current(const fs::path& out, const nlohmann::json& fingerprint,
+                             const io::Dataset& dataset) {
+  std::error_code ec;
+  const fs::path run_file = out / "run.json";
+  if (fs::exists(out / ".hdc-partial", ec) || !fs::exists(out / "summary.json", ec) ||
+      !fs::exists(run_file, ec))
+    return false;
+  try {
+    if (nlohmann::json::parse(core::read_file(run_file)).at("fingerprint") != fingerprint)
+      return false;
+  } catch (const std::exception&) {
+    return false;
+  }
+  const auto finished = fs::last_write_time(run_file, ec);
+  for (std::size_t i = 0; i < dataset.size(); ++i) {
+    const io::FrameSources& s = dataset.record(i).sources;
+    for (const std::string* f : {&s.rgb, &s.raw_depth, &s.gt_depth, &s.mask, &s.intrinsics})
+      if (!f->empty() && (ec || fs::last_write_time(*f, ec) > finished || ec)) return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 std::string EvaluationRunOptions::invalid_reason() const {
   if (dataset.dataset.empty()) return "--dataset is required";
@@ -58,6 +88,7 @@ std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
 
 EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   if (const std::string reason = args.invalid_reason(); !reason.empty()) throw JobError(reason);
+  io::require_utf8_path(args.out, "OUTDIR");  // before any scoring: JSON outputs hold UTF-8
   const auto notice = [&args](const std::string& text) {
     if (args.notice) args.notice(text);
   };
@@ -121,6 +152,16 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
       metrics::run_fingerprint(selection, protocol, method_list, kept, options.exclude, on_error,
                                args.shard_index, args.shard_count);
 
+  EvaluationRunResult run;
+  if (!args.restart && finished_run_is_current(args.out, fingerprint, *dataset)) {
+    notice(args.out.string() +
+           " already holds the finished result of this command; nothing to do (--restart "
+           "computes it again)");
+    run.already_finished = true;
+    run.protocol = protocol;
+    run.summary = args.out / "summary.json";
+    return run;
+  }
   fs::create_directories(args.out);
   if (args.restart) fs::remove_all(args.out / ".hdc-partial");
   metrics::RunJournalOptions journal_options;
@@ -131,8 +172,15 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   journal_options.kept_methods = kept;
   journal_options.batch_seconds = args.checkpoint_seconds;
   if (args.checkpoint_seconds == 0.0) journal_options.batch_frames = 1;
+  journal_options.input_fingerprint = [&dataset](const std::string& id) {
+    const auto index = dataset->find(id);
+    return index ? io::input_fingerprint(dataset->record(*index).sources) : std::string();
+  };
   metrics::RunJournal journal(args.out, fingerprint, journal_options);
-  EvaluationRunResult run;
+  if (!journal.changed().empty())
+    notice(std::to_string(journal.changed().size()) +
+           " finished frame(s) whose input files changed since are scored again (first: " +
+           journal.changed().front() + ")");
   run.resumed_frames = journal.previous().size();
   if (journal.resumed()) {
     notice("resuming the unfinished run in " + args.out.string() + ": " +

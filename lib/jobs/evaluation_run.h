@@ -66,6 +66,9 @@ struct EvaluationRunResult {
   std::size_t resumed_frames = 0;  // frames taken from an interrupted run
   std::filesystem::path summary;   // OUTDIR/summary.json
   std::filesystem::path report;    // OUTDIR/report.html, empty without a report
+  // OUTDIR already held this command's finished result with unchanged inputs: nothing was run
+  // (`result` is empty; the files on disk are the result).
+  bool already_finished = false;
 };
 
 // Throws JobError for invalid options, and the libraries' errors (io::IoError,

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/atomic_file.h"
+#include "io/path_checks.h"
 #include "io/dataset.h"
 #include "io/prediction_store.h"
 #include "jobs/error.h"
@@ -58,6 +59,7 @@ MergeResult run_merge(const MergeOptions& options) {
   const std::vector<fs::path>& inputs = options.inputs;
   const fs::path& out = options.out;
   if (inputs.empty()) throw JobError("merge: no shard OUTDIR given");
+  io::require_utf8_path(out, "--out");  // JSON outputs hold only UTF-8
   for (const fs::path& dir : inputs) {
     std::error_code ec;
     if (fs::equivalent(dir, out, ec))

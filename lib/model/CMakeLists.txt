@@ -50,7 +50,7 @@ target_include_directories(hdc_model
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hdc_model
   PUBLIC hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE hdf5::hdf5 Threads::Threads hdc_dnnl OpenMP::OpenMP_CXX)
+  PRIVATE hdc_hdf5 Threads::Threads hdc_dnnl OpenMP::OpenMP_CXX)
 
 # Opt-in: compile the engine for the build machine's CPU. The heavy kernels are oneDNN's, which
 # picks AVX2 / AVX-512 / AMX code at run time whatever this says; -march=native only lets the
