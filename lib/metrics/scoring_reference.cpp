@@ -99,12 +99,12 @@ std::string size_text(cv::Size s) {
   return std::to_string(s.width) + "x" + std::to_string(s.height);
 }
 
-// w x h is `reference` scaled, up to the rounding of one dimension.
+// `a` has the aspect ratio of `reference` to within 1 % (a scaled copy, rounded).
 bool same_aspect(cv::Size a, cv::Size reference) {
-  if (reference.width <= 0 || reference.height <= 0) return false;
-  const long long cross_a = static_cast<long long>(a.width) * reference.height;
-  const long long cross_b = static_cast<long long>(a.height) * reference.width;
-  return std::llabs(cross_a - cross_b) <= std::max(reference.width, reference.height);
+  if (reference.width <= 0 || reference.height <= 0 || a.width <= 0 || a.height <= 0) return false;
+  const double ratio = (static_cast<double>(a.width) * reference.height) /
+                       (static_cast<double>(a.height) * reference.width);
+  return std::abs(ratio - 1.0) <= 0.01;
 }
 
 }  // namespace
@@ -113,10 +113,12 @@ void check_prediction_shape(cv::Size prediction, cv::Size frame, const Protocol&
                             const std::string& frame_id, const std::string& source) {
   const cv::Size loader(protocol.loader_width, protocol.loader_height);
   const cv::Size scoring(protocol.score_width, protocol.score_height);
+  const cv::Size model(protocol.model_input_width, protocol.model_input_height);
   if (prediction == frame || same_aspect(prediction, frame) || same_aspect(prediction, loader) ||
-      same_aspect(prediction, scoring))
+      same_aspect(prediction, scoring) || same_aspect(prediction, model))
     return;
   std::string shapes = "the frame's " + size_text(frame);
+  if (model.width > 0) shapes += ", the model input size " + size_text(model);
   if (loader.width > 0) shapes += ", the protocol's loader size " + size_text(loader);
   if (scoring.width > 0) shapes += ", its scoring size " + size_text(scoring);
   throw MetricsError("frame " + frame_id + ": prediction is " + size_text(prediction) +

@@ -32,8 +32,8 @@ ScoringReference prepare_reference(const io::Frame& frame, const Protocol& proto
 cv::Mat prepare_input_depth(const cv::Mat& raw_depth, const Protocol& protocol);
 
 // Refuses a prediction whose shape no documented resize explains: it must have the aspect ratio
-// (to within a pixel of rounding) of the frame, of the protocol's loader size or of its scoring
-// size; anything else (a 7x1000 or 3x3 array for a 1280x720 frame) would be stretched and scored
+// (to within 1 %: a scaled, rounded copy) of the frame, of the protocol's loader, scoring or
+// model input size; anything else (a 7x1000 or 3x3 array for a 1280x720 frame) would be stretched and scored
 // as if it were a depth map of this frame. Throws MetricsError naming the frame, the sizes and
 // `source` (where the prediction came from).
 void check_prediction_shape(cv::Size prediction, cv::Size frame, const Protocol& protocol,
