@@ -17,5 +17,6 @@ target_include_directories(hdc_jobs PUBLIC ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc_jobs PRIVATE
   HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
 target_link_libraries(hdc_jobs
-  PUBLIC hdc_metrics hdc_io hdc_model hdc_reports hdc_calib opencv_core nlohmann_json::nlohmann_json
-  PRIVATE hdc_core OpenSSL::Crypto TBB::tbb)
+  PUBLIC hdc_core hdc_metrics hdc_io hdc_model hdc_reports hdc_calib opencv_core
+         nlohmann_json::nlohmann_json
+  PRIVATE OpenSSL::Crypto TBB::tbb)

@@ -20,11 +20,11 @@ namespace hdc::jobs {
 namespace {
 
 // The predictor that reproduces a method's scored prediction for a panel.
-std::unique_ptr<metrics::Predictor> panel_predictor(const nlohmann::json& method,
+std::unique_ptr<metrics::Predictor> panel_predictor(const metrics::RunMethod& method,
                                                     const std::vector<std::string>& kept,
                                                     const std::filesystem::path& out) {
-  const std::string name = method.at("name").get<std::string>();
-  const std::string kind = method.at("kind").get<std::string>();
+  const std::string& name = method.name;
+  const std::string& kind = method.kind;
   if (std::find(kept.begin(), kept.end(), name) != kept.end()) {
     return metrics::make_store_predictor(name,
                                          io::PredictionSource::open(out / "predictions.h5", name));
@@ -32,21 +32,20 @@ std::unique_ptr<metrics::Predictor> panel_predictor(const nlohmann::json& method
   if (kind == "raw") return metrics::make_raw_predictor(name);
   if (kind == "inpaint") return metrics::make_inpaint_predictor(name);
   if (kind == "store") {
-    return metrics::make_store_predictor(
-        name, io::PredictionSource::open(method.at("file").get<std::string>(), name));
+    return metrics::make_store_predictor(name, io::PredictionSource::open(method.file, name));
   }
   throw std::runtime_error("error map: no predictions kept for method " + name + " (" + kind + ")");
 }
 
 }  // namespace
 
-void write_evaluation_report(const io::Dataset& dataset, const nlohmann::json& run_json,
+void write_evaluation_report(const io::Dataset& dataset, const metrics::RunFingerprint& fingerprint,
                              const metrics::Protocol& protocol, const std::filesystem::path& out,
                              const reports::ReportOptions& options) {
   const reports::EvalRun run = reports::load_eval_run(out);
-  const auto kept = run_json.at("kept_predictions").get<std::vector<std::string>>();
   std::vector<std::unique_ptr<metrics::Predictor>> methods;
-  for (const auto& m : run_json.at("methods")) methods.push_back(panel_predictor(m, kept, out));
+  for (const auto& m : fingerprint.methods)
+    methods.push_back(panel_predictor(m, fingerprint.kept_predictions, out));
 
   // A panel shows the frame as it was scored: everything at the scoring size, the sensor depth
   // as the protocol prepared it, the GT after the protocol's range rules.

@@ -4,21 +4,20 @@
 
 #include <filesystem>
 
-#include <nlohmann/json.hpp>
-
 #include "io/dataset.h"
 #include "metrics/protocol.h"
+#include "metrics/run_record.h"
 #include "reports/report.h"
 
 namespace hdc::jobs {
 
 // Reads OUTDIR's metrics outputs back (so the report shows exactly what was written), renders
 // each method's worst frames plus a few fixed frames to OUTDIR/error_maps/, and writes the
-// report files (reports/report.h) into OUTDIR. `run` is the run's fingerprint (run.json's
-// "fingerprint": its methods and kept_predictions): kept predictions are read back from
+// report files (reports/report.h) into OUTDIR. `run` is the run's fingerprint (its methods and
+// kept predictions, metrics/run_record.h): kept predictions are read back from
 // OUTDIR/predictions.h5 (models are not run again), the built-in methods are recomputed for the
 // panels and stored predictions re-read.
-void write_evaluation_report(const io::Dataset& dataset, const nlohmann::json& run,
+void write_evaluation_report(const io::Dataset& dataset, const metrics::RunFingerprint& run,
                              const metrics::Protocol& protocol, const std::filesystem::path& out,
                              const reports::ReportOptions& options);
 

@@ -6,6 +6,8 @@
 #include <string_view>
 #include <system_error>
 
+#include "core/directory_lock.h"
+#include "core/file_error.h"
 #include "io/prediction_store.h"
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
@@ -33,6 +35,15 @@ std::string EvaluationRunOptions::invalid_reason() const {
     if (m != "raw" && m != "inpaint")
       return "--method '" + m + "': built-in methods are raw and inpaint";
   return {};
+}
+
+std::unique_ptr<core::DirectoryLock> lock_output_folder(const fs::path& out) {
+  try {
+    return std::make_unique<core::DirectoryLock>(out);
+  } catch (const core::FileError& e) {
+    throw JobError("--out " + e.file() + ": " + e.problem() +
+                   "; wait for the other hdc-eval run to end or choose another folder");
+  }
 }
 
 std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
@@ -71,32 +82,26 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   // Methods: models first, then stored predictions, then the built-in baselines.
   std::vector<std::unique_ptr<metrics::Predictor>> methods;
   metrics::Provenance provenance;
-  nlohmann::json method_list = nlohmann::json::array();
+  std::vector<metrics::RunMethod> method_list;
   std::vector<std::string> kept;
   for (const auto& [name, file] : args.models) {
     ModelMethod m = make_model_method(name, file, protocol, args.threads, args.precision);
     provenance.weights[name] = m.provenance;
-    method_list.push_back({{"name", name},
-                           {"kind", "model"},
-                           {"source", m.predictor->source()},
-                           {"sha256", m.provenance.sha256},
-                           {"precision", m.provenance.precision}});
+    method_list.push_back(
+        {name, "model", m.predictor->source(), m.provenance.sha256, m.provenance.precision, ""});
     kept.push_back(name);
     methods.push_back(std::move(m.predictor));
   }
   for (const auto& [name, path] : args.predictions) {
     methods.push_back(metrics::make_store_predictor(name, io::PredictionSource::open(path, name)));
-    method_list.push_back({{"name", name},
-                           {"kind", methods.back()->kind()},
-                           {"source", methods.back()->source()},
-                           {"file", fs::absolute(path).lexically_normal().string()}});
+    method_list.push_back({name, methods.back()->kind(), methods.back()->source(), "", "",
+                           fs::absolute(path).lexically_normal().string()});
   }
   for (const std::string& m : args.methods) {
     methods.push_back(m == "raw" ? metrics::make_raw_predictor()
                                  : metrics::make_inpaint_predictor());
-    method_list.push_back({{"name", methods.back()->name()},
-                           {"kind", methods.back()->kind()},
-                           {"source", methods.back()->source()}});
+    method_list.push_back(
+        {methods.back()->name(), methods.back()->kind(), methods.back()->source(), "", "", ""});
   }
   if (methods.empty()) throw JobError("no method to evaluate (give --weights, --pred or --method)");
   if (args.save_predictions) {
@@ -117,11 +122,15 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
 
   // Everything that decides the results: resuming is allowed only into the same run.
   const std::string on_error = args.on_error == io::OnError::kSkip ? "skip" : "fail";
-  const nlohmann::json fingerprint =
+  metrics::RunDescription description;
+  description.fingerprint =
       metrics::run_fingerprint(selection, protocol, method_list, kept, options.exclude, on_error,
                                args.shard_index, args.shard_count);
+  const metrics::RunFingerprint& fingerprint = description.fingerprint;
 
   fs::create_directories(args.out);
+  // One run per OUTDIR at a time, for the whole run (journal, outputs, report).
+  const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(args.out);
   if (args.restart) fs::remove_all(args.out / ".hdc-partial");
   metrics::RunJournalOptions journal_options;
   journal_options.methods = methods.size();
@@ -131,7 +140,7 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   journal_options.kept_methods = kept;
   journal_options.batch_seconds = args.checkpoint_seconds;
   if (args.checkpoint_seconds == 0.0) journal_options.batch_frames = 1;
-  metrics::RunJournal journal(args.out, fingerprint, journal_options);
+  metrics::RunJournal journal(args.out, metrics::to_json(fingerprint), journal_options);
   EvaluationRunResult run;
   run.resumed_frames = journal.previous().size();
   if (journal.resumed()) {
@@ -164,12 +173,10 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   provenance.dataset_root = fs::absolute(selection.root).lexically_normal().string();
   provenance.date = metrics::utc_timestamp();
   provenance.command = args.command;
-  nlohmann::json weights = nlohmann::json::object();
-  for (const auto& [name, w] : provenance.weights) weights[name] = metrics::to_json(w);
-  journal.finish(
-      {{"selection", metrics::run_selection(result)},
-       {"weights", weights},
-       {"report", {{"reported", args.report.reported}, {"ablation", args.report.ablation}}}});
+  description.selection = metrics::run_selection(result);
+  description.weights = provenance.weights;
+  description.report = {args.report.reported, args.report.ablation};
+  journal.finish(description);
   metrics::write_evaluation_outputs(result, provenance, args.out);
   run.summary = args.out / "summary.json";
   if (args.write_report) {

@@ -10,6 +10,7 @@
 #include "io/prediction_store.h"
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
+#include "jobs/evaluation_run.h"
 #include "metrics/output_writer.h"
 #include "metrics/protocol.h"
 #include "metrics/provenance.h"
@@ -23,8 +24,9 @@ namespace {
 
 struct ShardRun {
   fs::path dir;
-  nlohmann::json run;          // run.json
-  nlohmann::json fingerprint;  // without its shard
+  nlohmann::json run;                   // run.json as stored (to name what differs)
+  nlohmann::json fingerprint;           // without its shard
+  metrics::RunDescription description;  // run.json, typed
   std::size_t index = 0, count = 0;
 };
 
@@ -44,11 +46,11 @@ ShardRun read_shard(const fs::path& dir) {
     s.fingerprint = s.run.at("fingerprint");
     s.index = s.fingerprint.at("shard").at("index").get<std::size_t>();
     s.count = s.fingerprint.at("shard").at("count").get<std::size_t>();
-    s.run.at("selection").at("selected").get<std::size_t>();
   } catch (const nlohmann::json::exception& e) {
     throw JobError(file.string() + ": not a run description (" + e.what() + ")");
   }
   s.fingerprint.erase("shard");
+  s.description = metrics::run_description_from_json(s.run, file.string());
   return s;
 }
 
@@ -91,23 +93,17 @@ MergeResult run_merge(const MergeOptions& options) {
                      " is missing");
   }
 
-  const nlohmann::json& fp = first.fingerprint;
+  const metrics::RunDescription& described = first.description;
   metrics::EvaluationResult result;
-  result.dataset = fp.at("dataset").at("name").get<std::string>();
-  result.protocol = metrics::protocol_from_json(fp.at("protocol"));
-  const nlohmann::json& selection = first.run.at("selection");
-  result.selected = selection.at("selected").get<std::size_t>();
-  result.excluded = selection.at("excluded").get<std::size_t>();
-  result.unknown_excludes = selection.at("unknown_excludes").get<std::size_t>();
+  result.dataset = described.fingerprint.dataset.dataset;
+  result.protocol = described.fingerprint.protocol;
+  result.selected = described.selection.selected;
+  result.excluded = described.selection.excluded;
+  result.unknown_excludes = described.selection.unknown_excludes;
   std::vector<std::string> names;
-  for (const auto& m : fp.at("methods")) {
-    metrics::MethodResult mr{m.at("name").get<std::string>(),
-                             m.at("kind").get<std::string>(),
-                             m.at("source").get<std::string>(),
-                             {},
-                             {},
-                             metrics::DatasetAccumulator(result.protocol),
-                             {}};
+  for (const metrics::RunMethod& m : described.fingerprint.methods) {
+    metrics::MethodResult mr{
+        m.name, m.kind, m.source, {}, {}, metrics::DatasetAccumulator(result.protocol), {}};
     names.push_back(mr.name);
     result.methods.push_back(std::move(mr));
   }
@@ -131,7 +127,8 @@ MergeResult run_merge(const MergeOptions& options) {
   metrics::aggregate_frames(result, frames);
 
   fs::create_directories(out);
-  const auto kept = fp.at("kept_predictions").get<std::vector<std::string>>();
+  const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(out);
+  const std::vector<std::string>& kept = described.fingerprint.kept_predictions;
   if (!kept.empty()) {
     io::PredictionStoreWriter writer(out / "predictions.h5");
     writer.set_methods(kept);
@@ -147,41 +144,32 @@ MergeResult run_merge(const MergeOptions& options) {
   }
   std::vector<const metrics::FrameResults*> order;
   for (const auto& f : frames) order.push_back(&f);
-  nlohmann::json run = first.run;
-  run["fingerprint"]["shard"] = {{"index", 1}, {"count", 1}};
-  nlohmann::json from = nlohmann::json::array();
-  for (const auto& s : shards) from.push_back(fs::absolute(s.dir).lexically_normal().string());
-  run["merged_from"] = from;
+  metrics::RunDescription run = described;
+  run.fingerprint.shard_index = 0;
+  run.fingerprint.shard_count = 1;
+  run.merged_from.clear();
+  for (const auto& sh : shards)
+    run.merged_from.push_back(fs::absolute(sh.dir).lexically_normal().string());
   // In selection order, as a single run writes it.
   metrics::write_run_record(out, std::move(order), run);
 
   metrics::Provenance provenance;
   provenance.hdc_eval_version = HDC_EVAL_VERSION;
   provenance.git_commit = HDC_GIT_COMMIT;
-  provenance.dataset_root = fp.at("dataset").at("root").get<std::string>();
+  provenance.dataset_root = described.fingerprint.dataset.root.string();
   provenance.date = metrics::utc_timestamp();
   provenance.command = options.command;
-  const nlohmann::json weights = first.run.value("weights", nlohmann::json::object());
-  for (const auto& [name, w] : weights.items())
-    provenance.weights[name] = metrics::weights_provenance_from_json(w);
+  provenance.weights = described.weights;
   metrics::write_evaluation_outputs(result, provenance, out);
   MergeResult merged;
   merged.shards = shards.size();
 
   if (options.write_report) {
-    io::DatasetOptions selection;
-    const nlohmann::json& d = fp.at("dataset");
-    selection.dataset = d.at("name").get<std::string>();
-    selection.root = d.at("root").get<std::string>();
-    selection.split = d.at("split").get<std::string>();
-    selection.camera = d.at("camera").get<std::string>();
-    selection.subsets = d.at("subsets").get<std::vector<std::string>>();
-    const auto dataset = io::open_dataset(selection);
+    const auto dataset = io::open_dataset(described.fingerprint.dataset);
     reports::ReportOptions report_options;
-    const nlohmann::json r = first.run.value("report", nlohmann::json::object());
-    report_options.reported = r.value("reported", "");
-    report_options.ablation = r.value("ablation", false);
-    write_evaluation_report(*dataset, run["fingerprint"], result.protocol, out, report_options);
+    report_options.reported = described.report.reported;
+    report_options.ablation = described.report.ablation;
+    write_evaluation_report(*dataset, run.fingerprint, result.protocol, out, report_options);
     merged.report = out / "report.html";
   }
   merged.result = std::move(result);

@@ -17,12 +17,13 @@ struct MetricKey {
 };
 
 inline constexpr std::size_t kMetricCount = 6;
-inline constexpr std::array<MetricKey, kMetricCount> kMetricKeys = {{{"rmse", &MetricValues::rmse},
-                                                                     {"rel", &MetricValues::rel},
-                                                                     {"mae", &MetricValues::mae},
-                                                                     {"d105", &MetricValues::d105},
-                                                                     {"d110", &MetricValues::d110},
-                                                                     {"d125", &MetricValues::d125}}};
+inline constexpr std::array<MetricKey, kMetricCount> kMetricKeys = {
+    {{"rmse", &MetricValues::rmse},
+     {"rel", &MetricValues::rel},
+     {"mae", &MetricValues::mae},
+     {"d105", &MetricValues::d105},
+     {"d110", &MetricValues::d110},
+     {"d125", &MetricValues::d125}}};
 
 // "rmse,rel,mae,d105,d110,d125": the metric columns of the CSV files.
 inline std::string metric_columns() {

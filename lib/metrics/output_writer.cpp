@@ -3,14 +3,16 @@
 #include <cstdio>
 
 #include "io/atomic_file.h"
+#include "metrics/metric_keys.h"
 
 namespace hdc::metrics {
 namespace {
 
 nlohmann::json values_json(const std::optional<MetricValues>& v) {
   if (!v) return nullptr;
-  return {{"rmse", v->rmse}, {"rel", v->rel},   {"mae", v->mae},
-          {"d105", v->d105}, {"d110", v->d110}, {"d125", v->d125}};
+  nlohmann::json j = nlohmann::json::object();
+  for (const MetricKey& m : kMetricKeys) j[m.key] = (*v).*m.field;
+  return j;
 }
 
 // CSV field quoting (RFC 4180) for ids that could hold a comma or quote.
@@ -29,9 +31,9 @@ void append_values(std::string& line, const std::optional<MetricValues>& v) {
     line += ",,,,,,";
     return;
   }
-  for (double x : {v->rmse, v->rel, v->mae, v->d105, v->d110, v->d125}) {
+  for (const MetricKey& m : kMetricKeys) {
     line += ',';
-    line += format_number(x);
+    line += format_number((*v).*m.field);
   }
 }
 
@@ -51,8 +53,8 @@ nlohmann::json summary_json(const EvaluationResult& result, const Provenance& pr
     for (const DepthBinSummary& b : s.depth_bins) {
       nlohmann::json j = {{"lo", b.lo}, {"hi", b.hi}, {"pixels", b.pixels}};
       const nlohmann::json v = values_json(b.metrics);
-      for (const char* key : {"rmse", "rel", "mae", "d105", "d110", "d125"}) {
-        j[key] = v.is_null() ? nlohmann::json(nullptr) : v[key];
+      for (const MetricKey& m : kMetricKeys) {
+        j[m.key] = v.is_null() ? nlohmann::json(nullptr) : v[m.key];
       }
       bins.push_back(std::move(j));
     }
@@ -87,7 +89,7 @@ nlohmann::json summary_json(const EvaluationResult& result, const Provenance& pr
 }
 
 std::string per_frame_csv(const EvaluationResult& result) {
-  std::string out = "method,frame_id,pixels,rmse,rel,mae,d105,d110,d125\n";
+  std::string out = "method,frame_id,pixels," + metric_columns() + "\n";
   for (const MethodResult& m : result.methods) {
     for (std::size_t i = 0; i < m.frames.size(); ++i) {
       const FrameOutcome& f = m.frames[i];
@@ -102,7 +104,7 @@ std::string per_frame_csv(const EvaluationResult& result) {
 }
 
 std::string summary_csv(const EvaluationResult& result) {
-  std::string out = "method,frames,rmse,rel,mae,d105,d110,d125\n";
+  std::string out = "method,frames," + metric_columns() + "\n";
   for (const MethodResult& m : result.methods) {
     std::string line = csv_field(m.name) + ',' + std::to_string(m.summary.frames);
     append_values(line, m.summary.metrics);

@@ -115,17 +115,22 @@ RunJournal::RunJournal(fs::path out_dir, nlohmann::json fingerprint, RunJournalO
     try {
       earlier = nlohmann::json::parse(io::read_file(run_file));
     } catch (const nlohmann::json::exception& e) {
-      throw MetricsError(run_file.string() + ": not JSON (" + e.what() + "); remove " +
-                         partial_.string() + " to start over");
+      throw MetricsError(run_file.string() + ": not JSON (" + e.what() +
+                         "); give --restart (or remove " + partial_.string() + ") to start over");
     }
     if (earlier != fingerprint_) {
-      throw MetricsError(partial_.string() +
-                         " holds an unfinished run of a different command (it differs in: " +
-                         differing_keys(earlier, fingerprint_) +
-                         "); run that command again to resume it, or remove the folder to start "
-                         "over");
+      throw MetricsError(
+          partial_.string() + " holds an unfinished run of a different command (it differs in: " +
+          differing_keys(earlier, fingerprint_) +
+          "); run that command again to resume it, or give --restart to discard it and start "
+          "over");
     }
-    load_previous();
+    try {
+      load_previous();
+    } catch (const MetricsError& e) {
+      // A damaged journal (two runs into one OUTDIR, a crash mid-write) is not resumable.
+      throw MetricsError(std::string(e.what()) + " (give --restart to discard the unfinished run)");
+    }
   } else {
     fs::create_directories(partial_, ec);
     if (ec) throw io::IoError(partial_.string(), "cannot create folder: " + ec.message());
@@ -245,7 +250,7 @@ void RunJournal::write_batch() {
   pending_predictions_.clear();
 }
 
-void RunJournal::finish(const nlohmann::json& extra) {
+void RunJournal::finish(const RunDescription& run) {
   write_batch();
   std::vector<const Entry*> order;
   for (const Entry& e : entries_) order.push_back(&e);
@@ -278,8 +283,8 @@ void RunJournal::finish(const nlohmann::json& extra) {
 
   std::vector<const FrameResults*> frames;
   for (const Entry* e : order) frames.push_back(&e->frame);
-  nlohmann::json run = extra;
-  run["fingerprint"] = fingerprint_;
+  if (to_json(run.fingerprint) != fingerprint_)
+    throw MetricsError("run journal: finished with another fingerprint than it was opened with");
   write_run_record(out_dir_, std::move(frames), run);
 }
 

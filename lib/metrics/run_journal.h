@@ -19,6 +19,7 @@
 #include <opencv2/core.hpp>
 
 #include "metrics/frame_results.h"
+#include "metrics/run_record.h"
 
 namespace hdc::metrics {
 
@@ -51,8 +52,9 @@ class RunJournal {
 
   // Writes the last batch, then OUTDIR/predictions.h5 (when some method's predictions are kept:
   // a multi-method store, /<method>/<frame id>), OUTDIR/frame_scores.jsonl (every frame, in
-  // position order) and OUTDIR/run.json (the fingerprint plus `extra`), each atomically.
-  void finish(const nlohmann::json& extra);
+  // position order) and OUTDIR/run.json (`run`, whose fingerprint is this journal's), each
+  // atomically.
+  void finish(const RunDescription& run);
   // Removes .hdc-partial/ (call once every output of the run is written).
   void close();
 

@@ -48,34 +48,122 @@ void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset) {
   }
 }
 
-nlohmann::json run_fingerprint(const io::DatasetOptions& dataset, const Protocol& protocol,
-                               const nlohmann::json& methods,
-                               const std::vector<std::string>& kept_predictions,
-                               const std::set<std::string>& exclude, const std::string& on_error,
+RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol& protocol,
+                               std::vector<RunMethod> methods,
+                               std::vector<std::string> kept_predictions,
+                               std::set<std::string> exclude, std::string on_error,
                                std::size_t shard_index, std::size_t shard_count) {
-  const std::string root = fs::absolute(dataset.root).lexically_normal().string();
-  return {{"dataset",
-           {{"name", dataset.dataset},
-            {"root", root},
-            {"split", dataset.split},
-            {"camera", dataset.camera},
-            {"subsets", dataset.subsets}}},
-          {"protocol", to_json(protocol)},
-          {"methods", methods},
-          {"kept_predictions", kept_predictions},
-          {"exclude", exclude},
-          {"on_error", on_error},
-          {"shard", {{"index", shard_index + 1}, {"count", shard_count}}}};
+  RunFingerprint f;
+  f.dataset = dataset;
+  f.dataset.root = fs::absolute(dataset.root).lexically_normal();
+  f.protocol = protocol;
+  f.methods = std::move(methods);
+  f.kept_predictions = std::move(kept_predictions);
+  f.exclude = std::move(exclude);
+  f.on_error = std::move(on_error);
+  f.shard_index = shard_index;
+  f.shard_count = shard_count;
+  return f;
 }
 
-nlohmann::json run_selection(const EvaluationResult& result) {
-  return {{"selected", result.selected},
-          {"excluded", result.excluded},
-          {"unknown_excludes", result.unknown_excludes}};
+RunSelection run_selection(const EvaluationResult& result) {
+  return {result.selected, result.excluded, result.unknown_excludes};
+}
+
+nlohmann::json to_json(const RunMethod& m) {
+  nlohmann::json j = {{"name", m.name}, {"kind", m.kind}, {"source", m.source}};
+  if (!m.sha256.empty()) {
+    j["sha256"] = m.sha256;
+    j["precision"] = m.precision;
+  }
+  if (!m.file.empty()) j["file"] = m.file;
+  return j;
+}
+
+nlohmann::json to_json(const RunFingerprint& f) {
+  nlohmann::json methods = nlohmann::json::array();
+  for (const RunMethod& m : f.methods) methods.push_back(to_json(m));
+  return {{"dataset",
+           {{"name", f.dataset.dataset},
+            {"root", f.dataset.root.string()},
+            {"split", f.dataset.split},
+            {"camera", f.dataset.camera},
+            {"subsets", f.dataset.subsets}}},
+          {"protocol", to_json(f.protocol)},
+          {"methods", methods},
+          {"kept_predictions", f.kept_predictions},
+          {"exclude", f.exclude},
+          {"on_error", f.on_error},
+          {"shard", {{"index", f.shard_index + 1}, {"count", f.shard_count}}}};
+}
+
+nlohmann::json to_json(const RunDescription& r) {
+  nlohmann::json weights = nlohmann::json::object();
+  for (const auto& [name, w] : r.weights) weights[name] = to_json(w);
+  nlohmann::json j = {
+      {"fingerprint", to_json(r.fingerprint)},
+      {"selection",
+       {{"selected", r.selection.selected},
+        {"excluded", r.selection.excluded},
+        {"unknown_excludes", r.selection.unknown_excludes}}},
+      {"weights", weights},
+      {"report", {{"reported", r.report.reported}, {"ablation", r.report.ablation}}}};
+  if (!r.merged_from.empty()) j["merged_from"] = r.merged_from;
+  return j;
+}
+
+RunFingerprint run_fingerprint_from_json(const nlohmann::json& j, const std::string& where) {
+  try {
+    RunFingerprint f;
+    const nlohmann::json& d = j.at("dataset");
+    f.dataset.dataset = d.at("name").get<std::string>();
+    f.dataset.root = d.at("root").get<std::string>();
+    f.dataset.split = d.at("split").get<std::string>();
+    f.dataset.camera = d.at("camera").get<std::string>();
+    f.dataset.subsets = d.at("subsets").get<std::vector<std::string>>();
+    f.protocol = protocol_from_json(j.at("protocol"));
+    for (const auto& m : j.at("methods")) {
+      f.methods.push_back({m.at("name").get<std::string>(), m.at("kind").get<std::string>(),
+                           m.at("source").get<std::string>(), m.value("sha256", ""),
+                           m.value("precision", ""), m.value("file", "")});
+    }
+    f.kept_predictions = j.at("kept_predictions").get<std::vector<std::string>>();
+    f.exclude = j.at("exclude").get<std::set<std::string>>();
+    f.on_error = j.at("on_error").get<std::string>();
+    const auto index = j.at("shard").at("index").get<std::size_t>();
+    f.shard_count = j.at("shard").at("count").get<std::size_t>();
+    if (index < 1 || f.shard_count < 1 || index > f.shard_count)
+      throw MetricsError(where + ": shard " + std::to_string(index) + "/" +
+                         std::to_string(f.shard_count) + " is not K/N with 1 <= K <= N");
+    f.shard_index = index - 1;
+    return f;
+  } catch (const nlohmann::json::exception& e) {
+    throw MetricsError(where + ": not a run description (" + e.what() + ")");
+  }
+}
+
+RunDescription run_description_from_json(const nlohmann::json& j, const std::string& where) {
+  try {
+    RunDescription r;
+    r.fingerprint = run_fingerprint_from_json(j.at("fingerprint"), where);
+    const nlohmann::json& s = j.at("selection");
+    r.selection = {s.at("selected").get<std::size_t>(), s.at("excluded").get<std::size_t>(),
+                   s.at("unknown_excludes").get<std::size_t>()};
+    // Bound to a name: items() of a temporary would dangle inside the loop.
+    const nlohmann::json weights = j.value("weights", nlohmann::json::object());
+    for (const auto& [name, w] : weights.items()) r.weights[name] = weights_provenance_from_json(w);
+    const nlohmann::json report = j.value("report", nlohmann::json::object());
+    r.report.reported = report.value("reported", "");
+    r.report.ablation = report.value("ablation", false);
+    r.merged_from = j.value("merged_from", std::vector<std::string>{});
+    return r;
+  } catch (const nlohmann::json::exception& e) {
+    throw MetricsError(where + ": not a run description (" + e.what() + ")");
+  }
 }
 
 void write_run_record(const fs::path& out_dir, std::vector<const FrameResults*> frames,
-                      const nlohmann::json& run) {
+                      const RunDescription& run) {
   std::sort(frames.begin(), frames.end(),
             [](const FrameResults* a, const FrameResults* b) { return a->position < b->position; });
   std::string lines;
@@ -84,7 +172,18 @@ void write_run_record(const fs::path& out_dir, std::vector<const FrameResults*> 
     lines += '\n';
   }
   io::write_file_atomically(out_dir / "frame_scores.jsonl", lines);
-  io::write_file_atomically(out_dir / "run.json", run.dump(1) + "\n");
+  io::write_file_atomically(out_dir / "run.json", to_json(run).dump(1) + "\n");
+}
+
+RunDescription read_run_description(const fs::path& out_dir) {
+  const fs::path file = out_dir / "run.json";
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(io::read_file(file));
+  } catch (const nlohmann::json::exception& e) {
+    throw MetricsError(file.string() + ": not JSON (" + e.what() + ")");
+  }
+  return run_description_from_json(j, file.string());
 }
 
 }  // namespace hdc::metrics

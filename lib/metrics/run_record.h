@@ -1,11 +1,13 @@
 // What an evaluation writes beside the metrics contract so that `hdc-eval merge` can combine it
-// and a resumed run can check it: the run's fingerprint (OUTDIR/run.json "fingerprint") and the
-// per-frame record (OUTDIR/frame_scores.jsonl). One definition for the main job, merge and the
-// Python module's Evaluator, so their OUTDIRs are interchangeable. The files: docs/formats.md.
+// and a resumed run can check it: run.json (RunDescription: the run's fingerprint, selection,
+// weights provenance, report options and, after a merge, its shards) and the per-frame record
+// frame_scores.jsonl. One definition for the main job, merge and the Python module's Evaluator,
+// so their OUTDIRs are interchangeable. The files: docs/formats.md.
 #pragma once
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -16,6 +18,7 @@
 #include "metrics/evaluation.h"
 #include "metrics/frame_results.h"
 #include "metrics/protocol.h"
+#include "metrics/provenance.h"
 
 namespace hdc::metrics {
 
@@ -26,8 +29,8 @@ namespace hdc::metrics {
 struct ProtocolOverrides {
   double min_depth = -1.0;
   double max_depth = -1.0;
-  bool compat = false;       // = empty_mask "zero-error-full-delta" (an error if empty_mask differs)
-  std::string empty_mask;    // EmptyMaskRule name; empty: the preset's
+  bool compat = false;     // = empty_mask "zero-error-full-delta" (an error if empty_mask differs)
+  std::string empty_mask;  // EmptyMaskRule name; empty: the preset's
   std::string failed_frame;  // FailedFrameRule name; empty: the preset's
   std::string rgb_input;     // RgbInput name; empty: the preset's
 };
@@ -38,21 +41,68 @@ Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrid
 // cleargrasp evaluation records its subsets (or "all") in protocol.frame_set.
 void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset);
 
-// Everything that decides a run's results: dataset selection (root made absolute), protocol,
-// methods (JSON objects with at least name, kind and source), kept predictions, excluded ids,
-// the on-error policy and the shard (shard_index 0-based).
-nlohmann::json run_fingerprint(const io::DatasetOptions& dataset, const Protocol& protocol,
-                               const nlohmann::json& methods,
-                               const std::vector<std::string>& kept_predictions,
-                               const std::set<std::string>& exclude, const std::string& on_error,
+// One evaluated method as run.json names it.
+struct RunMethod {
+  std::string name;
+  std::string kind;       // model | store | raw | inpaint | python
+  std::string source;     // weights file, prediction store, or the built-in's description
+  std::string sha256;     // models: of the weights file
+  std::string precision;  // models: fp32 | bf16
+  std::string file;       // stored predictions: the store as given (absolute)
+};
+
+// Everything that decides a run's results (run.json "fingerprint"; a resumed run must match it).
+struct RunFingerprint {
+  io::DatasetOptions dataset;  // root absolute
+  Protocol protocol;
+  std::vector<RunMethod> methods;
+  std::vector<std::string> kept_predictions;  // methods whose predictions are in predictions.h5
+  std::set<std::string> exclude;              // excluded frame ids
+  std::string on_error = "fail";              // fail | skip
+  std::size_t shard_index = 0;                // 0-based (written 1-based)
+  std::size_t shard_count = 1;
+};
+
+// The fingerprint of a run of `methods` over `dataset` (its root made absolute).
+RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol& protocol,
+                               std::vector<RunMethod> methods,
+                               std::vector<std::string> kept_predictions,
+                               std::set<std::string> exclude, std::string on_error,
                                std::size_t shard_index, std::size_t shard_count);
 
-// run.json's "selection": selected, excluded and unknown_excludes of `result`.
-nlohmann::json run_selection(const EvaluationResult& result);
+struct RunSelection {
+  std::size_t selected = 0;          // frames of the whole selection (all shards)
+  std::size_t excluded = 0;          // left out by the exclude list
+  std::size_t unknown_excludes = 0;  // excluded ids not in the selection
+};
+RunSelection run_selection(const EvaluationResult& result);
+
+// How the report was asked for (so `merge` writes the same report).
+struct RunReportOptions {
+  std::string reported;  // paper table shown beside the measured rows; empty: none
+  bool ablation = false;
+};
+
+struct RunDescription {
+  RunFingerprint fingerprint;
+  RunSelection selection;
+  std::map<std::string, WeightsProvenance> weights;  // model methods, by name
+  RunReportOptions report;
+  std::vector<std::string> merged_from;  // the shards' OUTDIRs (absolute) after a merge
+};
+
+nlohmann::json to_json(const RunMethod& method);
+nlohmann::json to_json(const RunFingerprint& fingerprint);
+nlohmann::json to_json(const RunDescription& run);
+// Inverses of to_json; throw MetricsError naming `where` (the file) and the field at fault.
+RunFingerprint run_fingerprint_from_json(const nlohmann::json& json, const std::string& where);
+RunDescription run_description_from_json(const nlohmann::json& json, const std::string& where);
 
 // Writes OUTDIR/frame_scores.jsonl (the frames in position order, one JSON line each) and then
-// OUTDIR/run.json (`run`, which holds the fingerprint), each atomically. Throws io::IoError.
+// OUTDIR/run.json (to_json(run)), each atomically. Throws io::IoError.
 void write_run_record(const std::filesystem::path& out_dir, std::vector<const FrameResults*> frames,
-                      const nlohmann::json& run);
+                      const RunDescription& run);
+// Reads OUTDIR/run.json. Throws io::IoError (missing, unreadable) or MetricsError (malformed).
+RunDescription read_run_description(const std::filesystem::path& out_dir);
 
 }  // namespace hdc::metrics

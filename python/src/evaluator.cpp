@@ -137,15 +137,12 @@ class Evaluator {
     io::DatasetOptions dataset = selection_ ? *selection_ : io::DatasetOptions{};
     metrics::Protocol protocol = protocol_;
     metrics::resolve_frame_set(protocol, dataset);
-    nlohmann::json methods = nlohmann::json::array();
-    for (const auto& name : methods_)
-      methods.push_back({{"name", name}, {"kind", kPythonKind}, {"source", ""}});
+    std::vector<metrics::RunMethod> methods;
+    for (const auto& name : methods_) methods.push_back({name, kPythonKind, "", "", "", ""});
     const std::vector<std::string> kept = keep_ ? methods_ : std::vector<std::string>{};
-    nlohmann::json run = {{"selection", metrics::run_selection(r)},
-                          {"weights", nlohmann::json::object()},
-                          {"report", {{"reported", ""}, {"ablation", false}}}};
-    run["fingerprint"] =
-        metrics::run_fingerprint(dataset, protocol, methods, kept, {}, "fail", 0, 1);
+    metrics::RunDescription run;
+    run.fingerprint = metrics::run_fingerprint(dataset, protocol, methods, kept, {}, "fail", 0, 1);
+    run.selection = metrics::run_selection(r);
 
     fs::create_directories(out);
     if (keep_) {

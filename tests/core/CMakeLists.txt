@@ -1,3 +1,3 @@
 hdc_add_gtest(hdc_core_tests
-  SOURCES buffer_pool_test.cpp for_each_frame_test.cpp atomic_file_test.cpp
+  SOURCES buffer_pool_test.cpp for_each_frame_test.cpp atomic_file_test.cpp directory_lock_test.cpp
   LIBS hdc_core)

@@ -128,3 +128,50 @@ TEST(EvaluationRunJob, ShardParsingIsStrict) {
 }
 
 }  // namespace
+
+namespace {
+
+// A run that fails mid-way keeps its journal; another command into that OUTDIR is refused with
+// a message naming --restart, which then discards it (issue 18, point 15).
+TEST(EvaluationRunJob, AnUnfinishedRunOfAnotherCommandNamesRestart) {
+  hdc::test::TempDir dir;
+  fs::create_directories(dir / "empty-store");
+  auto failing = baselines(dir / "out");
+  failing.methods.clear();
+  failing.predictions = {{"stored", dir / "empty-store"}};
+  EXPECT_ANY_THROW(hdc::jobs::run_evaluation(failing));
+  ASSERT_TRUE(fs::exists(dir / "out" / ".hdc-partial"));
+  auto other = baselines(dir / "out");
+  try {
+    hdc::jobs::run_evaluation(other);
+    ADD_FAILURE() << "resumed a different command";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("--restart"), std::string::npos) << e.what();
+  }
+  other.restart = true;
+  const auto run = hdc::jobs::run_evaluation(other);
+  EXPECT_EQ(run.result.frames.size(), frame_count());
+  EXPECT_FALSE(fs::exists(dir / "out" / ".hdc-partial"));
+}
+
+// Two runs into one OUTDIR at once: the second is refused while the first holds the folder's
+// advisory lock (issue 18, point 3).
+TEST(EvaluationRunJob, AnOutdirInUseIsRefused) {
+  hdc::test::TempDir dir;
+  fs::create_directories(dir / "out");
+  {
+    const auto held = hdc::jobs::lock_output_folder(dir / "out");
+    try {
+      hdc::jobs::run_evaluation(baselines(dir / "out"));
+      ADD_FAILURE() << "ran into a locked OUTDIR";
+    } catch (const JobError& e) {
+      EXPECT_NE(std::string(e.what()).find("in use by another run"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dir / "out" / ".hdc-partial"));
+    EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
+  }
+  EXPECT_NO_THROW(hdc::jobs::run_evaluation(baselines(dir / "out")));
+  EXPECT_TRUE(fs::exists(dir / "out" / "summary.json"));
+}
+
+}  // namespace
