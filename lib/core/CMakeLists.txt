@@ -1,9 +1,11 @@
 # hdc_core: small building blocks shared by the other libraries: recycled buffers, atomic file
-# writing, CSV field quoting and HTML escaping, the parallel frame loop (TBB, private).
+# writing, CSV field quoting and HTML escaping, the advisory folder lock, the parallel frame
+# loop (TBB, private).
 add_library(hdc_core STATIC
   atomic_file.cpp
   buffer_pool.cpp
   csv.cpp
+  directory_lock.cpp
   for_each_frame.cpp
   html_escape.cpp
 )
