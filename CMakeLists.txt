@@ -31,7 +31,7 @@ if(HDC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo flann)
 find_package(OpenImageIO CONFIG REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)

@@ -13,6 +13,7 @@ add_library(hdc_io STATIC
   synth_transcg_writer.cpp
   synth_cleargrasp_writer.cpp
   prediction_store.cpp
+  normals_reader.cpp
 )
 target_include_directories(hdc_io PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_io PUBLIC hdc_core opencv_core opencv_imgproc Eigen3::Eigen

@@ -2,7 +2,12 @@
 # loop over a dataset and the OUTDIR writers (see the headers for what each file offers).
 add_library(hdc_metrics STATIC
   accumulator.cpp
+  boundary_metrics.cpp
+  object_geometry.cpp
+  scale_shift_alignment.cpp
+  surface_normals.cpp
   evaluation.cpp
+  extra_metrics.cpp
   frame_metrics.cpp
   frame_results.cpp
   model_input.cpp
@@ -19,4 +24,4 @@ add_library(hdc_metrics STATIC
 target_include_directories(hdc_metrics PUBLIC ${HDC_INCLUDE_DIRS})
 target_link_libraries(hdc_metrics
   PUBLIC hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
-  PRIVATE opencv_photo TBB::tbb)
+  PRIVATE opencv_photo opencv_flann TBB::tbb)

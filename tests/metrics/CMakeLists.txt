@@ -21,3 +21,15 @@ if(HDC_BUILD_BENCHMARKS)
   add_executable(bench_metrics bench_metrics.cpp)
   target_link_libraries(bench_metrics PRIVATE hdc_metrics hdc_io benchmark::benchmark)
 endif()
+
+# Known answers for the 3D, normal, boundary and aligned metrics (issue 17).
+hdc_add_gtest(metrics_geometry_test
+  SOURCES geometry_metrics_test.cpp
+  LIBS hdc_metrics)
+hdc_add_gtest(metrics_gt_normals_test
+  SOURCES gt_normals_test.cpp
+  LIBS hdc_metrics opencv_imgcodecs)
+hdc_add_gtest(metrics_geometry_parity_test
+  SOURCES geometry_parity_test.cpp
+  LIBS hdc_metrics nlohmann_json::nlohmann_json
+  LABELS python)
