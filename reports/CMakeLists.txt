@@ -18,7 +18,9 @@ add_library(hdc_reports STATIC
   metric_set.cpp
   paper_tables.cpp
   report.cpp
+  report_plots.cpp
   statistics.cpp
+  svg_plot.cpp
   table.cpp
   text_encoding.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/paper_tables_data.cpp

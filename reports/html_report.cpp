@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "reports/error.h"
+#include "reports/error_map.h"
 #include "reports/text_encoding.h"
 
 namespace hdc::reports {
@@ -28,6 +30,10 @@ table.sortable th { cursor: pointer; background: #f4f4f4; }
 p.note { font-size: 0.85em; color: #444; margin: 0.2em 0; }
 figure { display: inline-block; margin: 0.5em; } figure img { max-width: 1200px; border: 1px solid #ccc; }
 figcaption { font-size: 0.8em; }
+figure.plot-figure svg { max-width: 100%; height: auto; border: 1px solid #ddd; }
+table.per-frame tr[data-panel] { cursor: pointer; }
+#panel-viewer { border: 2px solid #0072B2; padding: 0.4em; margin: 0.6em 0; }
+figure:target { outline: 3px solid #D55E00; }
 )css";
 
 // Sorts a table.sortable by the clicked column: numeric where both cells are numbers, text
@@ -61,6 +67,29 @@ document.querySelectorAll('table.sortable').forEach(function (table) {
     if (!th) { return; }
     th.click();
     if (m[2]) { th.click(); }
+  });
+})();
+// A click on a per-frame row with an error-map panel shows that panel in #panel-viewer.
+document.querySelectorAll('table.per-frame tr[data-panel]').forEach(function (row) {
+  row.addEventListener('click', function () {
+    var figure = document.getElementById(row.getAttribute('data-panel'));
+    var viewer = document.getElementById('panel-viewer');
+    if (!figure || !viewer) { return; }
+    var copy = figure.cloneNode(true);
+    copy.removeAttribute('id');
+    viewer.innerHTML = '';
+    viewer.appendChild(copy);
+    viewer.setAttribute('data-shown', row.getAttribute('data-panel'));
+    viewer.hidden = false;
+  });
+});
+// report.html#frame=PANEL-ID opens with that frame's row clicked (its panel in the viewer).
+(function () {
+  var m = /^#frame=(.+)$/.exec(location.hash);
+  if (!m) { return; }
+  var id = decodeURIComponent(m[1]);
+  document.querySelectorAll('table.per-frame tr[data-panel]').forEach(function (row) {
+    if (row.getAttribute('data-panel') === id) { row.click(); }
   });
 })();
 )js";
@@ -221,6 +250,32 @@ std::string depth_bin_section(const EvalRun& run) {
   return out + "</tbody></table>\n";
 }
 
+// The gallery figure id of a panel (file stem without ".png") of a run.
+std::string panel_id(const EvalRun& run, const std::string& stem) {
+  return "panel-" + run.name() + "-" + stem;
+}
+
+// Ids of the panels gallery_section() shows (the same folders, order and limit).
+std::set<std::string> shown_panel_ids(const std::vector<EvalRun>& runs, std::size_t limit) {
+  std::set<std::string> ids;
+  std::size_t shown = 0;
+  for (const auto& run : runs) {
+    std::error_code ec;
+    const fs::path folder = run.dir / "error_maps";
+    if (!fs::is_directory(folder, ec)) continue;
+    std::vector<fs::path> images;
+    for (const auto& entry : fs::directory_iterator(folder, ec))
+      if (entry.is_regular_file() && entry.path().extension() == ".png")
+        images.push_back(entry.path());
+    std::sort(images.begin(), images.end());
+    for (const auto& image : images) {
+      if (shown++ >= limit) break;
+      ids.insert(panel_id(run, image.stem().string()));
+    }
+  }
+  return ids;
+}
+
 std::string gallery_section(const std::vector<EvalRun>& runs, std::size_t limit) {
   std::string out;
   std::size_t shown = 0, found = 0;
@@ -240,8 +295,9 @@ std::string gallery_section(const std::vector<EvalRun>& runs, std::size_t limit)
       if (!in) throw ReportsError(image.string(), "cannot read error-map image");
       std::stringstream bytes;
       bytes << in.rdbuf();
-      out += "<figure><img alt=\"" + e(image.filename().string()) +
-             "\" src=\"data:image/png;base64," + base64_encode(bytes.str()) + "\"><figcaption>" +
+      out += "<figure id=\"" + e(panel_id(run, image.stem().string())) + "\"><img alt=\"" +
+             e(image.filename().string()) + "\" src=\"data:image/png;base64," +
+             base64_encode(bytes.str()) + "\"><figcaption>" +
              e(run.name() + "/error_maps/" + image.filename().string()) +
              "</figcaption></figure>\n";
       ++shown;
@@ -255,7 +311,7 @@ std::string gallery_section(const std::vector<EvalRun>& runs, std::size_t limit)
   return out;
 }
 
-std::string per_frame_section(const EvalRun& run) {
+std::string per_frame_section(const EvalRun& run, const std::set<std::string>& panels) {
   std::string out = "<table class=\"per-frame sortable\" data-run=\"" + e(run.name()) +
                     "\"><caption>" + e(run.name()) +
                     "/per_frame.csv (click a header to sort)</caption><thead><tr><th>method</th>"
@@ -264,8 +320,14 @@ std::string per_frame_section(const EvalRun& run) {
   out += "</tr></thead><tbody>\n";
   for (const auto& row : run.per_frame) {
     const auto info = run.frames.find(row.frame_id);
-    out += "<tr><td>" + e(row.method) + "</td><td>" + e(row.frame_id) + "</td><td>" +
-           (info != run.frames.end() ? e(info->second.camera) : "") + "</td><td>" +
+    const std::string stem = error_map_file_name(row.method, row.frame_id);
+    const std::string id = panel_id(run, stem.substr(0, stem.size() - 4));  // without ".png"
+    const bool linked = panels.count(id) > 0;
+    out += std::string(linked ? "<tr data-panel=\"" + e(id) + "\">" : "<tr>") + "<td>" +
+           e(row.method) + "</td><td>" +
+           (linked ? "<a class=\"panel-link\" href=\"#" + e(id) + "\">" + e(row.frame_id) + "</a>"
+                   : e(row.frame_id)) +
+           "</td><td>" + (info != run.frames.end() ? e(info->second.camera) : "") + "</td><td>" +
            (info != run.frames.end() ? e(info->second.scene_type) : "") +
            "</td><td class=\"num\">" + std::to_string(row.pixels) + "</td>";
     for (double v : row.values) out += "<td class=\"num\">" + raw_number(v) + "</td>";
@@ -290,6 +352,13 @@ std::string render_report_html(const ReportData& data) {
 
   out += "<h2 id=\"tables\">Tables</h2>\n";
   for (const auto& table : data.tables) out += table_to_html(table);
+
+  if (!data.plots.empty()) {
+    out += "<h2 id=\"plots\">Plots</h2>\n";
+    for (const auto& plot : data.plots)
+      out += "<figure class=\"plot-figure\">" + plot.svg + "<figcaption>" + e(plot.title) +
+             " (also <code>" + e(plot.file) + "</code>)</figcaption></figure>\n";
+  }
 
   out += "<h2 id=\"protocol\">Protocol and provenance</h2>\n";
   for (const auto& run : data.runs) out += provenance_section(run);
@@ -319,7 +388,11 @@ std::string render_report_html(const ReportData& data) {
   out += gallery_section(data.runs, data.max_gallery_images);
 
   out += "<h2 id=\"per-frame\">Per-frame metrics</h2>\n";
-  for (const auto& run : data.runs) out += per_frame_section(run);
+  out +=
+      "<p class=\"note\">Click a row whose frame id is a link to show its error-map panel "
+      "here.</p><div id=\"panel-viewer\" hidden></div>\n";
+  const auto panels = shown_panel_ids(data.runs, data.max_gallery_images);
+  for (const auto& run : data.runs) out += per_frame_section(run, panels);
 
   out += "<script>";
   out += kScript;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "reports/eval_run.h"
+#include "reports/report_plots.h"
 #include "reports/statistics.h"
 #include "reports/table.h"
 
@@ -21,11 +22,14 @@ struct ReportData {
   std::vector<std::vector<GroupMetrics>> by_scene_type;  // per run
   BootstrapOptions bootstrap;
   std::size_t max_gallery_images = 200;
+  std::vector<Plot> plots;  // inline SVGs under "Plots" (reports/report_plots.h)
 };
 
 // The page's HTML. Every table of summary.csv appears verbatim in a
 // <table class="summary-csv" data-run="<eval folder>">; the per-frame table
-// (class "per-frame sortable") sorts by any column on a header click.
+// (class "per-frame sortable") sorts by any column on a header click; a frame whose error-map
+// panel is in the gallery links to it (figure id "panel-<run>-<file stem>"), and a click on its
+// row shows that panel in the viewer above the table (div#panel-viewer).
 std::string render_report_html(const ReportData& data);
 
 }  // namespace hdc::reports

@@ -7,6 +7,8 @@
 #include "reports/csv.h"
 #include "reports/error.h"
 #include "reports/html_report.h"
+#include "reports/report_plots.h"
+#include "reports/svg_plot.h"
 #include "reports/table.h"
 
 namespace hdc::reports {
@@ -130,6 +132,11 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
         bins += csv_row(cells);
       }
   write_file_atomic(out_dir / "depth_bins.csv", bins);
+
+  // Plots: inline in report.html and as standalone SVG files beside it.
+  data.plots = build_report_plots(data.runs, options.ablation ? &data.tables[1] : nullptr);
+  for (const auto& plot : data.plots)
+    write_file_atomic(out_dir / plot.file, svg_document(plot.svg));
 
   write_file_atomic(out_dir / "report.html", render_report_html(data));
 }

@@ -2,3 +2,4 @@ hdc_add_gtest(reports_tables_test SOURCES tables_test.cpp LIBS hdc_reports nlohm
 hdc_add_gtest(reports_statistics_test SOURCES statistics_test.cpp LIBS hdc_reports)
 hdc_add_gtest(reports_error_map_test SOURCES error_map_test.cpp LIBS hdc_reports opencv_imgcodecs)
 hdc_add_gtest(reports_html_test SOURCES html_report_test.cpp LIBS hdc_reports opencv_imgcodecs)
+hdc_add_gtest(reports_svg_plot_test SOURCES svg_plot_test.cpp LIBS hdc_reports)

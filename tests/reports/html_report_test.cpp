@@ -202,3 +202,57 @@ TEST_F(ReportsHtml, PerFrameTableSortsByAColumn) {
   EXPECT_TRUE(empty_seen);
   EXPECT_EQ(rows[1][0], "DFNet");  // DFNet's 1.2x frame has the largest RMSE
 }
+
+// Issue 17: the plots are inline SVG in the page (and standalone files beside it), and a frame
+// row with an error-map panel shows that panel when clicked (#frame=ID clicks the row on load).
+TEST_F(ReportsHtml, PlotsAreInlineSvgAndStandaloneFiles) {
+  std::string dom;
+  ASSERT_EQ(chromium("--dump-dom file://" + html_.string(), temp_ / "profile-plots", &dom), "")
+      << dom;
+  std::size_t svgs = 0;
+  for (std::size_t at = dom.find("<svg"); at != std::string::npos; at = dom.find("<svg", at + 1))
+    ++svgs;
+  // depth bins, delta curve, RMSE distribution for eval_a, and six ablation metrics.
+  EXPECT_EQ(svgs, 9u);
+  EXPECT_NE(dom.find("class=\"plot bar-chart\""), std::string::npos);
+  EXPECT_NE(dom.find("class=\"plot line-chart\""), std::string::npos);
+  EXPECT_NE(dom.find("class=\"plot distribution-chart\""), std::string::npos);
+  EXPECT_NE(dom.find("RMSE [mm]"), std::string::npos);
+  EXPECT_NE(dom.find("masked pixels within t [%]"), std::string::npos);
+  for (const char* file :
+       {"plot_depth_bins_eval_a.svg", "plot_delta_curve_eval_a.svg",
+        "plot_rmse_distribution_eval_a.svg", "plot_ablation_rmse.svg", "plot_ablation_d125.svg"})
+    EXPECT_TRUE(fs::is_regular_file(temp_ / "report" / file)) << file;
+  // The standalone files are well-formed XML (python's parser, where python3 exists).
+  std::string log;
+  const int rc = hdc::test::run_command(
+      "command -v python3 >/dev/null || exit 0; python3 -c \"import sys, glob, "
+      "xml.etree.ElementTree as E; [E.parse(f) for f in glob.glob(sys.argv[1] + "
+      "'/plot_*.svg')]\" " +
+          (temp_ / "report").string(),
+      &log);
+  EXPECT_EQ(rc, 0) << log;
+}
+
+TEST_F(ReportsHtml, ClickOnAFrameRowShowsItsPanel) {
+  const std::string id = "panel-eval_a-" + [] {
+    std::string f = error_map_file_name("HDCNet", "scene1/0/d435");
+    return f.substr(0, f.size() - 4);
+  }();
+  std::string dom;
+  ASSERT_EQ(chromium("--dump-dom 'file://" + html_.string() + "#frame=" + id + "'",
+                     temp_ / "profile-click", &dom),
+            "")
+      << dom;
+  // The row links to the gallery figure, and the click filled the viewer with a copy of it.
+  EXPECT_NE(dom.find("<tr data-panel=\"" + id + "\">"), std::string::npos);
+  EXPECT_NE(dom.find("href=\"#" + id + "\""), std::string::npos);
+  EXPECT_NE(dom.find("<figure id=\"" + id + "\">"), std::string::npos);
+  const std::size_t viewer = dom.find("id=\"panel-viewer\"");
+  ASSERT_NE(viewer, std::string::npos);
+  const std::string tag = dom.substr(dom.rfind("<div", viewer), 200);
+  EXPECT_NE(tag.find("data-shown=\"" + id + "\""), std::string::npos) << tag;
+  EXPECT_EQ(tag.find("hidden"), std::string::npos) << tag;
+  const std::size_t end = dom.find("</div>", viewer);
+  EXPECT_NE(dom.substr(viewer, end - viewer).find("data:image/png;base64,"), std::string::npos);
+}
