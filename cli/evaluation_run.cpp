@@ -201,6 +201,16 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0))
       ->group(group);
+  app.add_flag("--extra-metrics", args->extra_metrics,
+               "Also score 3D bias / Chamfer (mm), surface normals against the GT normals, "
+               "depth-edge boundary F1 and the delta curve 1.00-1.25 (summary.json `extra`, "
+               "extra CSV columns)")
+      ->group(group);
+  app.add_flag("--aligned", args->aligned,
+               "Also score each prediction after a per-frame least-squares scale and shift to "
+               "the GT (reported beside the absolute metrics, as `aligned`); implies "
+               "--extra-metrics")
+      ->group(group);
   app.add_flag("!--no-report", args->report,
                "Skip the report (tables, error maps, report.html) in OUTDIR")
       ->group(group);
@@ -271,12 +281,20 @@ void run_evaluation(const EvaluationArgs& args_in, const std::vector<ModelSpec>&
   options.shard_count = shard_count;
   if (!args.exclude.empty()) options.exclude = metrics::read_frame_list(args.exclude);
   options.keep_predictions = std::set<std::string>(kept.begin(), kept.end());
+  options.extra.enabled = args.extra_metrics || args.aligned;
+  options.extra.aligned = args.aligned;
 
   // Everything that decides the results: resuming is allowed only into the same run.
   const std::string root = fs::absolute(args.dataset.root).lexically_normal().string();
-  const nlohmann::json fingerprint =
+  nlohmann::json fingerprint =
       metrics::run_fingerprint(args.dataset, protocol, method_list, kept, options.exclude,
                                args.on_error, shard_index, shard_count);
+  // A run with extra metrics resumes only into one with the same (absent otherwise, so other
+  // runs' run.json is unchanged).
+  if (options.extra.enabled)
+    fingerprint["extra_metrics"] = {
+        {"aligned", options.extra.aligned},
+        {"max_chamfer_points", options.extra.geometry.max_chamfer_points}};
 
   fs::create_directories(args.out);
   if (args.restart) fs::remove_all(args.out / ".hdc-partial");

@@ -37,6 +37,8 @@ struct EvaluationArgs {
   bool restart = false;
   double checkpoint_seconds = 10.0;  // finished frames are made durable at least this often
   bool report = true;
+  bool extra_metrics = false;  // 3D, normals, boundary, delta curve (issue 17)
+  bool aligned = false;        // also the scale/shift-aligned metrics (implies extra_metrics)
 };
 
 // Adds the dataset, protocol, method and output options to `app` (the root app for the main

@@ -103,7 +103,10 @@ void run_merge(const std::vector<fs::path>& inputs, const fs::path& out, bool re
                              {},
                              {},
                              metrics::DatasetAccumulator(result.protocol),
-                             {}};
+                             {},
+                             {},
+                             0,
+                             false};
     names.push_back(mr.name);
     result.methods.push_back(std::move(mr));
   }

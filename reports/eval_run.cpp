@@ -1,5 +1,7 @@
 #include "reports/eval_run.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -70,7 +72,10 @@ double parse_cell(const std::string& cell, const std::string& file, std::size_t 
 
 void require_header(const CsvTable& table, const std::vector<std::string>& expected,
                     const std::string& file) {
-  if (table.header != expected) {
+  // Columns added after the expected ones (e.g. the extra metrics of issue 17) are allowed:
+  // consumers of the contract read the columns they know, by position.
+  if (table.header.size() < expected.size() ||
+      !std::equal(expected.begin(), expected.end(), table.header.begin())) {
     std::string want;
     for (const auto& h : expected) want += (want.empty() ? "" : ",") + h;
     throw ReportsError(file, "unexpected header, want '" + want + "'");

@@ -384,6 +384,8 @@ std::string render_report_html(const ReportData& data) {
     out += depth_bin_section(data.runs[r]);
   }
 
+  out += data.extra_html;
+
   out += "<h2 id=\"gallery\">Error maps</h2>\n";
   out += gallery_section(data.runs, data.max_gallery_images);
 

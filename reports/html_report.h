@@ -23,6 +23,7 @@ struct ReportData {
   BootstrapOptions bootstrap;
   std::size_t max_gallery_images = 200;
   std::vector<Plot> plots;  // inline SVGs under "Plots" (reports/report_plots.h)
+  std::string extra_html;   // accounting, extra / aligned metrics, known vs novel (extra_tables.h)
 };
 
 // The page's HTML. Every table of summary.csv appears verbatim in a

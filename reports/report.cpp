@@ -6,6 +6,7 @@
 #include "reports/atomic_file.h"
 #include "reports/csv.h"
 #include "reports/error.h"
+#include "reports/extra_tables.h"
 #include "reports/html_report.h"
 #include "reports/report_plots.h"
 #include "reports/svg_plot.h"
@@ -132,6 +133,13 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
         bins += csv_row(cells);
       }
   write_file_atomic(out_dir / "depth_bins.csv", bins);
+
+  // Accounting, extra and aligned metrics, known vs novel objects (issue 17).
+  const ExtraTables extra = build_extra_tables(data.runs);
+  data.extra_html = extra.html;
+  write_file_atomic(out_dir / "accounting.csv", extra.accounting_csv);
+  write_file_atomic(out_dir / "table_extra.csv", extra.extra_csv);
+  write_file_atomic(out_dir / "breakdown_known_novel.csv", extra.known_novel_csv);
 
   // Plots: inline in report.html and as standalone SVG files beside it.
   data.plots = build_report_plots(data.runs, options.ablation ? &data.tables[1] : nullptr);

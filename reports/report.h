@@ -30,7 +30,8 @@ struct ReportOptions {
 //   table_main.{csv,md,tex,html}, table_ablation.{csv,md,tex,html} (with options.ablation),
 //   intervals.csv, paired_differences.csv, breakdown_camera.csv, breakdown_scene_type.csv,
 //   depth_bins.csv, report.html, and the plots of report.html as standalone SVGs
-//   (plot_*.svg, reports/report_plots.h).
+//   (plot_*.svg, reports/report_plots.h), accounting.csv, table_extra.csv and
+//   breakdown_known_novel.csv (reports/extra_tables.h).
 // out_dir may be one of the eval dirs (the main job writes its report into its own OUTDIR).
 void write_report(const std::vector<std::filesystem::path>& eval_dirs, const ReportOptions& options,
                   const std::filesystem::path& out_dir);

@@ -24,7 +24,10 @@ bool read_delta_curve(const EvalRun& run, const std::string& method, std::vector
   if (!in) return false;
   const auto j = nlohmann::json::parse(in, nullptr, false);
   if (j.is_discarded() || !j.contains("methods") || !j["methods"].contains(method)) return false;
-  const auto& m = j["methods"][method];
+  // Written by --extra-metrics under methods.NAME.extra.delta_curve.
+  const auto& method_json = j["methods"][method];
+  if (!method_json.contains("extra") || !method_json["extra"].is_object()) return false;
+  const auto& m = method_json["extra"];
   if (!m.contains("delta_curve") || !m["delta_curve"].is_object()) return false;
   const auto& c = m["delta_curve"];
   if (!c.contains("thresholds") || !c.contains("percent")) return false;

@@ -19,7 +19,7 @@ struct Plot {
 };
 
 // Plots for every run (depth bins where summary.json has them; the delta curve from each method's
-// summary.json `delta_curve` where present, else through the three tabled thresholds, said so in
+// summary.json `extra.delta_curve` (--extra-metrics) where present, else through the three tabled thresholds, said so in
 // the plot's note; per-frame RMSE from per_frame.csv), then the ablation's per-metric bars when
 // `ablation` (build_ablation_table) has measured rows.
 std::vector<Plot> build_report_plots(const std::vector<EvalRun>& runs,

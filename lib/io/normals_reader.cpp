@@ -135,6 +135,11 @@ std::filesystem::path gt_normals_path(const Frame& frame, std::string* reason) {
 cv::Mat read_gt_normals(const Frame& frame, std::string* reason) {
   const auto path = gt_normals_path(frame, reason);
   if (path.empty()) return {};
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    if (reason) *reason = "no GT normals file (" + path.filename().string() + ")";
+    return {};
+  }
   cv::Mat normals;
   try {
     normals =

@@ -36,8 +36,10 @@ cv::Mat read_transcg_normals(const std::filesystem::path& path);
 std::filesystem::path gt_normals_path(const Frame& frame, std::string* reason = nullptr);
 
 // Reads the frame's GT normals with the reader of its dataset and checks that they have the
-// frame's size. Returns an empty Mat with *reason set when the dataset has none for the frame;
-// a missing or malformed file is an IoError naming the file and frame.
+// frame's size. Returns an empty Mat with *reason set when the dataset has none for the frame or
+// the file is not there (releases and `hdc-eval synth` TransCG folders without the -gt-sn.png
+// files: the normal metrics are then absent, with that reason); a file that is there but
+// malformed is an IoError naming the file and frame.
 cv::Mat read_gt_normals(const Frame& frame, std::string* reason = nullptr);
 
 }  // namespace hdc::io

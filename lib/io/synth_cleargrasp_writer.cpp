@@ -66,6 +66,15 @@ Frame base_frame(const RenderedView& view, const std::string& id, const std::str
 }
 
 // NaN where there is no depth: counted and replaced by 0, as the reader reports it.
+// The released normals files hold OpenGL camera axes (x right, y up, z towards the viewer;
+// measured on the sample frames, io/normals_reader.h): the renderer's OpenCV-axes normals with y
+// and z negated. Pixels without a normal stay (0, 0, 0), which the reader treats as none.
+cv::Mat opengl_axes(const cv::Mat& normals) {
+  cv::Mat out;
+  cv::multiply(normals, cv::Scalar(1.0, -1.0, -1.0), out);
+  return out;
+}
+
 void count_non_finite(cv::Mat& depth, std::size_t& count) {
   count = 0;
   for (int y = 0; y < depth.rows; ++y)
@@ -102,7 +111,7 @@ void write_real(const fs::path& out, const RealFolder& folder, int folder_index,
       write_depth_exr(dir / (number + "-transparent-depth-img.exr"), raw, true);
       write_depth_exr(dir / (number + "-opaque-depth-img.exr"), gt, true);
       write_mask(dir / (number + "-mask.png"), view.frame.mask);
-      write_exr_rgb(dir / (number + "-normals.exr"), view.normals);
+      write_exr_rgb(dir / (number + "-normals.exr"), opengl_axes(view.normals));
       frame.raw_depth = raw;
       frame.gt_depth = gt;
       count_non_finite(frame.gt_depth, frame.gt_non_finite);
@@ -141,7 +150,8 @@ void write_synthetic(const fs::path& out, const std::string& subset, int folder_
       write_depth_exr(dir / "depth-imgs-rectified" / (number + "-depth-rectified.exr"),
                       frame.gt_depth, true);
       write_mask(dir / "segmentation-masks" / (number + "-segmentation-mask.png"), frame.mask);
-      write_exr_rgb(dir / "camera-normals" / (number + "-cameraNormals.exr"), view.normals, true);
+      write_exr_rgb(dir / "camera-normals" / (number + "-cameraNormals.exr"),
+                    opengl_axes(view.normals), true);
       cv::Mat outline;
       cv::morphologyEx(frame.mask, outline, cv::MORPH_GRADIENT, cv::Mat::ones(3, 3, CV_8U));
       write_mask(dir / "outlines" / (number + "-outlineSegmentation.png"), outline);

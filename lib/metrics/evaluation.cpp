@@ -91,6 +91,9 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
     mr.frames.assign(frames.size(), FrameOutcome{});
     mr.skipped_frames.clear();
     mr.accumulator = DatasetAccumulator(result.protocol);
+    mr.extra = ExtraAccumulator();
+    mr.extra_frames = 0;
+    mr.aligned = false;
   }
   for (std::size_t i = 0; i < frames.size(); ++i) {
     FrameResults& f = frames[i];
@@ -107,7 +110,13 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
       fo.scored = true;
       fo.object = m.score->object;
       fo.whole = m.score->whole;
+      fo.extra = m.extra;
       mr.accumulator.add(*m.score);
+      if (m.extra) {
+        mr.extra.add(*m.extra);
+        ++mr.extra_frames;
+        mr.aligned = mr.aligned || m.extra->aligned_requested;
+      }
     }
   }
   for (MethodResult& mr : result.methods) mr.summary = mr.accumulator.summary();
@@ -163,8 +172,16 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     const auto& m = methods[k];
     need_rgb = need_rgb || m->needs_rgb();
     keep[k] = options.keep_predictions.count(m->name()) > 0;
-    result.methods.push_back(
-        {m->name(), m->kind(), m->source(), {}, {}, DatasetAccumulator(protocol), {}});
+    result.methods.push_back({m->name(),
+                              m->kind(),
+                              m->source(),
+                              {},
+                              {},
+                              DatasetAccumulator(protocol),
+                              {},
+                              {},
+                              0,
+                              false});
   }
   const io::LoadParts parts{need_rgb};
 
@@ -218,16 +235,21 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     work->kept.resize(n_methods);
     std::optional<io::Frame> frame;
     std::optional<ScoringReference> reference;
+    ScoringNormals gt_normals;
     std::string frame_error;
     try {
       frame = dataset.load(sel.index, parts);
       reference = prepare_reference(*frame, protocol);
+      // A malformed normals file is the frame's error (named, skipped or fatal as any other).
+      if (options.extra.enabled) gt_normals = prepare_scoring_normals(*frame, protocol);
     } catch (const io::IoError& e) {
       if (!skip) throw;
       frame_error = e.what();
+      reference.reset();  // the frame is skipped as a whole, also for a bad normals file
     } catch (const MetricsError& e) {
       if (!skip) throw;
       frame_error = e.what();
+      reference.reset();
     }
     for (std::size_t k = 0; k < n_methods; ++k) {
       MethodFrameResult& out = fr.methods[k];
@@ -239,6 +261,9 @@ EvaluationResult evaluate(const io::Dataset& dataset,
         cv::Mat raw_prediction = methods[k]->predict(*frame, *reference);
         const cv::Mat prediction = prediction_at_scoring_size(raw_prediction, protocol, frame->id);
         out.score = score_frame(prediction, *reference, protocol);
+        if (options.extra.enabled)
+          out.extra =
+              score_extras(*frame, prediction, *reference, gt_normals, protocol, options.extra);
         if (keep[k]) work->kept[k] = std::move(raw_prediction);
       } catch (const io::IoError& e) {
         if (!skip) throw;

@@ -16,6 +16,7 @@
 #include "io/dataset.h"
 #include "io/load_policy.h"
 #include "metrics/accumulator.h"
+#include "metrics/extra_metrics.h"
 #include "metrics/frame_metrics.h"
 #include "metrics/frame_results.h"
 #include "metrics/predictor.h"
@@ -55,6 +56,9 @@ struct EvaluationOptions {
   // Called (serially, from the aggregation stage) at most every progress_interval_seconds and
   // once at the end.
   std::function<void(const EvaluationProgress&)> progress;
+  // The metrics beyond the tables (3D, normals, boundary, delta curve, aligned): computed per
+  // method and frame where enabled, else absent from every output (extra_metrics.h).
+  ExtraOptions extra;
   double progress_interval_seconds = 2.0;
 };
 
@@ -67,9 +71,10 @@ struct EvaluatedFrame {
 
 // One method on one frame.
 struct FrameOutcome {
-  bool scored = false;  // false: skipped (see MethodResult::skipped_frames)
-  PixelSums object;     // headline pixel set (empty set: pixels == 0)
-  PixelSums whole;      // valid-GT pixel set
+  bool scored = false;                   // false: skipped (see MethodResult::skipped_frames)
+  PixelSums object;                      // headline pixel set (empty set: pixels == 0)
+  PixelSums whole;                       // valid-GT pixel set
+  std::optional<ExtraFrameScore> extra;  // where the run computed the extra metrics
 };
 
 struct SkippedFrame {
@@ -85,6 +90,10 @@ struct MethodResult {
   std::vector<SkippedFrame> skipped_frames;  // in frame order
   DatasetAccumulator accumulator;            // scored frames, added in frame order
   DatasetSummary summary;
+  // Extra metrics of the scored frames that have them (FrameResults' `extra`), in frame order.
+  ExtraAccumulator extra;
+  std::uint64_t extra_frames = 0;  // scored frames with extra metrics; 0 = none computed
+  bool aligned = false;            // the extras include the aligned variant
 };
 
 struct EvaluationResult {

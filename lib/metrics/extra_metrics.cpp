@@ -19,12 +19,9 @@ io::Intrinsics at_scoring_size(const io::Frame& frame, const cv::Size& size) {
 }
 
 nlohmann::json sums_json(const PixelSums& s) {
-  return {{"pixels", s.pixels},
-          {"sse", s.sum_squared_error},
-          {"sae", s.sum_absolute_error},
-          {"sre", s.sum_relative_error},
-          {"within", s.within_threshold},
-          {"invalid", s.invalid_predictions}};
+  return {{"pixels", s.pixels},           {"sse", s.sum_squared_error},
+          {"sae", s.sum_absolute_error},  {"sre", s.sum_relative_error},
+          {"within", s.within_threshold}, {"invalid", s.invalid_predictions}};
 }
 
 PixelSums sums_from_json(const nlohmann::json& j) {
@@ -69,7 +66,8 @@ std::string number(double v) {
 
 }  // namespace
 
-double delta_curve_threshold(std::size_t k) { return 1.0 + 0.01 * static_cast<double>(k); }
+// (100 + k) / 100: the correctly rounded 1.05, 1.10, 1.25 of the protocol, and short JSON.
+double delta_curve_threshold(std::size_t k) { return (100.0 + static_cast<double>(k)) / 100.0; }
 
 ScoringNormals prepare_scoring_normals(const io::Frame& frame, const Protocol& protocol) {
   ScoringNormals out;
@@ -122,9 +120,11 @@ ExtraFrameScore score_extras(const io::Frame& frame, const cv::Mat& prediction,
   if (options.aligned) {
     s.fit = fit_scale_shift(prediction, reference.gt, reference.valid);
     if (!s.fit) {
-      s.aligned_absent = "cannot fit scale and shift (fewer than 2 valid pixels or a constant prediction)";
+      s.aligned_absent =
+          "cannot fit scale and shift (fewer than 2 valid pixels or a constant prediction)";
     } else {
-      s.aligned_object = score_frame(apply_scale_shift(prediction, *s.fit), reference, protocol).object;
+      s.aligned_object =
+          score_frame(apply_scale_shift(prediction, *s.fit), reference, protocol).object;
       if (s.aligned_object->pixels == 0) s.aligned_absent = "empty object set";
     }
   }
@@ -133,8 +133,8 @@ ExtraFrameScore score_extras(const io::Frame& frame, const cv::Mat& prediction,
 
 nlohmann::json to_json(const ExtraFrameScore& s) {
   nlohmann::json j;
-  auto group = [](const auto& value, const std::string& absent, const std::vector<std::string>& keys,
-                  const std::vector<double>& values) {
+  auto group = [](const auto& value, const std::string& absent,
+                  const std::vector<std::string>& keys, const std::vector<double>& values) {
     if (!value) return nlohmann::json{{"absent", absent}};
     nlohmann::json g;
     for (std::size_t i = 0; i < keys.size(); ++i) g[keys[i]] = values[i];
@@ -164,7 +164,8 @@ nlohmann::json to_json(const ExtraFrameScore& s) {
   j["curve"] = {{"pixels", s.curve_pixels}, {"within", s.curve_within}};
   if (s.aligned_requested) {
     nlohmann::json a;
-    if (s.fit) a = {{"scale", s.fit->scale}, {"shift", s.fit->shift}, {"fit_pixels", s.fit->pixels}};
+    if (s.fit)
+      a = {{"scale", s.fit->scale}, {"shift", s.fit->shift}, {"fit_pixels", s.fit->pixels}};
     if (s.aligned_object) a["object"] = sums_json(*s.aligned_object);
     if (!s.aligned_absent.empty()) a["absent"] = s.aligned_absent;
     j["aligned"] = a;
@@ -241,12 +242,18 @@ void ExtraAccumulator::add_values(Mean& mean, const std::vector<double>& values)
 }
 
 void ExtraAccumulator::add(const ExtraFrameScore& s) {
-  if (s.geometry) add_values(geometry_, geometry_values(*s.geometry));
-  else ++geometry_.absent[s.geometry_absent];
-  if (s.normals) add_values(normals_, normal_values(*s.normals));
-  else ++normals_.absent[s.normals_absent];
-  if (s.boundary) add_values(boundary_, boundary_values(*s.boundary));
-  else ++boundary_.absent[s.boundary_absent];
+  if (s.geometry)
+    add_values(geometry_, geometry_values(*s.geometry));
+  else
+    ++geometry_.absent[s.geometry_absent];
+  if (s.normals)
+    add_values(normals_, normal_values(*s.normals));
+  else
+    ++normals_.absent[s.normals_absent];
+  if (s.boundary)
+    add_values(boundary_, boundary_values(*s.boundary));
+  else
+    ++boundary_.absent[s.boundary_absent];
   if (s.curve_pixels > 0) {
     std::vector<double> percent;
     for (auto w : s.curve_within)
@@ -257,9 +264,12 @@ void ExtraAccumulator::add(const ExtraFrameScore& s) {
   }
   if (s.aligned_requested) {
     aligned_requested_ = true;
-    const auto values = s.aligned_object ? aligned_values(*s.aligned_object) : std::vector<double>{};
-    if (!values.empty()) add_values(aligned_, values);
-    else ++aligned_.absent[s.aligned_absent.empty() ? "empty object set" : s.aligned_absent];
+    const auto values =
+        s.aligned_object ? aligned_values(*s.aligned_object) : std::vector<double>{};
+    if (!values.empty())
+      add_values(aligned_, values);
+    else
+      ++aligned_.absent[s.aligned_absent.empty() ? "empty object set" : s.aligned_absent];
   }
 }
 
@@ -278,11 +288,14 @@ nlohmann::json ExtraAccumulator::summary() const {
   nlohmann::json thresholds = nlohmann::json::array(), percent = nlohmann::json::array();
   for (std::size_t t = 0; t < kDeltaCurvePoints; ++t) {
     thresholds.push_back(delta_curve_threshold(t));
-    percent.push_back(curve_.frames ? nlohmann::json(curve_.sums[t].value() / static_cast<double>(curve_.frames))
-                                    : nlohmann::json(nullptr));
+    percent.push_back(
+        curve_.frames ? nlohmann::json(curve_.sums[t].value() / static_cast<double>(curve_.frames))
+                      : nlohmann::json(nullptr));
   }
-  j["delta_curve"] = {{"frames", curve_.frames}, {"absent", curve_.absent},
-                      {"thresholds", thresholds}, {"percent", percent}};
+  j["delta_curve"] = {{"frames", curve_.frames},
+                      {"absent", curve_.absent},
+                      {"thresholds", thresholds},
+                      {"percent", percent}};
   if (aligned_requested_) {
     nlohmann::json a = group(aligned_, kAlignedKeys);
     a["note"] = "per frame, s * d + t fitted by least squares to the GT on the valid-GT set";
@@ -292,9 +305,10 @@ nlohmann::json ExtraAccumulator::summary() const {
 }
 
 std::vector<std::string> extra_csv_header(bool aligned) {
-  std::vector<std::string> h = {"bias_mm", "chamfer_mm", "normal_mean_deg", "normal_median_deg",
-                                "normal_within_11_25", "normal_within_22_5", "normal_within_30",
-                                "boundary_precision", "boundary_recall", "boundary_f1"};
+  std::vector<std::string> h = {"bias_mm",           "chamfer_mm",          "normal_mean_deg",
+                                "normal_median_deg", "normal_within_11_25", "normal_within_22_5",
+                                "normal_within_30",  "boundary_precision",  "boundary_recall",
+                                "boundary_f1"};
   if (aligned)
     for (const auto& k : kAlignedKeys) h.push_back("aligned_" + k);
   return h;
@@ -314,6 +328,24 @@ std::vector<std::string> extra_csv_cells(const ExtraFrameScore& s, bool aligned)
     for (double x : v) c.push_back(number(x));
   }
   return c;
+}
+
+std::vector<std::string> extra_summary_csv_cells(const nlohmann::json& summary, bool aligned) {
+  std::vector<std::pair<const char*, const char*>> cells = {
+      {"geometry", "bias_mm"},   {"geometry", "chamfer_mm"},  {"normals", "mean_deg"},
+      {"normals", "median_deg"}, {"normals", "within_11_25"}, {"normals", "within_22_5"},
+      {"normals", "within_30"},  {"boundary", "precision"},   {"boundary", "recall"},
+      {"boundary", "f1"}};
+  if (aligned)
+    for (const char* k : {"rmse", "rel", "mae", "d105", "d110", "d125"})
+      cells.push_back({"aligned", k});
+  std::vector<std::string> out;
+  for (const auto& [group, key] : cells) {
+    const auto g = summary.find(group);
+    const bool has = g != summary.end() && g->contains(key) && (*g)[key].is_number();
+    out.push_back(has ? number((*g)[key].get<double>()) : "");
+  }
+  return out;
 }
 
 }  // namespace hdc::metrics

@@ -90,5 +90,7 @@ class ExtraAccumulator {
 // The per-frame CSV cells of the extras, in extra_csv_header() order; "" where absent.
 std::vector<std::string> extra_csv_header(bool aligned);
 std::vector<std::string> extra_csv_cells(const ExtraFrameScore& score, bool aligned);
+// The same columns from ExtraAccumulator::summary() (the dataset means), for summary.csv.
+std::vector<std::string> extra_summary_csv_cells(const nlohmann::json& summary, bool aligned);
 
 }  // namespace hdc::metrics

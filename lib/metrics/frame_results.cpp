@@ -71,6 +71,7 @@ nlohmann::json to_json(const FrameResults& frame) {
                         {{"object", sums_json(m.score->object)},
                          {"whole", sums_json(m.score->whole)},
                          {"bins", std::move(bins)}}}});
+    if (m.extra) methods.back()["extra"] = to_json(*m.extra);
   }
   return {{"position", frame.position},
           {"frame_id", frame.frame_id},
@@ -107,6 +108,8 @@ FrameResults frame_results_from_json(const nlohmann::json& json, std::size_t met
       for (std::size_t i = 0; i < bins; ++i)
         score.bins.push_back(sums_from_json(b[i], where, field + ".bins"));
       r.score = std::move(score);
+      if (m.contains("extra"))
+        r.extra = extra_frame_score_from_json(m["extra"], where + " " + field);
     }
     f.methods.push_back(std::move(r));
   }

@@ -11,13 +11,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "metrics/extra_metrics.h"
 #include "metrics/frame_metrics.h"
 
 namespace hdc::metrics {
 
 struct MethodFrameResult {
-  std::optional<FrameScore> score;  // nullopt: skipped, see error
-  std::string error;                // the reason, naming the file (skipped frames only)
+  std::optional<FrameScore> score;       // nullopt: skipped, see error
+  std::string error;                     // the reason, naming the file (skipped frames only)
+  std::optional<ExtraFrameScore> extra;  // --extra-metrics / --aligned only (issue 17)
 };
 
 struct FrameResults {
@@ -30,7 +32,8 @@ struct FrameResults {
 
 // {"position", "frame_id", "camera", "scene_type", "methods": [{"score": {"object": sums,
 // "whole": sums, "bins": [sums...]}} | {"error": text}]}, sums = {"pixels", "sse", "sae", "sre",
-// "within": [3], "invalid"}.
+// "within": [3], "invalid"}; a method's object also holds "extra" (extra_metrics.h to_json)
+// where the run computed the extra metrics.
 nlohmann::json to_json(const FrameResults& frame);
 // Inverse of to_json. Throws MetricsError naming `where` (file and line) and the field at fault,
 // also when the frame does not have exactly `methods` method entries or `bins` depth bins.

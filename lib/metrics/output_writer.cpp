@@ -74,6 +74,8 @@ nlohmann::json summary_json(const EvaluationResult& result, const Provenance& pr
                        {"pooled", values_json(s.pooled)},
                        {"depth_bins", std::move(bins)},
                        {"skipped_frames", std::move(skipped)}};
+    // Issue 17: only where the run computed them, so other outputs stay byte for byte.
+    if (m.extra_frames > 0) methods[m.name]["extra"] = m.extra.summary();
   }
   return {{"dataset", result.dataset},
           {"protocol", to_json(result.protocol)},
@@ -86,8 +88,34 @@ nlohmann::json summary_json(const EvaluationResult& result, const Provenance& pr
           {"provenance", to_json(provenance)}};
 }
 
+// Extra-metric columns (after the existing ones) where any method has them.
+bool any_extra(const EvaluationResult& result, bool* aligned) {
+  bool any = false;
+  *aligned = false;
+  for (const MethodResult& m : result.methods) {
+    any = any || m.extra_frames > 0;
+    *aligned = *aligned || m.aligned;
+  }
+  return any;
+}
+
+std::string extra_header(bool aligned) {
+  std::string out;
+  for (const auto& h : extra_csv_header(aligned)) out += ',' + h;
+  return out;
+}
+
+std::string joined(const std::vector<std::string>& cells) {
+  std::string out;
+  for (const auto& c : cells) out += ',' + c;
+  return out;
+}
+
 std::string per_frame_csv(const EvaluationResult& result) {
-  std::string out = "method,frame_id,pixels,rmse,rel,mae,d105,d110,d125\n";
+  bool aligned = false;
+  const bool extra = any_extra(result, &aligned);
+  std::string out = "method,frame_id,pixels,rmse,rel,mae,d105,d110,d125" +
+                    (extra ? extra_header(aligned) : std::string()) + "\n";
   for (const MethodResult& m : result.methods) {
     for (std::size_t i = 0; i < m.frames.size(); ++i) {
       const FrameOutcome& f = m.frames[i];
@@ -95,6 +123,9 @@ std::string per_frame_csv(const EvaluationResult& result) {
       std::string line = csv_field(m.name) + ',' + csv_field(result.frames[i].id) + ',' +
                          std::to_string(f.object.pixels);
       append_values(line, metric_values(f.object));
+      if (extra)
+        line += f.extra ? joined(extra_csv_cells(*f.extra, aligned))
+                        : std::string(extra_csv_header(aligned).size(), ',');
       out += line + '\n';
     }
   }
@@ -102,10 +133,16 @@ std::string per_frame_csv(const EvaluationResult& result) {
 }
 
 std::string summary_csv(const EvaluationResult& result) {
-  std::string out = "method,frames,rmse,rel,mae,d105,d110,d125\n";
+  bool aligned = false;
+  const bool extra = any_extra(result, &aligned);
+  std::string out = "method,frames,rmse,rel,mae,d105,d110,d125" +
+                    (extra ? extra_header(aligned) : std::string()) + "\n";
   for (const MethodResult& m : result.methods) {
     std::string line = csv_field(m.name) + ',' + std::to_string(m.summary.frames);
     append_values(line, m.summary.metrics);
+    if (extra)
+      line += m.extra_frames > 0 ? joined(extra_summary_csv_cells(m.extra.summary(), aligned))
+                                 : std::string(extra_csv_header(aligned).size(), ',');
     out += line + '\n';
   }
   return out;

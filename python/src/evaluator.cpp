@@ -97,8 +97,16 @@ class Evaluator {
     result.protocol = resolved_protocol();
     result.selected = frames_.size();
     for (const auto& name : methods_)
-      result.methods.push_back(
-          {name, kPythonKind, "", {}, {}, metrics::DatasetAccumulator(result.protocol), {}});
+      result.methods.push_back({name,
+                                kPythonKind,
+                                "",
+                                {},
+                                {},
+                                metrics::DatasetAccumulator(result.protocol),
+                                {},
+                                {},
+                                0,
+                                false});
     std::vector<const Entry*> order;
     for (const auto& [id, e] : frames_) order.push_back(&e);
     std::sort(order.begin(), order.end(), [](const Entry* a, const Entry* b) {

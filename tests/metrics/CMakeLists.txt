@@ -33,3 +33,6 @@ hdc_add_gtest(metrics_geometry_parity_test
   SOURCES geometry_parity_test.cpp
   LIBS hdc_metrics nlohmann_json::nlohmann_json
   LABELS python)
+hdc_add_gtest(metrics_extra_cli_test
+  SOURCES extra_metrics_cli_test.cpp
+  LIBS hdc_io nlohmann_json::nlohmann_json)
