@@ -164,6 +164,16 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0))
       ->group(group);
+  app.add_flag("--extra-metrics", args->extra_metrics,
+               "Also score 3D bias / Chamfer (mm), surface normals against the GT normals, "
+               "depth-edge boundary F1 and the delta curve 1.00-1.25 (summary.json `extra`, "
+               "extra CSV columns)")
+      ->group(group);
+  app.add_flag("--aligned", args->aligned,
+               "Also score each prediction after a per-frame least-squares scale and shift to "
+               "the GT (reported beside the absolute metrics, as `aligned`); implies "
+               "--extra-metrics")
+      ->group(group);
   app.add_flag("!--no-report", args->report,
                "Skip the report (tables, error maps, report.html) in OUTDIR")
       ->group(group);
@@ -191,6 +201,8 @@ jobs::EvaluationRunOptions job_options(const EvaluationArgs& args,
   o.restart = args.restart;
   o.checkpoint_seconds = args.checkpoint_seconds;
   o.write_report = args.report;
+  o.extra_metrics = args.extra_metrics;
+  o.aligned = args.aligned;
   o.report = report;
   return o;
 }

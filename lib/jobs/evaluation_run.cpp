@@ -150,6 +150,8 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   options.shard_count = args.shard_count;
   if (!args.exclude.empty()) options.exclude = metrics::read_frame_list(args.exclude);
   options.keep_predictions = std::set<std::string>(kept.begin(), kept.end());
+  options.extra.enabled = args.extra_metrics || args.aligned;
+  options.extra.aligned = args.aligned;
 
   // Everything that decides the results: resuming is allowed only into the same run.
   const std::string on_error = args.on_error == io::OnError::kSkip ? "skip" : "fail";
@@ -157,6 +159,9 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   description.fingerprint =
       metrics::run_fingerprint(selection, protocol, method_list, kept, options.exclude, on_error,
                                args.shard_index, args.shard_count);
+  if (options.extra.enabled)
+    description.fingerprint.extra_metrics = metrics::RunFingerprint::ExtraMetrics{
+        options.extra.aligned, options.extra.geometry.max_chamfer_points};
   const metrics::RunFingerprint& fingerprint = description.fingerprint;
 
   EvaluationRunResult run;

@@ -48,6 +48,10 @@ struct EvaluationRunOptions {
   bool restart = false;              // discard an unfinished run in `out` instead of resuming it
   double checkpoint_seconds = 10.0;  // finished frames are made durable at least this often
   bool write_report = true;
+  // 3D, normals, boundary and delta-curve metrics (metrics/extra_metrics.h); `aligned` adds the
+  // per-frame scale/shift-aligned metrics and implies extra_metrics.
+  bool extra_metrics = false;
+  bool aligned = false;
   reports::ReportOptions report;  // reported rows / ablation layout of the report
   std::string command;            // recorded in summary.json (jobs/command_line.h)
 

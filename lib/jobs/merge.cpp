@@ -105,7 +105,8 @@ MergeResult run_merge(const MergeOptions& options) {
   std::vector<std::string> names;
   for (const metrics::RunMethod& m : described.fingerprint.methods) {
     metrics::MethodResult mr{
-        m.name, m.kind, m.source, {}, {}, metrics::DatasetAccumulator(result.protocol), {}};
+        m.name, m.kind, m.source, {}, {}, metrics::DatasetAccumulator(result.protocol), {}, {}, 0,
+        false};
     names.push_back(mr.name);
     result.methods.push_back(std::move(mr));
   }

@@ -83,7 +83,7 @@ nlohmann::json to_json(const RunMethod& m) {
 nlohmann::json to_json(const RunFingerprint& f) {
   nlohmann::json methods = nlohmann::json::array();
   for (const RunMethod& m : f.methods) methods.push_back(to_json(m));
-  return {{"dataset",
+  nlohmann::json j = {{"dataset",
            {{"name", f.dataset.dataset},
             {"root", f.dataset.root.string()},
             {"split", f.dataset.split},
@@ -95,6 +95,10 @@ nlohmann::json to_json(const RunFingerprint& f) {
           {"exclude", f.exclude},
           {"on_error", f.on_error},
           {"shard", {{"index", f.shard_index + 1}, {"count", f.shard_count}}}};
+  if (f.extra_metrics)
+    j["extra_metrics"] = {{"aligned", f.extra_metrics->aligned},
+                          {"max_chamfer_points", f.extra_metrics->max_chamfer_points}};
+  return j;
 }
 
 nlohmann::json to_json(const RunDescription& r) {
@@ -136,6 +140,11 @@ RunFingerprint run_fingerprint_from_json(const nlohmann::json& j, const std::str
       throw MetricsError(where + ": shard " + std::to_string(index) + "/" +
                          std::to_string(f.shard_count) + " is not K/N with 1 <= K <= N");
     f.shard_index = index - 1;
+    if (j.contains("extra_metrics")) {
+      const nlohmann::json& e = j.at("extra_metrics");
+      f.extra_metrics = RunFingerprint::ExtraMetrics{
+          e.at("aligned").get<bool>(), e.at("max_chamfer_points").get<std::size_t>()};
+    }
     return f;
   } catch (const nlohmann::json::exception& e) {
     throw MetricsError(where + ": not a run description (" + e.what() + ")");

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -61,6 +62,14 @@ struct RunFingerprint {
   std::string on_error = "fail";              // fail | skip
   std::size_t shard_index = 0;                // 0-based (written 1-based)
   std::size_t shard_count = 1;
+  // Runs with the extra metrics (issue 17) resume only into runs with the same; absent for the
+  // others, so their run.json is unchanged.
+  struct ExtraMetrics {
+    bool aligned = false;
+    std::size_t max_chamfer_points = 0;
+    bool operator==(const ExtraMetrics&) const = default;
+  };
+  std::optional<ExtraMetrics> extra_metrics;
 };
 
 // The fingerprint of a run of `methods` over `dataset` (its root made absolute).
