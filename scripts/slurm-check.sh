@@ -107,7 +107,7 @@ echo "slurm-check: single-node cluster up ($(sinfo -h -o '%P %D %c %t'))"
 # A small synthetic set and the committed reduced-width weights.
 export PATH=$build/cli:$PATH
 cd "$T/work"
-hdc-eval synth --layout transcg --out "$T/data" --scenes 4 --perspectives 2 --width 160 --height 90 >/dev/null
+hdc-eval synth --layout transcg --out "$T/data" --scenes 12 --perspectives 2 --width 160 --height 90 >/dev/null
 cp "$repo/tests/model/golden/hdcnet-smfm0-btmfm0-240x320.h5" hdcnet.h5
 
 # The README's blocks, with /data/transcg -> the synthetic set.
@@ -147,7 +147,11 @@ done
 for _ in $(seq 600); do
   [ -z "$(squeue -h -j "$jid" -o %i 2>/dev/null)" ] && break; sleep 0.2
 done
-reason=$(squeue -h -n wrap -o %r)
+# Slurm reports `Dependency` until its next scheduling cycle notices the failed task.
+for _ in $(seq 450); do
+  reason=$(squeue -h -n wrap -o %r)
+  [ "$reason" = DependencyNeverSatisfied ] && break; sleep 0.2
+done
 echo "slurm-check: task 3 killed; array ended; merge pending: $reason"
 [ "$reason" = DependencyNeverSatisfied ] || fail "merge not waiting on a never-satisfied dependency ('$reason')"
 [ ! -e runs/all/summary.json ] || fail "merge ran although task 3 failed"

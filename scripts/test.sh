@@ -9,6 +9,8 @@ echo "== Release build"
 bash scripts/build.sh build -DHDC_WERROR=ON -DHDC_REQUIRE_PYTHON=ON
 echo "== Release tests"
 ctest --test-dir build --output-on-failure -j "$(nproc)" --timeout 900
+echo "== Slurm check (a single-node cluster of its own; README's job array, merge and recovery)"
+bash scripts/slurm-check.sh build
 
 echo "== ASan+UBSan build"
 # -g1 (line tables: enough for sanitizer stack traces) compiles much faster than full -g.

@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "io/atomic_file.h"
-#include "io/path_checks.h"
 #include "io/dataset.h"
+#include "io/path_checks.h"
 #include "io/prediction_store.h"
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
@@ -105,8 +105,8 @@ MergeResult run_merge(const MergeOptions& options) {
   std::vector<std::string> names;
   for (const metrics::RunMethod& m : described.fingerprint.methods) {
     metrics::MethodResult mr{
-        m.name, m.kind, m.source, {}, {}, metrics::DatasetAccumulator(result.protocol), {}, {}, 0,
-        false};
+        m.name, m.kind, m.source, {},   {}, metrics::DatasetAccumulator(result.protocol),
+        {},     {},     0,        false};
     names.push_back(mr.name);
     result.methods.push_back(std::move(mr));
   }

@@ -84,17 +84,17 @@ nlohmann::json to_json(const RunFingerprint& f) {
   nlohmann::json methods = nlohmann::json::array();
   for (const RunMethod& m : f.methods) methods.push_back(to_json(m));
   nlohmann::json j = {{"dataset",
-           {{"name", f.dataset.dataset},
-            {"root", f.dataset.root.string()},
-            {"split", f.dataset.split},
-            {"camera", f.dataset.camera},
-            {"subsets", f.dataset.subsets}}},
-          {"protocol", to_json(f.protocol)},
-          {"methods", methods},
-          {"kept_predictions", f.kept_predictions},
-          {"exclude", f.exclude},
-          {"on_error", f.on_error},
-          {"shard", {{"index", f.shard_index + 1}, {"count", f.shard_count}}}};
+                       {{"name", f.dataset.dataset},
+                        {"root", f.dataset.root.string()},
+                        {"split", f.dataset.split},
+                        {"camera", f.dataset.camera},
+                        {"subsets", f.dataset.subsets}}},
+                      {"protocol", to_json(f.protocol)},
+                      {"methods", methods},
+                      {"kept_predictions", f.kept_predictions},
+                      {"exclude", f.exclude},
+                      {"on_error", f.on_error},
+                      {"shard", {{"index", f.shard_index + 1}, {"count", f.shard_count}}}};
   if (f.extra_metrics)
     j["extra_metrics"] = {{"aligned", f.extra_metrics->aligned},
                           {"max_chamfer_points", f.extra_metrics->max_chamfer_points}};
@@ -142,8 +142,8 @@ RunFingerprint run_fingerprint_from_json(const nlohmann::json& j, const std::str
     f.shard_index = index - 1;
     if (j.contains("extra_metrics")) {
       const nlohmann::json& e = j.at("extra_metrics");
-      f.extra_metrics = RunFingerprint::ExtraMetrics{
-          e.at("aligned").get<bool>(), e.at("max_chamfer_points").get<std::size_t>()};
+      f.extra_metrics = RunFingerprint::ExtraMetrics{e.at("aligned").get<bool>(),
+                                                     e.at("max_chamfer_points").get<std::size_t>()};
     }
     return f;
   } catch (const nlohmann::json::exception& e) {

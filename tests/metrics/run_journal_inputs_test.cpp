@@ -40,7 +40,8 @@ TEST(RunJournalInputs, ChangedInputFilesAreScoredAgain) {
   options.input_fingerprint = [&](const std::string& id) {
     return io::input_fingerprint(sources.at(id));
   };
-  const nlohmann::json fingerprint = {{"command", "test"}};
+  const RunDescription description;  // a default run; the journal only checks it is this one
+  const nlohmann::json fingerprint = to_json(description.fingerprint);
   {
     RunJournal journal(out, fingerprint, options);
     journal.add(frame(0, "a"), {});
@@ -66,7 +67,7 @@ TEST(RunJournalInputs, ChangedInputFilesAreScoredAgain) {
     EXPECT_EQ(journal.previous().size(), 2u);
     EXPECT_TRUE(journal.changed().empty());
     journal.add(frame(2, "c"), {});
-    journal.finish(nlohmann::json::object());
+    journal.finish(description);
     journal.close();
   }
   EXPECT_FALSE(fs::exists(out / ".hdc-partial"));
