@@ -17,6 +17,7 @@
 #include "io/error.h"
 #include "io/prediction_store.h"
 #include "io/stale_temp_files.h"
+#include "support/error_of.h"
 #include "support/test_support.h"
 
 namespace hdc::io {
@@ -29,17 +30,6 @@ using hdc::test::TempDir;
 
 bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const IoError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no IoError";
-  return {};
 }
 
 cv::Mat noise(int rows, int cols, int seed) {
@@ -157,12 +147,14 @@ TEST(Hdf5Store, HugeDeclaredDatasetIsAClearError) {
   const fs::path file = dir / "huge.h5";
   write_raw_store(file, "/scene1/0/d435", {100000, 100000});
   auto source = PredictionSource::open(file);
-  const std::string m = error_of([&] { source->read("scene1/0/d435"); });
+  const std::string m = test::error_of<IoError>([&] { source->read("scene1/0/d435"); });
   EXPECT_TRUE(contains(m, file.string())) << m;
   EXPECT_TRUE(contains(m, "/scene1/0/d435")) << m;
   EXPECT_TRUE(contains(m, "100000x100000")) << m;
-  write_raw_store(dir / "huge2.h5", "/scene1/0/d435", {1ULL << 62, 1ULL << 62, 4});  // overflows 64 bits
-  const std::string m2 = error_of([&] { PredictionSource::open(dir / "huge2.h5")->read("scene1/0/d435"); });
+  write_raw_store(dir / "huge2.h5", "/scene1/0/d435",
+                  {1ULL << 62, 1ULL << 62, 4});  // overflows 64 bits
+  const std::string m2 = test::error_of<IoError>(
+      [&] { PredictionSource::open(dir / "huge2.h5")->read("scene1/0/d435"); });
   EXPECT_TRUE(contains(m2, "declares")) << m2;
 }
 
@@ -174,10 +166,10 @@ TEST(Hdf5Store, VariableLengthMethodsAttributeAndSinglePrefix) {
   write_raw_store(file, "/mine/scene1/0/d435", {1, 2, 3, 4}, R"(["mine", "theirs"])");
   auto source = PredictionSource::open(file, "mine");
   EXPECT_TRUE(source->contains("scene1/0/d435"));
-  const std::string m = error_of([&] { source->read("scene1/0/d435"); });
+  const std::string m = test::error_of<IoError>([&] { source->read("scene1/0/d435"); });
   EXPECT_TRUE(contains(m, file.string() + ":/mine/scene1/0/d435")) << m;
   EXPECT_FALSE(contains(m, "/mine/mine")) << m;
-  const std::string which = error_of([&] { PredictionSource::open(file); });
+  const std::string which = test::error_of<IoError>([&] { PredictionSource::open(file); });
   EXPECT_TRUE(contains(which, "mine, theirs")) << which;
 }
 

@@ -18,6 +18,7 @@
 #include "io/npy.h"
 #include "io/path_checks.h"
 #include "io/synth.h"
+#include "support/error_of.h"
 #include "support/test_support.h"
 
 namespace hdc::io {
@@ -26,18 +27,6 @@ namespace {
 namespace fs = std::filesystem;
 using hdc::test::TempDir;
 using nlohmann::json;
-
-// The IoError f() throws (a test failure if it throws none).
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const IoError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no IoError";
-  return {};
-}
 
 bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
@@ -58,7 +47,7 @@ TEST(HostileInput, TruncatedJpegIsAnError) {
   for (const double keep : {0.5, 0.9}) {
     std::ofstream(dir / "cut.jpg", std::ios::binary | std::ios::trunc)
         << bytes.substr(0, static_cast<std::size_t>(bytes.size() * keep));
-    const std::string message = error_of([&] { read_rgb(dir / "cut.jpg"); });
+    const std::string message = test::error_of<IoError>([&] { read_rgb(dir / "cut.jpg"); });
     EXPECT_TRUE(contains(message, (dir / "cut.jpg").string())) << message;
     EXPECT_TRUE(contains(message, "corrupt or truncated")) << message;
   }
@@ -102,11 +91,12 @@ TEST(HostileInput, DamagedPngPrintsNothingButOurError) {
            [&] { read_depth(dir / "cut.png", kMillimetres); }}) {
     const std::string printed = stderr_of(read);
     EXPECT_EQ(printed, "");
-    const std::string m = error_of(read);
+    const std::string m = test::error_of<IoError>(read);
     EXPECT_TRUE(contains(m, (dir / "cut.png").string())) << m;
   }
   // A colour PNG where depth is expected still says what it is.
-  const std::string m = error_of([&] { read_depth(dir / "good.png", kMillimetres); });
+  const std::string m =
+      test::error_of<IoError>([&] { read_depth(dir / "good.png", kMillimetres); });
   EXPECT_TRUE(contains(m, "8-bit image where 16-bit depth is expected (3-channel uint8)")) << m;
 }
 
@@ -117,17 +107,17 @@ TEST(HostileInput, NotARegularFile) {
   fs::create_directories(dir / "depth.png");
   ASSERT_EQ(::mkfifo((dir / "mask.png").c_str(), 0600), 0);
   ASSERT_EQ(::mkfifo((dir / "k.npy").c_str(), 0600), 0);
-  std::string m = error_of([&] { read_depth(dir / "depth.png", kMillimetres); });
+  std::string m = test::error_of<IoError>([&] { read_depth(dir / "depth.png", kMillimetres); });
   EXPECT_TRUE(contains(m, "not a regular file (a directory)")) << m;
-  m = error_of([&] { read_mask(dir / "mask.png"); });
+  m = test::error_of<IoError>([&] { read_mask(dir / "mask.png"); });
   EXPECT_TRUE(contains(m, "not a regular file (a FIFO)")) << m;
-  m = error_of([&] { read_rgb(dir / "mask.png"); });
+  m = test::error_of<IoError>([&] { read_rgb(dir / "mask.png"); });
   EXPECT_TRUE(contains(m, "not a regular file (a FIFO)")) << m;
-  m = error_of([&] { read_npy(dir / "k.npy"); });
+  m = test::error_of<IoError>([&] { read_npy(dir / "k.npy"); });
   EXPECT_TRUE(contains(m, "not a regular file (a FIFO)")) << m;
-  m = error_of([&] { read_rgb("/dev/null"); });
+  m = test::error_of<IoError>([&] { read_rgb("/dev/null"); });
   EXPECT_TRUE(contains(m, "not a regular file (a character device)")) << m;
-  m = error_of([&] { read_rgb(dir / "absent.png"); });
+  m = test::error_of<IoError>([&] { read_rgb(dir / "absent.png"); });
   EXPECT_TRUE(contains(m, "file not found")) << m;
 }
 
@@ -155,7 +145,7 @@ TEST_F(TransCgHostile, DuplicateSceneInSplitIsAnError) {
   EXPECT_GT(before, 0u);
   j["test"].push_back(j["test"][0]);
   write_json_file(meta, j);
-  const std::string m = error_of([&] { open("test"); });
+  const std::string m = test::error_of<IoError>([&] { open("test"); });
   EXPECT_TRUE(contains(m, meta.string())) << m;
   EXPECT_TRUE(contains(m, "twice")) << m;
   EXPECT_TRUE(contains(m, "[test]")) << m;
@@ -167,7 +157,7 @@ TEST_F(TransCgHostile, DuplicatePerspectiveIsAnError) {
   json m = read_json_file(scene_meta);
   m["D435_valid_perspective_list"] = json::array({0, 1, "1"});
   write_json_file(scene_meta, m);
-  const std::string message = error_of([&] { open(); });
+  const std::string message = test::error_of<IoError>([&] { open(); });
   EXPECT_TRUE(contains(message, scene_meta.string())) << message;
   EXPECT_TRUE(contains(message, "perspective 1 twice")) << message;
 }
@@ -177,7 +167,9 @@ TEST_F(TransCgHostile, DuplicatePerspectiveIsAnError) {
 TEST_F(TransCgHostile, NonUtf8RootIsAClearError) {
   const fs::path odd = dir.path().string() + "-\xff";
   fs::rename(dir.path(), odd);
-  const std::string m = error_of([&] { open_dataset({"transcg", odd, "all", "both", {}}); });
+  const std::string m = test::error_of<IoError>([&] {
+    open_dataset({"transcg", odd, "all", "both", {}});
+  });
   fs::rename(odd, dir.path());
   EXPECT_TRUE(contains(m, "-\\xFF")) << m;
   EXPECT_TRUE(contains(m, "not valid UTF-8")) << m;
@@ -189,7 +181,8 @@ TEST_F(TransCgHostile, MissingRgbIsAnErrorWithoutDecodingIt) {
   auto dataset = open();
   const fs::path rgb = dataset->record(0).sources.rgb;
   fs::remove(rgb);
-  const std::string m = error_of([&] { dataset->load(std::size_t{0}, LoadParts{false}); });
+  const std::string m =
+      test::error_of<IoError>([&] { dataset->load(std::size_t{0}, LoadParts{false}); });
   EXPECT_TRUE(contains(m, rgb.string())) << m;
   EXPECT_TRUE(contains(m, "file not found")) << m;
   EXPECT_NO_THROW(dataset->load(std::size_t{1}, LoadParts{false}));
@@ -224,7 +217,7 @@ TEST_F(ClearGraspHostile, MissingRgbKeepsTheFrameAndFailsAtLoad) {
     EXPECT_EQ(after->size(), n) << record.id << " vanished from the frame list";
     const auto i = after->find(record.id);
     ASSERT_TRUE(i.has_value()) << record.id;
-    const std::string m = error_of([&] { after->load(*i); });
+    const std::string m = test::error_of<IoError>([&] { after->load(*i); });
     EXPECT_TRUE(contains(m, record.sources.rgb)) << m;
     EXPECT_TRUE(contains(m, record.id)) << m;
   }
@@ -237,7 +230,7 @@ TEST_F(ClearGraspHostile, DuplicateYamlKeyIsAnError) {
     if (e.path().filename() == "camera_intrinsics.yaml") yaml = e.path();
   ASSERT_FALSE(yaml.empty());
   std::ofstream(yaml, std::ios::app) << "\nfx: 1.5\n";
-  const std::string m = error_of([&] { open(); });
+  const std::string m = test::error_of<IoError>([&] { open(); });
   EXPECT_TRUE(contains(m, yaml.string())) << m;
   EXPECT_TRUE(contains(m, "key 'fx' appears twice")) << m;
 }
