@@ -41,10 +41,11 @@ def samples(root, split):
 PARTS = ("rgb", "raw_depth", "gt_depth", "mask")
 
 
-def decode(path, cam, part_cpu):
-    """Reads the four images as the peer loaders do; adds each one's CPU time to part_cpu."""
+def decode(path, cam, part_cpu, skip_rgb=False):
+    """Reads the four images as the peer loaders do (the RGB image not with skip_rgb, for a
+    scoring-only comparison); adds each one's CPU time to part_cpu."""
     t0 = time.process_time()
-    rgb = cv2.cvtColor(cv2.imread(os.path.join(path, f"rgb{cam}.png")), cv2.COLOR_BGR2RGB)
+    rgb = None if skip_rgb else cv2.cvtColor(cv2.imread(os.path.join(path, f"rgb{cam}.png")), cv2.COLOR_BGR2RGB)
     t1 = time.process_time()
     depth = cv2.imread(os.path.join(path, f"depth{cam}.png"), cv2.IMREAD_UNCHANGED)
     t2 = time.process_time()
@@ -53,13 +54,15 @@ def decode(path, cam, part_cpu):
     mask = cv2.imread(os.path.join(path, f"depth{cam}-gt-mask.png"), cv2.IMREAD_UNCHANGED)
     t4 = time.process_time()
     for name, dt in zip(PARTS, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
-        part_cpu[name] += dt
+        if name in part_cpu:
+            part_cpu[name] += dt
     return rgb, depth, gt, mask
 
 
 def prepare(rgb, depth, gt, mask, cam, min_depth, max_depth):
     scale = 1000.0 if cam == 1 else 4000.0
-    rgb = cv2.resize(rgb, (320, 240), interpolation=cv2.INTER_NEAREST)
+    if rgb is not None:
+        rgb = cv2.resize(rgb, (320, 240), interpolation=cv2.INTER_NEAREST)
     depth = cv2.resize(depth, (320, 240), interpolation=cv2.INTER_NEAREST).astype(np.float32)
     gt = cv2.resize(gt, (320, 240), interpolation=cv2.INTER_NEAREST).astype(np.float32)
     mask = cv2.resize(mask, (320, 240), interpolation=cv2.INTER_NEAREST)
@@ -94,6 +97,8 @@ def main():
     ap.add_argument("--min-depth", type=float, default=0.3)
     ap.add_argument("--max-depth", type=float, default=1.5)
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--skip-rgb", action="store_true",
+                    help="do not read the RGB image (scoring needs only depth, GT and mask)")
     ap.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     a = ap.parse_args()
     cv2.setNumThreads(1)  # one core, like a per-core comparison
@@ -101,10 +106,10 @@ def main():
     start = time.perf_counter()
     cpu_start = time.process_time()
     frames, total_mae = 0, 0.0
-    part_cpu = {name: 0.0 for name in PARTS}
+    part_cpu = {name: 0.0 for name in PARTS if not (a.skip_rgb and name == "rgb")}
     for _ in range(a.repeat):
         for path, cam in items:
-            parts = decode(path, cam, part_cpu)
+            parts = decode(path, cam, part_cpu, a.skip_rgb)
             _, depth, gt, mask = prepare(*parts, cam, a.min_depth, a.max_depth)
             r = metrics(depth, gt, mask)
             frames += 1

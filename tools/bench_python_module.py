@@ -71,9 +71,9 @@ def cli_run(exe, root, threads, out):
     return frames / seconds, (loop[-1] if loop else float("nan")), frames / cpu
 
 
-def numpy_loop(root):
+def numpy_loop(root, skip_rgb=False):
     p = subprocess.run([sys.executable, os.path.join(HERE, "bench_metrics_python.py"), root, "--split", "all",
-                        "--json"], check=True, capture_output=True, text=True)
+                        "--json"] + (["--skip-rgb"] if skip_rgb else []), check=True, capture_output=True, text=True)
     return json.loads(p.stdout)["frames_per_second"]
 
 
@@ -102,6 +102,9 @@ def main():
         result = {"cpu": cpu_model(), "frames": frames, "size": f"{args.width}x{args.height}", "threads": {}}
         numpy_fps = max(numpy_loop(root) for _ in range(args.repeat))
         result["numpy_cv2_fps"] = numpy_fps
+        # Like for like without RGB: the numpy loop reading only what scoring needs, as the module loop does.
+        numpy_no_rgb_fps = max(numpy_loop(root, skip_rgb=True) for _ in range(args.repeat))
+        result["numpy_cv2_no_rgb_fps"] = numpy_no_rgb_fps
         # The numpy loop decodes RGB too (as the peer loaders do): the same work through the module.
         result["module_with_rgb_fps_1_thread"] = max(
             module_loop(hdc_eval, root, 1, os.path.join(tmp, "rgb"), rgb=True)[0] for _ in range(args.repeat))
@@ -114,6 +117,7 @@ def main():
             best["module_vs_cli_loop"] = best["module_fps"] / best["cli_loop_fps"]
             best["module_vs_cli_process"] = best["module_fps"] / best["cli_process_fps"]
             best["module_vs_numpy"] = best["module_fps"] / numpy_fps
+            best["module_vs_numpy_no_rgb"] = best["module_fps"] / numpy_no_rgb_fps
             result["threads"][t] = best
     if args.json:
         print(json.dumps(result, indent=1))
@@ -122,11 +126,13 @@ def main():
     print(f"numpy+cv2 loop (tools/bench_metrics_python.py, 1 thread, decodes RGB too): {numpy_fps:.1f} frames/s; "
           f"module loop decoding RGB too, 1 thread: {result['module_with_rgb_fps_1_thread']:.1f} frames/s "
           f"({result['module_with_rgb_fps_1_thread'] / numpy_fps:.2f}x)")
+    print(f"numpy+cv2 loop without RGB (--skip-rgb, 1 thread): {numpy_no_rgb_fps:.1f} frames/s")
     for t, r in result["threads"].items():
         print(f"threads {t}: module loop {r['module_fps']:.1f} frames/s ({r['module_fps_per_cpu_s']:.1f} per CPU-s); "
               f"hdc-eval main job: loop {r['cli_loop_fps']:.1f} frames/s, whole process {r['cli_process_fps']:.1f} "
               f"frames/s ({r['cli_fps_per_cpu_s']:.1f} per CPU-s) -> module {r['module_vs_cli_loop']:.2f}x the CLI's "
-              f"loop, {r['module_vs_cli_process']:.2f}x its process, {r['module_vs_numpy']:.2f}x numpy+cv2")
+              f"loop, {r['module_vs_cli_process']:.2f}x its process, {r['module_vs_numpy']:.2f}x numpy+cv2, "
+              f"{r['module_vs_numpy_no_rgb']:.2f}x numpy+cv2 without RGB")
 
 if __name__ == "__main__":
     main()
