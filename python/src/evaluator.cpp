@@ -36,8 +36,12 @@ constexpr const char* kPythonKind = "python";
 
 class Evaluator {
  public:
-  Evaluator(metrics::Protocol protocol, std::vector<std::string> methods, bool keep_predictions)
-      : protocol_(std::move(protocol)), methods_(std::move(methods)), keep_(keep_predictions) {
+  Evaluator(metrics::Protocol protocol, std::vector<std::string> methods, bool keep_predictions,
+            metrics::ExtraOptions extra)
+      : protocol_(std::move(protocol)),
+        methods_(std::move(methods)),
+        keep_(keep_predictions),
+        extra_(extra) {
     if (methods_.empty()) throw metrics::MetricsError("Evaluator: no method names given");
     for (std::size_t k = 0; k < methods_.size(); ++k) {
       if (methods_[k].empty()) throw metrics::MetricsError("Evaluator: empty method name");
@@ -47,8 +51,7 @@ class Evaluator {
   }
 
   // Scores `prediction` for `frame` under the method; thread-safe (scoring runs unlocked).
-  metrics::FrameScore add(const std::string& method, const FrameObject& f,
-                          const cv::Mat& prediction) {
+  ScoredPrediction add(const std::string& method, const FrameObject& f, const cv::Mat& prediction) {
     const auto k = method_index_.find(method);
     if (k == method_index_.end()) {
       std::string names;
@@ -65,7 +68,8 @@ class Evaluator {
         throw metrics::MetricsError("frame " + frame.id + ": method " + method + " added twice");
     }
     const metrics::ScoringReference reference = metrics::prepare_reference(frame, protocol_);
-    metrics::FrameScore score = score_prediction(prediction, frame, reference, protocol_);
+    ScoredPrediction scored =
+        score_prediction(prediction, frame, reference, protocol_, extra_, "method " + method);
 
     std::lock_guard<std::mutex> lock(mutex_);
     auto [it, inserted] = frames_.try_emplace(frame.id);
@@ -82,9 +86,10 @@ class Evaluator {
     if (e.added[k->second])
       throw metrics::MetricsError("frame " + frame.id + ": method " + method + " added twice");
     e.added[k->second] = true;
-    e.results.methods[k->second].score = score;
+    e.results.methods[k->second].score = scored.score;
+    e.results.methods[k->second].extra = scored.extra;
     if (keep_) e.predictions[k->second] = prediction.clone();
-    return score;
+    return scored;
   }
 
   // The evaluation of every frame added so far, aggregated in dataset order as evaluate() does.
@@ -150,6 +155,9 @@ class Evaluator {
     const std::vector<std::string> kept = keep_ ? methods_ : std::vector<std::string>{};
     metrics::RunDescription run;
     run.fingerprint = metrics::run_fingerprint(dataset, protocol, methods, kept, {}, "fail", 0, 1);
+    if (extra_.enabled)
+      run.fingerprint.extra_metrics =
+          metrics::RunFingerprint::ExtraMetrics{extra_.aligned, extra_.geometry.max_chamfer_points};
     run.selection = metrics::run_selection(r);
 
     fs::create_directories(out);
@@ -233,6 +241,7 @@ class Evaluator {
   std::vector<std::string> methods_;
   std::map<std::string, std::size_t> method_index_;
   bool keep_;
+  metrics::ExtraOptions extra_;
   mutable std::mutex mutex_;
   std::map<std::string, Entry> frames_;
   std::shared_ptr<const io::DatasetOptions> selection_;
@@ -256,26 +265,28 @@ void register_evaluator(py::module_& m) {
                         "Collects per-frame scores under one protocol for the named methods and "
                         "aggregates them exactly as the main job does.")
       .def(py::init([](const py::handle& protocol, std::vector<std::string> methods,
-                       bool keep_predictions) {
-             return new Evaluator(protocol_argument(protocol), std::move(methods),
-                                  keep_predictions);
+                       bool keep_predictions, bool extra_metrics, bool aligned) {
+             return new Evaluator(protocol_argument(protocol), std::move(methods), keep_predictions,
+                                  extra_options(extra_metrics, aligned));
            }),
            py::arg("protocol"), py::arg("methods"), py::arg("keep_predictions") = false,
+           py::arg("extra_metrics") = false, py::arg("aligned") = false,
            "protocol: a Protocol or a name; methods: the method names; keep_predictions: keep "
            "every prediction for write()'s predictions.h5 (memory!), which `hdc-eval merge` "
-           "needs to draw its error maps")
+           "needs to draw its error maps; extra_metrics / aligned: also the main job's "
+           "--extra-metrics / --aligned metrics, per frame and in summary() and write()")
       .def(
           "add",
           [](Evaluator& e, const std::string& method, const FrameObject& frame,
              const py::handle& pred) {
             py::object holder;
             const cv::Mat prediction = depth_from_python(pred, holder, "frame " + frame.frame.id);
-            metrics::FrameScore score;
+            ScoredPrediction scored;
             {
               py::gil_scoped_release release;
-              score = e.add(method, frame, prediction);
+              scored = e.add(method, frame, prediction);
             }
-            return per_frame_values(frame.frame.id, score);
+            return per_frame_values(frame.frame.id, scored);
           },
           py::arg("method"), py::arg("frame"), py::arg("pred"),
           "scores `pred` (as hdc_eval.score) for `frame` under `method`; returns its "

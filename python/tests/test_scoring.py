@@ -231,3 +231,75 @@ def test_threads_add_concurrently(transcg_root):
     a, b = serial.summary(), parallel.summary()
     a.pop("provenance"), b.pop("provenance")
     assert a == b
+
+
+def extra_columns(row, header):
+    return {k: (float(row[k]) if row[k] else None) for k in header}
+
+
+@pytest.mark.parametrize("layout", ["transcg", "cleargrasp"])
+def test_extra_metrics_match_cli(layout, transcg_root, cleargrasp_root, tmp_path):
+    """score(..., extra_metrics=True, aligned=True) and the Evaluator give the main job's
+    --extra-metrics --aligned values: per frame, in summary.json and in the written OUTDIR."""
+    if layout == "transcg":
+        root, ds = transcg_root, hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+        dataset_args = ["--dataset", "transcg", "--root", root, "--split", "all"]
+    else:
+        root, ds = cleargrasp_root, hdc_eval.ClearGrasp(cleargrasp_root, parts=("depth", "gt", "mask"))
+        dataset_args = ["--dataset", "cleargrasp", "--root", root]
+    preds_dir = str(tmp_path / "preds")
+    preds = write_predictions(ds, preds_dir, 70)
+    cli_out = str(tmp_path / "cli")
+    run_cli(*dataset_args, "--pred", f"mine={preds_dir}", "--out", cli_out, "--no-report", "--threads", "2",
+            "--extra-metrics", "--aligned")
+    with open(os.path.join(cli_out, "per_frame.csv"), newline="") as f:
+        reader = csv.DictReader(f)
+        header = [c for c in reader.fieldnames if c.startswith(("bias", "chamfer", "normal_", "boundary_", "aligned_"))]
+        rows = {(r["method"], r["frame_id"]): r for r in reader}
+    assert "bias_mm" in header and "aligned_rmse" in header
+
+    with open(os.path.join(cli_out, "summary.json")) as f:
+        cli = json.load(f)
+    ev = hdc_eval.Evaluator(cli["protocol"]["name"], ["mine"], extra_metrics=True, aligned=True)
+    computed = 0
+    for frame in ds:
+        alone = hdc_eval.score(preds[frame.id], frame, None, extra_metrics=True, aligned=True)
+        assert ev.add("mine", frame, preds[frame.id]) == alone
+        expected = extra_columns(rows[("mine", frame.id)], header)
+        assert {k: alone[k] for k in header} == expected, frame.id
+        computed += alone["bias_mm"] is not None
+        # Without the options: the headline values only, unchanged.
+        plain = hdc_eval.score(preds[frame.id], frame)
+        assert "bias_mm" not in plain and "extra_absent" not in plain
+        assert {k: alone[k] for k in plain} == plain
+    assert computed > 0
+    assert same_method_summary(ev.summary()["methods"]["mine"], cli["methods"]["mine"])
+    out = str(tmp_path / "py")
+    ev.write(out)
+    for name in ("per_frame.csv", "summary.csv", "frames.csv", "frame_scores.jsonl"):
+        with open(os.path.join(out, name), "rb") as a, open(os.path.join(cli_out, name), "rb") as b:
+            assert a.read() == b.read(), name
+    with open(os.path.join(out, "run.json")) as f, open(os.path.join(cli_out, "run.json")) as g:
+        assert json.load(f)["fingerprint"]["extra_metrics"] == json.load(g)["fingerprint"]["extra_metrics"]
+
+
+def test_shifted_prediction_gives_its_bias_and_the_aligned_variant_removes_it(transcg_root):
+    """A prediction 2 cm behind the GT: +20 mm bias; the scale/shift-aligned RMSE is ~0."""
+    ds = hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+    frame = next(f for f in ds if hdc_eval.score(f.gt, f)["pixels"] > 100)
+    pred = np.where(frame.gt > 0, frame.gt + 0.02, 0).astype(np.float32)
+    s = hdc_eval.score(pred, frame, "transcg", aligned=True)
+    assert s["bias_mm"] == pytest.approx(20.0, abs=0.01)
+    assert s["rmse"] == pytest.approx(0.02, abs=1e-5)
+    assert s["aligned_rmse"] < 1e-4
+    assert "normal_mean_deg" in s
+
+
+def test_prediction_of_another_shape_is_refused(transcg_root):
+    ds = hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+    frame = ds[0]
+    with pytest.raises(hdc_eval.MetricsError, match=frame.id):
+        hdc_eval.score(np.ones((3, 3), np.float32), frame)
+    ev = hdc_eval.Evaluator("transcg", ["m"])
+    with pytest.raises(hdc_eval.MetricsError, match="method m"):
+        ev.add("m", frame, np.ones((7, 1000), np.float32))
