@@ -1,5 +1,7 @@
 #include "reports/eval_run.h"
 
+#include <sstream>
+
 #include <algorithm>
 
 #include <cmath>
@@ -230,7 +232,16 @@ EvalRun load_eval_run(const fs::path& dir) {
   if (fs::exists(dir / "frames.csv")) {
     const CsvTable frames = read_csv(dir / "frames.csv");
     require_header(frames, {"frame_id", "camera", "scene_type"}, (dir / "frames.csv").string());
-    for (const auto& cells : frames.rows) run.frames[cells[0]] = FrameInfo{cells[1], cells[2]};
+    const auto objects_column =
+        std::find(frames.header.begin(), frames.header.end(), "objects") - frames.header.begin();
+    for (const auto& cells : frames.rows) {
+      FrameInfo info{cells[1], cells[2], {}};
+      if (static_cast<std::size_t>(objects_column) < cells.size()) {
+        std::istringstream ids(cells[objects_column]);
+        for (std::string id; ids >> id;) info.objects.push_back(id);
+      }
+      run.frames[cells[0]] = std::move(info);
+    }
   }
   return run;
 }

@@ -49,6 +49,7 @@ struct PerFrameRow {
 struct FrameInfo {
   std::string camera;
   std::string scene_type;
+  std::vector<std::string> objects;  // frames.csv `objects` (absent in older files: empty)
 };
 
 struct EvalRun {

@@ -381,6 +381,8 @@ std::string render_report_html(const ReportData& data) {
   for (std::size_t r = 0; r < data.runs.size(); ++r) {
     out += group_section(data.runs[r], data.by_camera[r], "camera");
     out += group_section(data.runs[r], data.by_scene_type[r], "scene type");
+    if (r < data.by_object.size() && !data.by_object[r].empty())
+      out += group_section(data.runs[r], data.by_object[r], "object");
     out += depth_bin_section(data.runs[r]);
   }
 

@@ -20,6 +20,7 @@ struct ReportData {
   std::vector<std::vector<PairedDifference>> paired;     // per run
   std::vector<std::vector<GroupMetrics>> by_camera;      // per run
   std::vector<std::vector<GroupMetrics>> by_scene_type;  // per run
+  std::vector<std::vector<GroupMetrics>> by_object;      // per run (empty: no object lists)
   BootstrapOptions bootstrap;
   std::size_t max_gallery_images = 200;
   std::vector<Plot> plots;  // inline SVGs under "Plots" (reports/report_plots.h)

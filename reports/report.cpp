@@ -92,6 +92,7 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
     data.paired.push_back(std::move(paired));
     data.by_camera.push_back(breakdown(run, GroupBy::Camera));
     data.by_scene_type.push_back(breakdown(run, GroupBy::SceneType));
+    data.by_object.push_back(breakdown(run, GroupBy::Object));
   }
 
   write_table_files(data.tables[0], out_dir, "table_main");
@@ -122,6 +123,8 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
 
   write_file_atomic(out_dir / "breakdown_camera.csv", breakdown_csv(data, data.by_camera));
   write_file_atomic(out_dir / "breakdown_scene_type.csv", breakdown_csv(data, data.by_scene_type));
+  // Header only where no run lists objects (ClearGrasp), so the folder never keeps an old one.
+  write_file_atomic(out_dir / "breakdown_object.csv", breakdown_csv(data, data.by_object));
 
   std::string bins = csv_row(metric_header({"run", "method", "lo", "hi", "pixels"}));
   for (const auto& run : data.runs)

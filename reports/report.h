@@ -29,6 +29,7 @@ struct ReportOptions {
 // (created if missing; every file atomically):
 //   table_main.{csv,md,tex,html}, table_ablation.{csv,md,tex,html} (with options.ablation),
 //   intervals.csv, paired_differences.csv, breakdown_camera.csv, breakdown_scene_type.csv,
+//   breakdown_object.csv (TransCG objects; header only where no run lists any),
 //   depth_bins.csv, report.html, and the plots of report.html as standalone SVGs
 //   (plot_*.svg, reports/report_plots.h), accounting.csv, table_extra.csv and
 //   breakdown_known_novel.csv (reports/extra_tables.h).

@@ -132,23 +132,43 @@ std::vector<GroupMetrics> breakdown(const EvalRun& run, GroupBy by) {
   std::map<std::pair<std::string, std::string>, GroupMetrics> groups;
   for (const auto& row : run.per_frame) {
     if (!scored(row)) continue;
-    std::string group = "unknown";
-    if (auto it = run.frames.find(row.frame_id); it != run.frames.end())
-      group = by == GroupBy::Camera ? it->second.camera : it->second.scene_type;
-    auto& g = groups[{row.method, group}];
-    g.method = row.method;
-    g.group = group;
-    ++g.frames;
-    for (std::size_t m = 0; m < kMetricCount; ++m) g.values[m] += row.values[m];
+    const auto it = run.frames.find(row.frame_id);
+    std::vector<std::string> names;
+    if (by == GroupBy::Object) {
+      if (it != run.frames.end()) names = it->second.objects;
+    } else {
+      names.push_back(it == run.frames.end()  ? std::string("unknown")
+                      : by == GroupBy::Camera ? it->second.camera
+                                              : it->second.scene_type);
+    }
+    for (const auto& group : names) {
+      auto& g = groups[{row.method, group}];
+      g.method = row.method;
+      g.group = group;
+      ++g.frames;
+      for (std::size_t m = 0; m < kMetricCount; ++m) g.values[m] += row.values[m];
+    }
   }
   std::vector<GroupMetrics> result;
-  // Methods in summary.json order, groups alphabetical within a method.
+  // Methods in summary.json order, groups alphabetical within a method (object ids that are
+  // numbers in numeric order: 2 before 10).
+  const auto natural = [](const GroupMetrics& a, const GroupMetrics& b) {
+    const bool na =
+        !a.group.empty() && a.group.find_first_not_of("0123456789") == std::string::npos;
+    const bool nb =
+        !b.group.empty() && b.group.find_first_not_of("0123456789") == std::string::npos;
+    if (na && nb && a.group.size() != b.group.size()) return a.group.size() < b.group.size();
+    if (na != nb) return na;
+    return a.group < b.group;
+  };
   for (const auto& method : run.methods) {
+    const std::size_t first = result.size();
     for (auto& [key, g] : groups) {
       if (key.first != method.name) continue;
       for (auto& v : g.values) v /= static_cast<double>(g.frames);
       result.push_back(g);
     }
+    if (by == GroupBy::Object) std::sort(result.begin() + first, result.end(), natural);
   }
   return result;
 }

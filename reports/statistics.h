@@ -58,7 +58,9 @@ struct GroupMetrics {
   std::size_t frames = 0;
   MetricValues values{};
 };
-enum class GroupBy { Camera, SceneType };
+// By object (TransCG, from the scenes' model_list): a frame counts in the group of every object
+// its scene holds; frames listing none are left out (no "unknown" group).
+enum class GroupBy { Camera, SceneType, Object };
 std::vector<GroupMetrics> breakdown(const EvalRun& run, GroupBy by);
 
 }  // namespace hdc::reports

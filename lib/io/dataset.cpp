@@ -26,6 +26,7 @@ Frame Dataset::load(std::size_t index, const LoadParts& parts) const {
   frame.dataset = name();
   frame.camera = record.camera;
   frame.scene_type = record.scene_type;
+  frame.objects = record.objects;
   frame.sources = record.sources;
   try {
     // The decoders check the files they read; an RGB file left undecoded must be there too, or

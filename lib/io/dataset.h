@@ -40,6 +40,7 @@ struct FrameRecord {
   std::string scene_type;
   std::string split;  // TransCG: "train" | "test"; ClearGrasp: "real-test" | "real-val" |
                       // "synthetic-val" | "synthetic-test"
+  std::vector<std::string> objects;  // TransCG: the scene's model_list (object ids); else empty
   FrameSources sources;
 };
 

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "io/intrinsics.h"
 
@@ -32,6 +33,9 @@ struct Frame {
   std::string dataset;     // "transcg" | "cleargrasp"
   std::string camera;      // "d435" | "l515" | "d415" | "synthetic"
   std::string scene_type;  // TransCG: "cluttered" | "isolated"; ClearGrasp: "real" | "synthetic"
+  // TransCG: the object ids of the frame's scene (its metadata.json model_list), in file order;
+  // empty where the dataset lists none (ClearGrasp, or a scene file without model_list).
+  std::vector<std::string> objects;
   cv::Mat rgb;
   cv::Mat raw_depth;
   cv::Mat gt_depth;

@@ -95,6 +95,32 @@ std::vector<std::string> perspective_list(const json& metadata, const std::strin
   return result;
 }
 
+// The scene's object ids (model_list: integers or strings; optional, since the per-object
+// breakdown is the only reader). A duplicate is an error: it would count the frame twice.
+std::vector<std::string> object_list(const json& metadata, const std::string& file) {
+  std::vector<std::string> result;
+  const auto it = metadata.find("model_list");
+  if (it == metadata.end() || it->is_null()) return result;
+  if (!it->is_array()) throw IoError(file, "'model_list' is not a list", "", "model_list");
+  for (const json& v : *it) {
+    if (v.is_number_integer() && v.get<long long>() >= 0) {
+      result.push_back(std::to_string(v.get<long long>()));
+    } else if (v.is_string() && !v.get<std::string>().empty() &&
+               v.get<std::string>().find_first_of(" ,\t\n\r") == std::string::npos) {
+      result.push_back(v.get<std::string>());
+    } else {
+      throw IoError(file,
+                    "'model_list' holds an invalid object id (expected a non-negative integer or a "
+                    "name without spaces or commas)",
+                    "", "model_list");
+    }
+    if (std::find(result.begin(), result.end() - 1, result.back()) != result.end() - 1)
+      throw IoError(file, "'model_list' lists object " + result.back() + " twice", "",
+                    "model_list");
+  }
+  return result;
+}
+
 struct Entry {
   FrameRecord record;
   const Camera* camera;
@@ -180,6 +206,7 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
     if (!type.is_string() || (type != "cluttered" && type != "isolated"))
       throw IoError(scene_file.string(), "'type' must be \"cluttered\" or \"isolated\"", "",
                     "type");
+    const std::vector<std::string> objects = object_list(scene_metadata, scene_file.string());
     for (const Camera* camera : cameras) {
       for (const std::string& perspective :
            perspective_list(scene_metadata, camera->list_key, scene_file.string())) {
@@ -190,6 +217,7 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
         r.id = scene_name + "/" + perspective + "/" + camera->name;
         r.camera = camera->name;
         r.scene_type = type.get<std::string>();
+        r.objects = objects;
         r.split = train_scenes.count(scene) ? "train" : "test";
         const std::string n = std::to_string(camera->index);
         r.sources.rgb = (entry.folder / ("rgb" + n + ".png")).string();

@@ -103,7 +103,7 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
   }
   for (std::size_t i = 0; i < frames.size(); ++i) {
     FrameResults& f = frames[i];
-    result.frames.push_back({f.position, f.frame_id, f.camera, f.scene_type});
+    result.frames.push_back({f.position, f.frame_id, f.camera, f.scene_type, f.objects});
     for (std::size_t k = 0; k < result.methods.size(); ++k) {
       MethodResult& mr = result.methods[k];
       MethodFrameResult& m = f.methods[k];
@@ -224,6 +224,7 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     fr.frame_id = record.id;
     fr.camera = record.camera;
     fr.scene_type = record.scene_type;
+    fr.objects = record.objects;
     if (options.previous) {
       if (auto it = options.previous->find(record.id); it != options.previous->end()) {
         if (it->second.position != sel.position || it->second.methods.size() != n_methods) {

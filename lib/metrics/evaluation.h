@@ -67,6 +67,7 @@ struct EvaluatedFrame {
   std::string id;
   std::string camera;
   std::string scene_type;
+  std::vector<std::string> objects;  // io::Frame::objects
 };
 
 // One method on one frame.

@@ -73,11 +73,13 @@ nlohmann::json to_json(const FrameResults& frame) {
                          {"bins", std::move(bins)}}}});
     if (m.extra) methods.back()["extra"] = to_json(*m.extra);
   }
-  return {{"position", frame.position},
-          {"frame_id", frame.frame_id},
-          {"camera", frame.camera},
-          {"scene_type", frame.scene_type},
-          {"methods", std::move(methods)}};
+  nlohmann::json out = {{"position", frame.position},
+                        {"frame_id", frame.frame_id},
+                        {"camera", frame.camera},
+                        {"scene_type", frame.scene_type}};
+  if (!frame.objects.empty()) out["objects"] = frame.objects;
+  out["methods"] = std::move(methods);
+  return out;
 }
 
 FrameResults frame_results_from_json(const nlohmann::json& json, std::size_t methods,
@@ -87,6 +89,13 @@ FrameResults frame_results_from_json(const nlohmann::json& json, std::size_t met
   f.frame_id = text(json, "frame_id", where);
   f.camera = text(json, "camera", where);
   f.scene_type = text(json, "scene_type", where);
+  if (const auto it = json.find("objects"); it != json.end()) {
+    if (!it->is_array()) bad(where, "frame.objects", "is not a list");
+    for (const auto& o : *it) {
+      if (!o.is_string()) bad(where, "frame.objects", "holds a value that is not a string");
+      f.objects.push_back(o.get<std::string>());
+    }
+  }
   const nlohmann::json& list = member(json, "methods", where, "frame");
   if (!list.is_array() || list.size() != methods)
     bad(where, "frame.methods", "must list " + std::to_string(methods) + " method(s)");

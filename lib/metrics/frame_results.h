@@ -27,13 +27,15 @@ struct FrameResults {
   std::string frame_id;
   std::string camera;
   std::string scene_type;
+  std::vector<std::string> objects;        // io::Frame::objects (TransCG model_list)
   std::vector<MethodFrameResult> methods;  // in the evaluation's method order
 };
 
 // {"position", "frame_id", "camera", "scene_type", "methods": [{"score": {"object": sums,
 // "whole": sums, "bins": [sums...]}} | {"error": text}]}, sums = {"pixels", "sse", "sae", "sre",
 // "within": [3], "invalid"}; a method's object also holds "extra" (extra_metrics.h to_json)
-// where the run computed the extra metrics.
+// where the run computed the extra metrics. "objects" (a list of strings, after "scene_type") is
+// written only where the frame has some, and read as empty where absent.
 nlohmann::json to_json(const FrameResults& frame);
 // Inverse of to_json. Throws MetricsError naming `where` (file and line) and the field at fault,
 // also when the frame does not have exactly `methods` method entries or `bins` depth bins.

@@ -129,8 +129,8 @@ std::string per_frame_csv(const EvaluationResult& result) {
 std::string summary_csv(const EvaluationResult& result) {
   bool aligned = false;
   const bool extra = any_extra(result, &aligned);
-  std::string out = "method,frames," + metric_columns() +
-                    (extra ? extra_header(aligned) : std::string()) + "\n";
+  std::string out =
+      "method,frames," + metric_columns() + (extra ? extra_header(aligned) : std::string()) + "\n";
   for (const MethodResult& m : result.methods) {
     std::string line = csv_field(m.name) + ',' + std::to_string(m.summary.frames);
     append_values(line, m.summary.metrics);
@@ -143,9 +143,12 @@ std::string summary_csv(const EvaluationResult& result) {
 }
 
 std::string frames_csv(const EvaluationResult& result) {
-  std::string out = "frame_id,camera,scene_type\n";
+  std::string out = "frame_id,camera,scene_type,objects\n";
   for (const EvaluatedFrame& f : result.frames) {
-    out += csv_field(f.id) + ',' + csv_field(f.camera) + ',' + csv_field(f.scene_type) + '\n';
+    std::string objects;  // space-separated (ids hold no spaces: io/transcg_dataset.cpp)
+    for (const auto& o : f.objects) objects += (objects.empty() ? "" : " ") + o;
+    out += csv_field(f.id) + ',' + csv_field(f.camera) + ',' + csv_field(f.scene_type) + ',' +
+           csv_field(objects) + '\n';
   }
   return out;
 }

@@ -27,7 +27,8 @@ nlohmann::json summary_json(const EvaluationResult& result, const Provenance& pr
 std::string per_frame_csv(const EvaluationResult& result);
 // summary.csv: `method,frames,rmse,rel,mae,d105,d110,d125` (headline mean of per-frame values).
 std::string summary_csv(const EvaluationResult& result);
-// frames.csv: `frame_id,camera,scene_type` for every evaluated frame.
+// frames.csv: `frame_id,camera,scene_type,objects` for every evaluated frame (objects: the
+// TransCG scene's object ids, space-separated; empty where the dataset lists none).
 std::string frames_csv(const EvaluationResult& result);
 
 // Writes the four files into `out_dir` (created if needed). Throws io::IoError.

@@ -158,7 +158,7 @@ py::tuple frame_state(const FrameObject& f) {
   const io::Intrinsics& k = x.intrinsics;
   const io::FrameSources& s = x.sources;
   return py::make_tuple(
-      py::make_tuple(x.id, x.dataset, x.camera, x.scene_type),
+      py::make_tuple(x.id, x.dataset, x.camera, x.scene_type, x.objects),
       py::make_tuple(to_numpy(x.rgb), to_numpy(x.raw_depth), to_numpy(x.gt_depth),
                      to_numpy(x.mask)),
       py::make_tuple(k.fx, k.fy, k.cx, k.cy, k.width, k.height),
@@ -175,6 +175,7 @@ FrameObject frame_from_state(const py::tuple& t) {
   x.dataset = names[1].cast<std::string>();
   x.camera = names[2].cast<std::string>();
   x.scene_type = names[3].cast<std::string>();
+  if (names.size() > 4) x.objects = names[4].cast<std::vector<std::string>>();
   x.rgb = mat_from_numpy(pixels[0], CV_8UC3, "frame " + x.id + " rgb");
   x.raw_depth = mat_from_numpy(pixels[1], CV_32FC1, "frame " + x.id + " depth");
   x.gt_depth = mat_from_numpy(pixels[2], CV_32FC1, "frame " + x.id + " gt");
@@ -196,6 +197,7 @@ py::dict record_dict(const io::FrameRecord& r) {
   d["camera"] = r.camera;
   d["scene_type"] = r.scene_type;
   d["split"] = r.split;
+  d["objects"] = r.objects;
   d["sources"] = sources_dict(r.sources);
   return d;
 }
@@ -209,6 +211,9 @@ void bind_frame(py::module_& m) {
       .def_property_readonly("dataset", [](const FrameObject& f) { return f.frame.dataset; })
       .def_property_readonly("camera", [](const FrameObject& f) { return f.frame.camera; })
       .def_property_readonly("scene_type", [](const FrameObject& f) { return f.frame.scene_type; })
+      .def_property_readonly(
+          "objects", [](const FrameObject& f) { return f.frame.objects; },
+          "TransCG: the object ids of the frame's scene (model_list); [] where none are listed")
       .def_property_readonly(
           "index", [](const FrameObject& f) { return f.index; },
           "position in the dataset it was loaded from")

@@ -79,6 +79,7 @@ class Evaluator {
       e.results.frame_id = frame.id;
       e.results.camera = frame.camera;
       e.results.scene_type = frame.scene_type;
+      e.results.objects = frame.objects;
       e.results.methods.resize(methods_.size());
       e.added.assign(methods_.size(), false);
       e.predictions.resize(methods_.size());

@@ -1,5 +1,6 @@
 """The module's readers against `hdc-eval info` and against independent reads of the same files
 (PIL as the official TransCG loader reads them, OpenCV), bit for bit."""
+import json
 import os
 import shutil
 import struct
@@ -176,3 +177,17 @@ def test_indexing_and_iteration_agree(transcg_root):
     with pytest.raises(KeyError):
         ds.load("scene99/0/d435")
     assert ds.record(0)["id"] == ids[0]
+
+
+def test_transcg_frames_carry_their_scene_objects(transcg_root):
+    """frame.objects and record()["objects"]: the scene's model_list (the per-object breakdown's
+    groups), also after pickling."""
+    import pickle
+    ds = hdc_eval.TransCG(transcg_root, split="all", parts=("depth", "gt", "mask"))
+    for i, frame in enumerate(ds):
+        scene = frame.id.split("/")[0]
+        with open(os.path.join(transcg_root, scene, "metadata.json")) as f:
+            expected = [str(o) for o in json.load(f)["model_list"]]
+        assert frame.objects == expected, frame.id
+        assert ds.record(i)["objects"] == expected
+        assert pickle.loads(pickle.dumps(frame)).objects == expected

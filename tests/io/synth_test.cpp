@@ -6,10 +6,12 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "io/dataset.h"
 #include "io/error.h"
 #include "io/npy.h"
+#include "support/error_of.h"
 #include "support/test_support.h"
 
 namespace hdc::io {
@@ -265,6 +267,57 @@ TEST(SynthDatasets, SameSeedSameBytes) {
     EXPECT_EQ(file_bytes(a / f), file_bytes(b / f)) << f;
   }
   EXPECT_NE(file_bytes(a / "scene1/0/depth1.png"), file_bytes(c / "scene1/0/depth1.png"));
+}
+
+// Each frame carries its scene's model_list (the per-object breakdown's groups); a malformed list
+// is an error naming the scene's metadata.json and the field; a scene without one lists none.
+TEST(SynthDatasets, TransCgFramesCarryTheirSceneObjects) {
+  TempDir dir;
+  SynthOptions options;
+  options.scenes = 2;
+  options.perspectives = 1;
+  options.width = 96;
+  options.height = 54;
+  write_transcg(dir.path(), options);
+  const auto read_meta = [&](int scene) {
+    std::ifstream in(dir / ("scene" + std::to_string(scene) + "/metadata.json"));
+    return nlohmann::json::parse(in);
+  };
+  const auto write_meta = [&](int scene, const nlohmann::json& j) {
+    std::ofstream(dir / ("scene" + std::to_string(scene) + "/metadata.json")) << j.dump();
+  };
+  const auto ds = open_dataset({"transcg", dir.path(), "all", "both", {}});
+  std::size_t with_objects = 0;
+  for (std::size_t i = 0; i < ds->size(); ++i) {
+    const int scene = std::stoi(ds->record(i).id.substr(5));
+    std::vector<std::string> expected;
+    const nlohmann::json scene_meta = read_meta(scene);  // alive for the loop below
+    for (const auto& id : scene_meta["model_list"])
+      expected.push_back(std::to_string(id.get<int>()));
+    EXPECT_EQ(ds->record(i).objects, expected) << ds->record(i).id;
+    EXPECT_EQ(ds->load(i, LoadParts{false}).objects, expected) << ds->record(i).id;
+    with_objects += !expected.empty();
+  }
+  EXPECT_GT(with_objects, 0u);
+
+  nlohmann::json meta = read_meta(1);
+  meta["model_list"] = {"7", 3};  // strings and integers both name objects
+  write_meta(1, meta);
+  EXPECT_EQ(open_dataset({"transcg", dir.path(), "all", "both", {}})->record(0).objects,
+            (std::vector<std::string>{"7", "3"}));
+  meta.erase("model_list");
+  write_meta(1, meta);
+  EXPECT_TRUE(open_dataset({"transcg", dir.path(), "all", "both", {}})->record(0).objects.empty());
+  for (const nlohmann::json& bad : {nlohmann::json("1 2"), nlohmann::json::array({1, 1}),
+                                    nlohmann::json::array({"a b"}), nlohmann::json::array({-1})}) {
+    meta["model_list"] = bad;
+    write_meta(1, meta);
+    const std::string message = hdc::test::error_of<IoError>([&] {
+      open_dataset({"transcg", dir.path(), "all", "both", {}});
+    });
+    EXPECT_NE(message.find("scene1/metadata.json"), std::string::npos) << message;
+    EXPECT_NE(message.find("model_list"), std::string::npos) << message;
+  }
 }
 
 }  // namespace

@@ -290,7 +290,8 @@ TEST(OutputWriter, WritesTheOutdirContract) {
   EXPECT_NE(per_frame.find("scaled,scene1/3/d435,0,,,,,,\n"), std::string::npos);
   const std::string summary = read_text(dir / "out/summary.csv");
   EXPECT_EQ(summary.substr(0, summary.find('\n')), "method,frames,rmse,rel,mae,d105,d110,d125");
-  EXPECT_EQ(read_text(dir / "out/frames.csv").substr(0, 27), "frame_id,camera,scene_type\n");
+  EXPECT_EQ(read_text(dir / "out/frames.csv").substr(0, 35),
+            "frame_id,camera,scene_type,objects\n");
   const auto j = nlohmann::json::parse(read_text(dir / "out/summary.json"));
   EXPECT_EQ(j.at("dataset"), "transcg");
   EXPECT_EQ(j.at("protocol").at("name"), "transcg");

@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <random>
 
 #include "reports/error.h"
@@ -135,4 +138,43 @@ TEST(ReportsStatistics, BreakdownsByCameraAndSceneType) {
     if (g.method == "TDCNet" && g.group == "cluttered") {
       EXPECT_NEAR(g.values[0], 0.0124 * (0.8 + 0.9 + 1.1) / 3, 1e-12);
     }
+}
+
+// By object (frames.csv `objects`, TransCG's model_list): a frame counts for each object it lists;
+// frames listing none are in no group.
+TEST(ReportsStatistics, BreakdownByObjectCountsAFrameForEachOfItsObjects) {
+  hdc::test::TempDir dir;
+  const auto source = hdc::test::source_dir() / "tests/reports/data/eval_a";
+  for (const auto& entry : std::filesystem::directory_iterator(source))
+    if (entry.is_regular_file())
+      std::filesystem::copy_file(entry.path(), dir.path() / entry.path().filename());
+  std::ofstream(dir.path() / "frames.csv", std::ios::trunc)
+      << "frame_id,camera,scene_type,objects\n"
+         "scene1/0/d435,d435,cluttered,3 5\n"
+         "scene1/0/l515,l515,cluttered,3 5\n"
+         "scene7/2/d435,d435,isolated,\n"
+         "scene7/2/l515,l515,isolated,\n"
+         "scene9/4/d435,d435,cluttered,5\n"
+         "scene9/4/l515,l515,isolated,\n";
+  const EvalRun run = load_eval_run(dir.path());
+  EXPECT_EQ(run.frames.at("scene1/0/d435").objects, (std::vector<std::string>{"3", "5"}));
+  EXPECT_TRUE(run.frames.at("scene7/2/d435").objects.empty());
+  // HDCNet's factors: scene1/0/d435 .8, scene1/0/l515 .9, scene9/4/d435 1.1.
+  std::map<std::string, GroupMetrics> hdcnet;
+  for (const auto& g : breakdown(run, GroupBy::Object))
+    if (g.method == "HDCNet") hdcnet[g.group] = g;
+  ASSERT_EQ(hdcnet.size(), 2u);
+  EXPECT_EQ(hdcnet.at("3").frames, 2u);
+  EXPECT_NEAR(hdcnet.at("3").values[0], 0.0121 * (0.8 + 0.9) / 2, 1e-12);
+  EXPECT_EQ(hdcnet.at("5").frames, 3u);
+  EXPECT_NEAR(hdcnet.at("5").values[0], 0.0121 * (0.8 + 0.9 + 1.1) / 3, 1e-12);
+  // Numeric ids in numeric order.
+  EvalRun many = run;
+  many.frames.at("scene9/4/d435").objects = {"10", "2", "b"};
+  std::vector<std::string> order;
+  for (const auto& g : breakdown(many, GroupBy::Object))
+    if (g.method == "HDCNet") order.push_back(g.group);
+  EXPECT_EQ(order, (std::vector<std::string>{"2", "3", "5", "10", "b"}));
+  // The bundled run (frames.csv without the column) has no object groups.
+  EXPECT_TRUE(breakdown(run_a(), GroupBy::Object).empty());
 }
