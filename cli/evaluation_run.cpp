@@ -5,6 +5,10 @@
 #include <tuple>
 
 #include "cli/progress_meter.h"
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include "jobs/command_line.h"
 #include "jobs/evaluation_run.h"
 #include "metrics/evaluation.h"
@@ -208,6 +212,14 @@ jobs::EvaluationRunOptions job_options(const EvaluationArgs& args,
 }
 
 void run_evaluation_job(jobs::EvaluationRunOptions options, const EvaluationJob& job) {
+#if defined(__GLIBC__)
+  // The evaluation loop frees and allocates the same image buffers (0.3-4 MB: decoded maps,
+  // model inputs, predictions, HDF5 chunks) for every frame. Kept in the heap, they are reused;
+  // above main.cpp's 256 KB threshold each one would be mapped and faulted in again per frame
+  // (~3500 minor faults per 640x360 frame with a model).
+  mallopt(M_MMAP_THRESHOLD, 16 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 64 * 1024 * 1024);
+#endif
   ProgressMeter meter("hdc-eval");
   options.command = jobs::process_command_line();
   options.progress_interval_seconds = meter.interval_seconds();
