@@ -3,17 +3,18 @@
 # and scores it against raw depth and inpainting on the bundled demo data (scripts/demo.sh's
 # seed-1 TransCG-layout set) with tools/eval_transcg.py.
 # Usage: data/demo-weights/reproduce.sh BUILD_DIR [VARIANT]
-#   BUILD_DIR holds cli/hdc-eval; VARIANT: smfm1-btmfm1 (default; 6 epochs, ~20 min of one
-#   uncontended core), smfm1-btmfm0, smfm0-btmfm1, smfm0-btmfm0 (2 epochs each).
+#   BUILD_DIR holds cli/hdc-eval; VARIANT: smfm1-btmfm1 (default), smfm1-btmfm0, smfm0-btmfm1,
+#   smfm0-btmfm0. All four train with the same budget (data, 6 epochs = 360 steps, seed, recipe),
+#   so that the demo ablation (Table III) compares like with like; ~4-20 min of one core each.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 exe=${1:-build}/cli/hdc-eval
 variant=${2:-smfm1-btmfm1}
 case "$variant" in
   smfm1-btmfm1) flags="--smfm --btmfm";       epochs=6; arch=hdcnet ;;
-  smfm1-btmfm0) flags="--smfm --no-btmfm";    epochs=2; arch=hdcnet ;;
-  smfm0-btmfm1) flags="--no-smfm --btmfm";    epochs=2; arch=hdcnet ;;
-  smfm0-btmfm0) flags="--no-smfm --no-btmfm"; epochs=2; arch=tdcnet ;;
+  smfm1-btmfm0) flags="--smfm --no-btmfm";    epochs=6; arch=hdcnet ;;
+  smfm0-btmfm1) flags="--no-smfm --btmfm";    epochs=6; arch=hdcnet ;;
+  smfm0-btmfm0) flags="--no-smfm --no-btmfm"; epochs=6; arch=tdcnet ;;
   *) echo "unknown variant $variant" >&2; exit 1 ;;
 esac
 work=out/demo-train
