@@ -156,7 +156,11 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
                "Keep every method's predictions in OUTDIR/predictions.h5 (models' always are)")
       ->group(group);
   app.add_flag("--restart", args->restart,
-               "Discard an unfinished run in OUTDIR instead of resuming it")
+               "Start over in OUTDIR: discard an unfinished run there instead of resuming it, "
+               "and remove every file an earlier run wrote there (summary files, tables, "
+               "predictions.h5, error maps, plots, report.html; other files are kept) before "
+               "writing new ones. Without it, a different command into a finished OUTDIR is "
+               "refused")
       ->group(group);
   app.add_option("--checkpoint-seconds", args->checkpoint_seconds,
                  "Make finished frames durable (for resuming) at least this often; 0 = after "

@@ -1,10 +1,14 @@
 // `hdc-eval info`: per-frame facts of a dataset and a summary (jobs/info.h), as a text table or
 // JSON.
+#include <algorithm>
+#include <cstring>
 #include <iomanip>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli/commands.h"
 #include "jobs/info.h"
@@ -30,25 +34,60 @@ std::string number(const json& v, int precision) {
   return out.str();
 }
 
+// The frame table: the id left-aligned, the numbers right-aligned. Each column is as wide as
+// its widest cell plus one space (at least the usual width), so huge values (a focal length of
+// 1e15 px, a long id) never run into the next column.
+void print_frame_table(const json& frames, std::ostream& out) {
+  struct Column {
+    const char* header;
+    const char* key;
+    int precision;
+    std::size_t width;  // the usual width, widened below where a cell needs it
+  };
+  std::vector<Column> columns = {{"id", "id", 0, 52},
+                                 {"w", "width", 0, 6},
+                                 {"h", "height", 0, 6},
+                                 {"fx", "fx", 2, 9},
+                                 {"fy", "fy", 2, 9},
+                                 {"cx", "cx", 2, 9},
+                                 {"cy", "cy", 2, 9},
+                                 {"raw_ok", "raw_valid", 0, 9},
+                                 {"gt_ok", "gt_valid", 0, 9},
+                                 {"gt_nan", "gt_nan", 0, 8},
+                                 {"mask", "mask_pixels", 0, 8},
+                                 {"raw_min", "raw_min", 3, 8},
+                                 {"raw_max", "raw_max", 3, 8},
+                                 {"gt_min", "gt_min", 3, 8},
+                                 {"gt_max", "gt_max", 3, 8}};
+  std::vector<std::vector<std::string>> rows;
+  for (const json& f : frames) {
+    std::vector<std::string> cells;
+    for (const Column& c : columns)
+      cells.push_back(c.precision == 0 && f[c.key].is_string() ? f[c.key].get<std::string>()
+                                                               : number(f[c.key], c.precision));
+    rows.push_back(std::move(cells));
+  }
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    columns[i].width = std::max(columns[i].width, std::strlen(columns[i].header) + 1);
+    for (const auto& cells : rows)
+      columns[i].width = std::max(columns[i].width, cells[i].size() + 1);
+  }
+  const auto print_row = [&](const std::vector<std::string>& cells) {
+    out << std::left << std::setw(static_cast<int>(columns[0].width)) << cells[0] << std::right;
+    for (std::size_t i = 1; i < columns.size(); ++i)
+      out << std::setw(static_cast<int>(columns[i].width)) << cells[i];
+    out << "\n";
+  };
+  std::vector<std::string> header;
+  for (const Column& c : columns) header.push_back(c.header);
+  print_row(header);
+  for (const auto& cells : rows) print_row(cells);
+}
+
 void print_text(const json& report, std::ostream& out) {
   out << "dataset " << report["dataset"].get<std::string>() << " at "
       << report["root"].get<std::string>() << "\n";
-  out << std::left << std::setw(52) << "id" << std::right << std::setw(6) << "w" << std::setw(6)
-      << "h" << std::setw(9) << "fx" << std::setw(9) << "fy" << std::setw(9) << "cx" << std::setw(9)
-      << "cy" << std::setw(9) << "raw_ok" << std::setw(9) << "gt_ok" << std::setw(8) << "gt_nan"
-      << std::setw(8) << "mask" << std::setw(8) << "raw_min" << std::setw(8) << "raw_max"
-      << std::setw(8) << "gt_min" << std::setw(8) << "gt_max"
-      << "\n";
-  for (const json& f : report["frames"]) {
-    out << std::left << std::setw(52) << f["id"].get<std::string>() << std::right << std::setw(6)
-        << number(f["width"], 0) << std::setw(6) << number(f["height"], 0) << std::setw(9)
-        << number(f["fx"], 2) << std::setw(9) << number(f["fy"], 2) << std::setw(9)
-        << number(f["cx"], 2) << std::setw(9) << number(f["cy"], 2) << std::setw(9)
-        << number(f["raw_valid"], 0) << std::setw(9) << number(f["gt_valid"], 0) << std::setw(8)
-        << number(f["gt_nan"], 0) << std::setw(8) << number(f["mask_pixels"], 0) << std::setw(8)
-        << number(f["raw_min"], 3) << std::setw(8) << number(f["raw_max"], 3) << std::setw(8)
-        << number(f["gt_min"], 3) << std::setw(8) << number(f["gt_max"], 3) << "\n";
-  }
+  print_frame_table(report["frames"], out);
   for (const json& s : report["skipped"])
     out << "skipped " << s["id"].get<std::string>() << ": " << s["error"].get<std::string>()
         << "\n";

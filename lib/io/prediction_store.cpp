@@ -75,6 +75,10 @@ class FolderSource final : public PredictionSource {
     return c.empty() ? (path() / (id + ".{png,exr,npy}")).string() : c.front().string();
   }
 
+  std::vector<std::filesystem::path> files(const std::string& id) const override {
+    return candidates(id);
+  }
+
   cv::Mat read(const std::string& id) const override {
     check_id(id, path().string());
     const auto c = candidates(id);
@@ -203,6 +207,8 @@ class Hdf5Source final : public PredictionSource {
   std::string location(const std::string& id) const override {
     return path().string() + ":" + slash(prefix_ + id);
   }
+
+  std::vector<std::filesystem::path> files(const std::string&) const override { return {path()}; }
 
   cv::Mat read(const std::string& frame_id) const override {
     check_id(frame_id, path().string());

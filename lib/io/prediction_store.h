@@ -41,6 +41,10 @@ class PredictionSource {
   virtual cv::Mat read(const std::string& id) const = 0;
   // Where the prediction of `id` lives (file, or `file.h5:/id`), for messages.
   virtual std::string location(const std::string& id) const = 0;
+  // The files the prediction of `id` is read from, so that a resumed run notices when they
+  // change (io/input_fingerprint.h): in a folder the frame's file (none when it has none, two
+  // when it is ambiguous), for HDF5 the store file itself. Never throws.
+  virtual std::vector<std::filesystem::path> files(const std::string& id) const = 0;
 
   const std::filesystem::path& path() const { return path_; }
 

@@ -12,6 +12,7 @@ add_library(hdc_jobs STATIC
   merge.cpp
   model_method.cpp
   model_tensor.cpp
+  run_outputs.cpp
 )
 target_include_directories(hdc_jobs PUBLIC ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc_jobs PRIVATE

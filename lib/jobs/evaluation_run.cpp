@@ -3,8 +3,10 @@
 #include <charconv>
 #include <cmath>
 #include <memory>
+#include <set>
 #include <string_view>
 #include <system_error>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/directory_lock.h"
@@ -15,6 +17,7 @@
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
 #include "jobs/model_method.h"
+#include "jobs/run_outputs.h"
 #include "metrics/output_writer.h"
 #include "metrics/predictor.h"
 #include "metrics/protocol.h"
@@ -24,14 +27,26 @@ namespace hdc::jobs {
 namespace fs = std::filesystem;
 namespace {
 
+// True when `file` was modified at or after `time` (or cannot be read): conservative, since
+// file times are coarser than the run.
+bool modified_since(const fs::path& file, fs::file_time_type time) {
+  std::error_code ec;
+  const auto modified = fs::last_write_time(file, ec);
+  return ec || modified >= time;
+}
+
 // True when `out` holds the finished result of the run `fingerprint` describes and no input file
-// of the dataset changed after it was written: a resubmitted Slurm task has nothing to do.
+// (the dataset's, or a stored prediction's) changed after it was written: a resubmitted Slurm
+// task has nothing to do. A report asked for but not there (an earlier --no-report run) is
+// something to do.
 bool finished_run_is_current(const fs::path& out, const nlohmann::json& fingerprint,
-                             const io::Dataset& dataset) {
+                             const io::Dataset& dataset,
+                             const std::vector<const io::PredictionSource*>& stores,
+                             bool write_report) {
   std::error_code ec;
   const fs::path run_file = out / "run.json";
   if (fs::exists(out / ".hdc-partial", ec) || !fs::exists(out / "summary.json", ec) ||
-      !fs::exists(run_file, ec))
+      !fs::exists(run_file, ec) || (write_report && !fs::exists(out / "report.html", ec)))
     return false;
   try {
     if (nlohmann::json::parse(core::read_file(run_file)).at("fingerprint") != fingerprint)
@@ -40,12 +55,60 @@ bool finished_run_is_current(const fs::path& out, const nlohmann::json& fingerpr
     return false;
   }
   const auto finished = fs::last_write_time(run_file, ec);
+  if (ec) return false;
+  std::set<fs::path> store_files;  // an .h5 store is one file for every frame: checked once
   for (std::size_t i = 0; i < dataset.size(); ++i) {
-    const io::FrameSources& s = dataset.record(i).sources;
+    const io::FrameRecord& record = dataset.record(i);
+    const io::FrameSources& s = record.sources;
     for (const std::string* f : {&s.rgb, &s.raw_depth, &s.gt_depth, &s.mask, &s.intrinsics})
-      if (!f->empty() && (ec || fs::last_write_time(*f, ec) > finished || ec)) return false;
+      if (!f->empty() && modified_since(*f, finished)) return false;
+    for (const io::PredictionSource* store : stores)
+      for (const fs::path& f : store->files(record.id))
+        if (store_files.insert(f).second && modified_since(f, finished)) return false;
   }
   return true;
+}
+
+// An OUTDIR holding the finished result of another command is not overwritten silently: the
+// new files would sit beside the old run's (another method's predictions, error maps, tables)
+// and the folder would no longer agree with itself. Throws JobError naming the folder, what
+// differs and --restart.
+void refuse_another_finished_run(const fs::path& out, const nlohmann::json& fingerprint) {
+  std::error_code ec;
+  if (fs::exists(out / ".hdc-partial", ec)) return;  // the journal checks its own fingerprint
+  const fs::path run_file = out / "run.json";
+  const bool has_run = fs::exists(run_file, ec), has_summary = fs::exists(out / "summary.json", ec);
+  if (!has_run && !has_summary) return;
+  std::string differs;
+  try {
+    const nlohmann::json earlier =
+        nlohmann::json::parse(core::read_file(run_file)).at("fingerprint");
+    if (earlier == fingerprint) return;
+    differs = "it differs in: " + metrics::fingerprint_difference(earlier, fingerprint);
+  } catch (const std::exception&) {
+    differs = has_run ? run_file.string() + " is not a run description"
+                      : "it has summary.json but no run.json";
+  }
+  throw JobError(out.string() + " holds the finished result of a different command (" + differs +
+                 "); give --restart to replace it (the files the earlier run wrote are removed "
+                 "first; other files are kept), or choose another --out");
+}
+
+// A stored prediction read from a file this run replaces (OUTDIR/predictions.h5 rescored into
+// its own OUTDIR) would be removed under the run.
+void refuse_inputs_among_outputs(const EvaluationRunOptions& args) {
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(fs::absolute(args.out), ec);
+  if (ec) return;
+  for (const auto& [name, path] : args.predictions) {
+    const fs::path file = fs::weakly_canonical(fs::absolute(path), ec);
+    if (ec) continue;
+    const fs::path relative = file.lexically_relative(out);
+    if (!relative.empty() && *relative.begin() != ".." && is_run_output(relative))
+      throw JobError("--pred " + name + "=" + path.string() + ": the file is one that a run into " +
+                     args.out.string() +
+                     " replaces; copy it out of that folder or choose another --out");
+  }
 }
 
 }  // namespace
@@ -100,6 +163,7 @@ std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
 EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   if (const std::string reason = args.invalid_reason(); !reason.empty()) throw JobError(reason);
   io::require_utf8_path(args.out, "OUTDIR");  // before any scoring: JSON outputs hold UTF-8
+  refuse_inputs_among_outputs(args);
   const auto notice = [&args](const std::string& text) {
     if (args.notice) args.notice(text);
   };
@@ -123,8 +187,11 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
     kept.push_back(name);
     methods.push_back(std::move(m.predictor));
   }
+  std::vector<const io::PredictionSource*> stores;  // owned by their methods; for fingerprints
   for (const auto& [name, path] : args.predictions) {
-    methods.push_back(metrics::make_store_predictor(name, io::PredictionSource::open(path, name)));
+    std::unique_ptr<io::PredictionSource> source = io::PredictionSource::open(path, name);
+    stores.push_back(source.get());
+    methods.push_back(metrics::make_store_predictor(name, std::move(source)));
     method_list.push_back({name, methods.back()->kind(), methods.back()->source(), "", "",
                            fs::absolute(path).lexically_normal().string()});
   }
@@ -165,7 +232,8 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   const metrics::RunFingerprint& fingerprint = description.fingerprint;
 
   EvaluationRunResult run;
-  if (!args.restart && finished_run_is_current(args.out, metrics::to_json(fingerprint), *dataset)) {
+  if (!args.restart && finished_run_is_current(args.out, metrics::to_json(fingerprint), *dataset,
+                                               stores, args.write_report)) {
     notice(args.out.string() +
            " already holds the finished result of this command; nothing to do (--restart "
            "computes it again)");
@@ -177,7 +245,13 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   fs::create_directories(args.out);
   // One run per OUTDIR at a time, for the whole run (journal, outputs, report).
   const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(args.out);
-  if (args.restart) fs::remove_all(args.out / ".hdc-partial");
+  if (args.restart) {
+    // Everything the earlier run wrote goes before anything new is written (issue 18).
+    fs::remove_all(args.out / ".hdc-partial");
+    remove_run_outputs(args.out);
+  } else {
+    refuse_another_finished_run(args.out, metrics::to_json(fingerprint));
+  }
   metrics::RunJournalOptions journal_options;
   journal_options.methods = methods.size();
   journal_options.bins =
@@ -186,9 +260,14 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   journal_options.kept_methods = kept;
   journal_options.batch_seconds = args.checkpoint_seconds;
   if (args.checkpoint_seconds == 0.0) journal_options.batch_frames = 1;
-  journal_options.input_fingerprint = [&dataset](const std::string& id) {
+  journal_options.input_fingerprint = [&dataset, &stores](const std::string& id) {
     const auto index = dataset->find(id);
-    return index ? io::input_fingerprint(dataset->record(*index).sources) : std::string();
+    if (!index) return std::string();
+    std::string inputs = io::input_fingerprint(dataset->record(*index).sources);
+    // Where each stored-prediction method read this frame's prediction from.
+    for (const io::PredictionSource* store : stores)
+      inputs.append(1, '|').append(io::input_fingerprint(store->files(id)));
+    return inputs;
   };
   metrics::RunJournal journal(args.out, metrics::to_json(fingerprint), journal_options);
   if (!journal.changed().empty())
@@ -229,6 +308,9 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   description.selection = metrics::run_selection(result);
   description.weights = provenance.weights;
   description.report = {args.report.reported, args.report.ablation};
+  // Files of an earlier result in OUTDIR (the same command on older inputs, or a report that is
+  // not written this time) must not outlive it.
+  remove_run_outputs(args.out);
   journal.finish(description);
   metrics::write_evaluation_outputs(result, provenance, args.out);
   run.summary = args.out / "summary.json";

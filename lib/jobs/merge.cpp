@@ -12,6 +12,7 @@
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
 #include "jobs/evaluation_run.h"
+#include "jobs/run_outputs.h"
 #include "metrics/output_writer.h"
 #include "metrics/protocol.h"
 #include "metrics/provenance.h"
@@ -131,6 +132,7 @@ MergeResult run_merge(const MergeOptions& options) {
 
   fs::create_directories(out);
   const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(out);
+  remove_run_outputs(out);  // an earlier result's files must not outlive it (issue 18)
   const std::vector<std::string>& kept = described.fingerprint.kept_predictions;
   if (!kept.empty()) {
     io::PredictionStoreWriter writer(out / "predictions.h5");

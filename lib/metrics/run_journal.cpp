@@ -38,19 +38,6 @@ std::size_t batch_number(const fs::path& file) {
   return 0;
 }
 
-std::string differing_keys(const nlohmann::json& a, const nlohmann::json& b) {
-  std::string keys;
-  if (a.is_object() && b.is_object()) {
-    for (const auto& [k, v] : a.items()) {
-      if (!b.contains(k) || b[k] != v) keys += (keys.empty() ? "" : ", ") + k;
-    }
-    for (const auto& [k, v] : b.items()) {
-      if (!a.contains(k)) keys += (keys.empty() ? "" : ", ") + k;
-    }
-  }
-  return keys.empty() ? "the run description" : keys;
-}
-
 // Appends `text` to `path` and makes it durable (fsync) before returning.
 void append_durably(const fs::path& path, const std::string& text) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -71,6 +58,19 @@ void append_durably(const fs::path& path, const std::string& text) {
 }
 
 }  // namespace
+
+std::string fingerprint_difference(const nlohmann::json& a, const nlohmann::json& b) {
+  std::string keys;
+  if (a.is_object() && b.is_object()) {
+    for (const auto& [k, v] : a.items()) {
+      if (!b.contains(k) || b[k] != v) keys += (keys.empty() ? "" : ", ") + k;
+    }
+    for (const auto& [k, v] : b.items()) {
+      if (!a.contains(k)) keys += (keys.empty() ? "" : ", ") + k;
+    }
+  }
+  return keys.empty() ? "the run description" : keys;
+}
 
 std::vector<FrameResults> read_frame_scores(const fs::path& path, std::size_t methods,
                                             std::size_t bins) {
@@ -121,7 +121,7 @@ RunJournal::RunJournal(fs::path out_dir, nlohmann::json fingerprint, RunJournalO
     if (earlier != fingerprint_) {
       throw MetricsError(
           partial_.string() + " holds an unfinished run of a different command (it differs in: " +
-          differing_keys(earlier, fingerprint_) +
+          fingerprint_difference(earlier, fingerprint_) +
           "); run that command again to resume it, or give --restart to discard it and start "
           "over");
     }

@@ -92,6 +92,10 @@ class RunJournal {
   std::chrono::steady_clock::time_point last_batch_;
 };
 
+// The top-level keys in which two run fingerprints (run.json `fingerprint`) differ, e.g.
+// "methods, kept_predictions"; "the run description" when no key can be named.
+std::string fingerprint_difference(const nlohmann::json& a, const nlohmann::json& b);
+
 // The lines of a frame_scores.jsonl file, each checked (frame_results_from_json). Throws
 // MetricsError naming the file and line.
 std::vector<FrameResults> read_frame_scores(const std::filesystem::path& path, std::size_t methods,

@@ -3,7 +3,11 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
 
+#include "io/npy.h"
 #include "support/test_support.h"
 
 namespace {
@@ -123,6 +127,47 @@ TEST(InfoCommand, BadInputFailsWithOneLineNamingTheFile) {
   EXPECT_NE(run_command(exe() + " info --dataset transcg --root '" + root + "/nowhere' 2>&1", &out),
             0);
   EXPECT_NE(out.find(root + "/nowhere/metadata.json"), std::string::npos) << out;
+}
+
+// Issue 18, point 17: huge values (a focal length of 1e15 px) widen their column instead of
+// running into the next one; every line of the text table splits into the header's fields.
+TEST(InfoCommand, TextColumnsStaySeparatedForHugeValues) {
+  TempDir dir;
+  const std::string root = (dir / "t").string();
+  std::string out;
+  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out '" + root +
+                            "' --seed 3 --scenes 1 --perspectives 1 --width 96 --height 54",
+                        &out),
+            0)
+      << out;
+  const double k[9] = {1e15, 0, 2e14, 0, 3e15, 4e14, 0, 0, 1};
+  for (const char* file : {"1-camIntrinsics-D435.npy", "2-camIntrinsics-L515.npy"})
+    hdc::io::write_npy_f64(dir / "t" / "camera_intrinsics" / file, {3, 3}, k);
+  ASSERT_EQ(run_command(exe() + " info --dataset transcg --root '" + root +
+                            "' --split all --format text 2>/dev/null",
+                        &out),
+            0)
+      << out;
+  std::istringstream lines(out);
+  std::string line;
+  std::getline(lines, line);  // "dataset transcg at ..."
+  const auto fields = [](const std::string& text) {
+    std::istringstream in(text);
+    std::vector<std::string> words;
+    for (std::string w; in >> w;) words.push_back(w);
+    return words;
+  };
+  ASSERT_TRUE(std::getline(lines, line));
+  const std::vector<std::string> header = fields(line);
+  ASSERT_EQ(header.size(), 15u) << line;
+  std::size_t rows = 0;
+  while (std::getline(lines, line) && line.rfind("frames:", 0) != 0) {
+    const std::vector<std::string> cells = fields(line);
+    ASSERT_EQ(cells.size(), header.size()) << "columns run together: " << line;
+    EXPECT_NEAR(std::stod(cells[3]), 1e15 * 96 / 1280, 1.0) << line;  // fx at the 96 px frame
+    ++rows;
+  }
+  EXPECT_GT(rows, 0u) << out;
 }
 
 TEST(SynthCommand, RefusesANonEmptyFolder) {

@@ -1,15 +1,19 @@
-// A seeded random mutator over every decoder and metadata reader (issue 18, deliverable 2): each
-// target starts from a valid file, mutates it again and again (bit flips, interesting bytes,
-// inserted / deleted / repeated ranges, format tokens, truncation) and keeps the mutants that
-// gave an outcome not seen before, so later rounds explore from there. Oracles:
+// The one fuzz target of the readers (issue 18, deliverable 2): a seeded random mutator over
+// every decoder (16-bit PNG, EXR, JPEG, RGB and mask PNG, .npy, both GT-normals formats) and
+// every metadata reader (TransCG metadata.json and intrinsics, ClearGrasp YAML and JSON). Each
+// target starts from a valid file and runs, in this order: every strict prefix on a coarse grid
+// and every prefix of the first 64 bytes (the headers), fixed hostile inputs of the format (e.g.
+// .npy shapes that would overflow or allocate terabytes), then the evolving random walk: mutants
+// of the corpus (bit flips, interesting bytes, inserted / deleted / repeated ranges, format
+// tokens, random tails, truncation), keeping those that gave an outcome not seen before. Oracles:
 //  - the only acceptable outcomes are a value or an IoError whose one-line message names the
 //    file (never a crash, a hang, a sanitizer report or another exception type);
 //  - a strict prefix of a valid image, .npy or JSON file must be an error (a truncated file that
 //    decodes "successfully" is invented data; that is how the grey JPEG of issue 18 was missed).
-// Budget: HDC_FUZZ_ITERATIONS mutants per target (default 400: a few seconds each in Release);
-// HDC_FUZZ_SEED changes the random stream (the default is fixed, so CI is reproducible). A
-// failing input is saved under HDC_FUZZ_FAILURES (default: the system temp folder) and named in
-// the failure.
+// Budget: HDC_FUZZ_ITERATIONS mutants per target (default 400: a few seconds each in Release,
+// about a minute for all of them); HDC_FUZZ_SEED changes the random stream (the default is
+// fixed, so CI is reproducible). A failing input is saved under HDC_FUZZ_FAILURES (default: the
+// system temp folder) and named in the failure.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -22,6 +26,7 @@
 #include "io/dataset.h"
 #include "io/error.h"
 #include "io/image.h"
+#include "io/normals_reader.h"
 #include "io/npy.h"
 #include "io/synth.h"
 #include "support/test_support.h"
@@ -65,7 +70,7 @@ class Mutator {
   void edit(std::string& s) {
     static const unsigned char kInteresting[] = {0x00, 0x01, 0x7f, 0x80, 0xfe, 0xff, '0', '9'};
     const std::size_t at = below(s.size() + 1);
-    switch (below(9)) {
+    switch (below(10)) {
       case 0:  // flip one bit
         if (!s.empty()) s[at % s.size()] ^= static_cast<char>(1u << below(8));
         break;
@@ -96,6 +101,13 @@ class Mutator {
           s.replace(at, std::min(t.size(), s.size() - at), t);
         }
         break;
+      case 8: {  // a random tail (up to 2 KiB) after the first bytes
+        std::string tail(below(2049), '\0');
+        for (char& c : tail) c = static_cast<char>(rng_());
+        s.resize(std::min<std::size_t>(s.size(), below(64)));
+        s += tail;
+        break;
+      }
       default:  // truncate
         s.resize(at);
         break;
@@ -164,7 +176,9 @@ void save_failure(const std::string& name, const std::string& bytes, std::string
   *where = file.string();
 }
 
-void fuzz(const std::string& name, const Target& target) {
+// `fixed`: hostile inputs of the format, tried before the random walk.
+void fuzz(const std::string& name, const Target& target,
+          const std::vector<std::string>& fixed = {}) {
   const std::string good = bytes_of(target.file);
   ASSERT_FALSE(good.empty()) << target.file;
   ASSERT_NO_THROW(target.decode()) << "the seed input must decode";
@@ -201,17 +215,23 @@ void fuzz(const std::string& name, const Target& target) {
     }
     if (seen.insert(outcome).second && corpus.size() < 64) corpus.push_back(input);
   };
-  // Every strict prefix on a coarse grid, then the evolving random walk.
+  // Every strict prefix on a coarse grid and in the header, the fixed inputs, then the evolving
+  // random walk.
+  std::set<std::size_t> prefixes;
   const std::size_t step = std::max<std::size_t>(1, good.size() / 24);
-  for (std::size_t n = 0; n < good.size(); n += step)
-    run(good.substr(0, n), target.prefix_must_fail);
+  for (std::size_t n = 0; n < good.size(); n += step) prefixes.insert(n);
+  for (std::size_t n = 0; n < std::min<std::size_t>(good.size(), 64); ++n) prefixes.insert(n);
+  for (std::size_t n : prefixes) run(good.substr(0, n), target.prefix_must_fail);
+  for (const std::string& input : fixed) run(input, false);
   for (std::size_t i = 0; i < budget; ++i) {
     const std::string& parent = corpus[mutator.below(corpus.size())];
     run(mutator.mutate(parent), false);
   }
   put(target.file, good);
-  std::cout << "[ fuzz ] " << name << ": " << budget << " mutants, " << seen.size()
-            << " distinct outcomes, " << corpus.size() << " in the corpus\n";
+  EXPECT_GT(seen.size(), 1u) << name << ": no input was refused (the oracles never ran)";
+  std::cout << "[ fuzz ] " << name << ": " << prefixes.size() << " prefixes, " << fixed.size()
+            << " fixed inputs, " << budget << " mutants, " << seen.size() << " distinct outcomes, "
+            << corpus.size() << " in the corpus\n";
 }
 
 class FuzzReaders : public ::testing::Test {
@@ -238,14 +258,53 @@ TEST_F(FuzzReaders, ImageDecoders) {
   fuzz("png-mask", {dir / "m.png", [&] { read_mask(dir / "m.png"); }, true, none});
 }
 
+// Header edits that keep the file well-formed but declare hostile shapes: they must not
+// allocate absurd memory or overflow.
+std::vector<std::string> hostile_shapes(const std::string& good, const std::string& shape) {
+  std::vector<std::string> out;
+  const auto at = good.find(shape);
+  if (at == std::string::npos) return out;
+  for (const char* hostile : {"(99999999999, 99999999999)", "(-3, 3)", "(3, 3, 0)", "()", "(3,)",
+                              "(9223372036854775807,)", "(0, 0)", "(4294967296, 4294967296)"}) {
+    std::string bytes = good;
+    bytes.replace(at, shape.size(), hostile);
+    out.push_back(std::move(bytes));
+  }
+  return out;
+}
+
 TEST_F(FuzzReaders, Npy) {
   const float values[6] = {0.5f, 1.0f, 1.5f, 2.0f, 2.5f, 3.0f};
   write_npy(dir / "p.npy", {2, 3}, values);
-  fuzz("npy", {dir / "p.npy",
-               [&] { read_npy(dir / "p.npy"); },
-               true,
-               {"(", ")", ",", "'<f4'", "'<f8'", "'|u1'", "True", "False", "99999999999", "-1",
-                "'descr'", "'shape'", "'fortran_order'", "{", "}"}});
+  fuzz("npy",
+       {dir / "p.npy",
+        [&] { read_npy(dir / "p.npy"); },
+        true,
+        {"(", ")", ",", "'<f4'", "'<f8'", "'|u1'", "True", "False", "99999999999", "-1", "'descr'",
+         "'shape'", "'fortran_order'", "{", "}"}},
+       hostile_shapes(bytes_of(dir / "p.npy"), "(2, 3)"));
+  const double k[9] = {900, 0, 640, 0, 900, 360, 0, 0, 1};
+  write_npy_f64(dir / "k.npy", {3, 3}, k);
+  fuzz("npy-f64",
+       {dir / "k.npy",
+        [&] { read_npy_f64(dir / "k.npy", nullptr); },
+        true,
+        {"(", ")", "'<f8'", "'<f4'", "(3, 3)", "(9,)"}},
+       hostile_shapes(bytes_of(dir / "k.npy"), "(3, 3)"));
+}
+
+TEST_F(FuzzReaders, NormalsReaders) {
+  cv::Mat normals(24, 32, CV_32FC3, cv::Scalar(0.0f, 0.0f, -1.0f));
+  cv::randu(normals, cv::Scalar(-1.0, -1.0, -1.0), cv::Scalar(1.0, 1.0, 0.0));
+  write_exr_rgb(dir / "n.exr", normals);
+  cv::Mat encoded(24, 32, CV_8UC3);
+  cv::randu(encoded, 0, 255);
+  write_rgb(dir / "n.png", encoded);
+  const std::vector<std::string> none;
+  fuzz("cleargrasp-normals-exr",
+       {dir / "n.exr", [&] { read_cleargrasp_normals(dir / "n.exr"); }, true, none});
+  fuzz("transcg-normals-png",
+       {dir / "n.png", [&] { read_transcg_normals(dir / "n.png"); }, true, none});
 }
 
 TEST_F(FuzzReaders, MetadataReaders) {
