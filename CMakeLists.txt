@@ -94,8 +94,8 @@ if(NOT HDC_GIT_COMMIT)
 endif()
 
 # Libraries include each other as "io/...", "metrics/...", "model/...", "calib/...",
-# and "reports/...".
-set(HDC_INCLUDE_DIRS ${CMAKE_SOURCE_DIR}/lib ${CMAKE_SOURCE_DIR})
+# "reports/...", each visible only to the targets that link it (cmake/HdcIncludeRoot.cmake).
+include(cmake/HdcIncludeRoot.cmake)
 
 add_subdirectory(lib/core)
 add_subdirectory(lib/io)

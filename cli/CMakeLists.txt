@@ -14,7 +14,7 @@ add_executable(hdc-eval
   compare_command.cpp
   protocols_command.cpp
 )
-target_include_directories(hdc-eval PRIVATE ${HDC_INCLUDE_DIRS})
+hdc_include_root(hdc-eval cli PRIVATE)
 target_compile_definitions(hdc-eval PRIVATE
   HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
 target_link_libraries(hdc-eval PRIVATE hdc_io CLI11::CLI11 nlohmann_json::nlohmann_json)

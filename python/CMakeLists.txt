@@ -13,7 +13,6 @@ pybind11_add_module(hdc_eval_native MODULE NO_EXTRAS
   src/evaluator.cpp
   src/model_runner.cpp
 )
-target_include_directories(hdc_eval_native PRIVATE ${HDC_INCLUDE_DIRS})
 target_compile_definitions(hdc_eval_native PRIVATE
   HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
 target_link_libraries(hdc_eval_native PRIVATE hdc_io hdc_metrics hdc_model hdc_jobs

@@ -26,8 +26,9 @@ add_library(hdc_reports STATIC
   text_encoding.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/paper_tables_data.cpp
 )
-# Only io/frame.h (header-only) is used from lib/io, so hdc_io is not linked.
-target_include_directories(hdc_reports PUBLIC ${HDC_INCLUDE_DIRS})
+# Reports read the OUTDIR formats, whose types live in lib/metrics (metrics/summary.h,
+# metrics/provenance.h, metrics/metric_keys.h); its error-map panels take an io::Frame.
+hdc_include_root(hdc_reports reports)
 target_link_libraries(hdc_reports
-  PUBLIC hdc_core opencv_core opencv_imgproc nlohmann_json::nlohmann_json
+  PUBLIC hdc_core hdc_metrics hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
   PRIVATE opencv_imgcodecs)

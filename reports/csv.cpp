@@ -18,8 +18,10 @@ CsvTable read_csv(const std::filesystem::path& path) {
   if (!in) throw ReportsError(path.string(), "cannot open file");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  return parse_csv(buffer.str(), path.string());
+}
 
+CsvTable parse_csv(const std::string& text, const std::string& file) {
   std::vector<std::vector<std::string>> records;
   std::vector<std::string> record;
   std::string field;
@@ -59,21 +61,20 @@ CsvTable read_csv(const std::filesystem::path& path) {
       field_started = true;
     }
   }
-  if (quoted) throw ReportsError(path.string(), "unterminated quoted field");
+  if (quoted) throw ReportsError(file, "unterminated quoted field");
   if (field_started || !field.empty() || !record.empty()) {
     record.push_back(std::move(field));
     records.push_back(std::move(record));
   }
-  if (records.empty()) throw ReportsError(path.string(), "empty CSV file (no header)");
+  if (records.empty()) throw ReportsError(file, "empty CSV file (no header)");
 
   CsvTable table;
   table.header = std::move(records.front());
   for (std::size_t r = 1; r < records.size(); ++r) {
     if (records[r].size() != table.header.size())
-      throw ReportsError(path.string(), "line " + std::to_string(r + 1) + " has " +
-                                            std::to_string(records[r].size()) +
-                                            " cells, header has " +
-                                            std::to_string(table.header.size()));
+      throw ReportsError(file, "line " + std::to_string(r + 1) + " has " +
+                                   std::to_string(records[r].size()) + " cells, header has " +
+                                   std::to_string(table.header.size()));
     table.rows.push_back(std::move(records[r]));
   }
   return table;

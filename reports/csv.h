@@ -21,6 +21,8 @@ struct CsvTable {
 // Parses a whole CSV file (quoted fields, "" escapes, LF or CRLF). Throws ReportsError naming the
 // file and line for a missing file, an empty file or a row with the wrong number of cells.
 CsvTable read_csv(const std::filesystem::path& path);
+// The same for CSV text; errors name `file`, the file the text is (or will be) in.
+CsvTable parse_csv(const std::string& text, const std::string& file);
 
 // Writing: the project's one CSV quoting (lib/core/csv.h).
 using core::csv_field;

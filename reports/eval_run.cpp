@@ -7,6 +7,9 @@
 #include <fstream>
 #include <limits>
 
+#include "metrics/error.h"
+#include "metrics/metric_keys.h"
+#include "metrics/output_writer.h"
 #include "reports/error.h"
 
 namespace hdc::reports {
@@ -15,43 +18,35 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 namespace fs = std::filesystem;
 
-double number_or_nan(const nlohmann::json& object, const char* key, const std::string& file,
-                     const std::string& where) {
-  auto it = object.find(key);
-  if (it == object.end() || it->is_null()) return kNaN;
-  if (!it->is_number()) throw ReportsError(file, where + "." + key + " is not a number");
-  return it->get<double>();
+// The per_frame.csv / summary.csv header up to the metric columns, then the metric keys.
+std::vector<std::string> with_metric_columns(std::vector<std::string> head) {
+  for (const metrics::MetricKey& m : metrics::kMetricKeys) head.push_back(m.key);
+  return head;
 }
 
-MetricValues metric_values(const nlohmann::json& object, const std::string& file,
-                           const std::string& where) {
-  MetricValues values;
-  if (object.is_null()) {  // a method that scored no frame
-    values.fill(kNaN);
-    return values;
-  }
-  if (!object.is_object()) throw ReportsError(file, where + " is not an object");
-  for (std::size_t m = 0; m < kMetricCount; ++m)
-    values[m] = number_or_nan(object, metric_infos()[m].key, file, where);
-  return values;
+MethodSummary method_summary(const std::string& name, const metrics::SummaryMethod& m,
+                             const metrics::Provenance& provenance) {
+  MethodSummary out;
+  out.name = name;
+  out.frames = static_cast<long long>(m.summary.frames);
+  out.skipped = static_cast<long long>(m.skipped);
+  out.empty_mask = static_cast<long long>(m.summary.empty_mask);
+  out.metrics = metric_array(m.summary.metrics);
+  out.whole_image = metric_array(m.summary.whole_image);
+  out.pooled = metric_array(m.summary.pooled);
+  for (const metrics::DepthBinSummary& b : m.summary.depth_bins)
+    out.depth_bins.push_back(
+        {b.lo, b.hi, static_cast<long long>(b.pixels), metric_array(b.metrics)});
+  if (auto w = provenance.weights.find(name); w != provenance.weights.end())
+    out.weights = w->second;
+  return out;
 }
 
-MetricValues all_nan() {
-  MetricValues values;
-  values.fill(kNaN);
-  return values;
-}
-
-long long integer_field(const nlohmann::json& object, const char* key, const std::string& file,
-                        const std::string& where, bool required) {
-  auto it = object.find(key);
-  if (it == object.end()) {
-    if (required) throw ReportsError(file, where + "." + key + " is missing");
-    return 0;
-  }
-  if (!it->is_number_integer() && !it->is_number_unsigned())
-    throw ReportsError(file, where + "." + key + " is not an integer");
-  return it->get<long long>();
+// The tables' view of the summary (EvalRun::methods).
+void set_summary(EvalRun& run, metrics::Summary summary) {
+  run.summary = std::move(summary);
+  for (const auto& [name, m] : run.summary.methods)
+    run.methods.push_back(method_summary(name, m, run.summary.provenance));
 }
 
 double parse_cell(const std::string& cell, const std::string& file, std::size_t line,
@@ -94,8 +89,8 @@ std::string EvalRun::name() const {
 }
 
 std::string EvalRun::protocol_name() const {
-  auto it = protocol.find("name");
-  return it != protocol.end() && it->is_string() ? it->get<std::string>() : "unnamed";
+  auto it = summary.protocol.find("name");
+  return it != summary.protocol.end() && it->is_string() ? it->get<std::string>() : "unnamed";
 }
 
 const MethodSummary* EvalRun::find_method(const std::string& name) const {
@@ -135,73 +130,16 @@ EvalRun load_eval_run(const fs::path& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw ReportsError(sfile, std::string("invalid JSON: ") + e.what());
   }
-  if (!summary.is_object()) throw ReportsError(sfile, "top level is not an object");
-  if (auto it = summary.find("dataset"); it != summary.end() && it->is_string())
-    run.dataset = it->get<std::string>();
-  else
-    throw ReportsError(sfile, "dataset is missing or not a string");
-  auto protocol = summary.find("protocol");
-  if (protocol == summary.end() || !protocol->is_object() || !protocol->contains("name"))
-    throw ReportsError(sfile, "protocol is missing or has no name");
-  run.protocol = *protocol;
-  run.frames_total = integer_field(summary, "frames_total", sfile, "summary", false);
-  if (auto p = summary.find("provenance"); p != summary.end() && p->is_object())
-    run.provenance = *p;
-  else
-    run.provenance = nlohmann::json::object();
-
-  auto methods = summary.find("methods");
-  if (methods == summary.end() || !methods->is_object() || methods->empty())
-    throw ReportsError(sfile, "methods is missing or empty");
-  const nlohmann::json weights = run.provenance.value("weights", nlohmann::json::object());
-  for (auto it = methods->begin(); it != methods->end(); ++it) {
-    const std::string where = "methods." + it.key();
-    MethodSummary m;
-    m.name = it.key();
-    m.frames = integer_field(*it, "frames", sfile, where, true);
-    m.skipped = integer_field(*it, "skipped", sfile, where, false);
-    m.empty_mask = integer_field(*it, "empty_mask", sfile, where, false);
-    auto metrics = it->find("metrics");
-    if (metrics == it->end()) throw ReportsError(sfile, where + ".metrics is missing");
-    m.metrics = metric_values(*metrics, sfile, where + ".metrics");
-    m.whole_image = it->contains("whole_image")
-                        ? metric_values((*it)["whole_image"], sfile, where + ".whole_image")
-                        : all_nan();
-    m.pooled = it->contains("pooled") ? metric_values((*it)["pooled"], sfile, where + ".pooled")
-                                      : all_nan();
-    if (auto bins = it->find("depth_bins"); bins != it->end()) {
-      if (!bins->is_array()) throw ReportsError(sfile, where + ".depth_bins is not an array");
-      for (std::size_t b = 0; b < bins->size(); ++b) {
-        const auto& bin = (*bins)[b];
-        const std::string bwhere = where + ".depth_bins[" + std::to_string(b) + "]";
-        DepthBin d;
-        d.lo = number_or_nan(bin, "lo", sfile, bwhere);
-        d.hi = number_or_nan(bin, "hi", sfile, bwhere);
-        if (!std::isfinite(d.lo) || !std::isfinite(d.hi))
-          throw ReportsError(sfile, bwhere + " needs numeric lo and hi");
-        d.pixels = integer_field(bin, "pixels", sfile, bwhere, false);
-        d.values = metric_values(bin, sfile, bwhere);
-        m.depth_bins.push_back(d);
-      }
-    }
-    if (auto w = weights.find(m.name); w != weights.end() && w->is_object()) {
-      WeightsProvenance p;
-      p.file = w->value("file", "");
-      p.sha256 = w->value("sha256", "");
-      p.arch = w->value("arch", "");
-      if (auto f = w->find("smfm"); f != w->end() && f->is_boolean()) p.smfm = f->get<bool>();
-      if (auto f = w->find("btmfm"); f != w->end() && f->is_boolean()) p.btmfm = f->get<bool>();
-      m.weights = p;
-    }
-    run.methods.push_back(std::move(m));
+  try {
+    set_summary(run, metrics::summary_from_json(summary, sfile));
+  } catch (const metrics::MetricsError& e) {
+    throw ReportsError(e.what());  // names the file and the field
   }
 
   const fs::path per_frame_path = dir / "per_frame.csv";
   const std::string pfile = per_frame_path.string();
   const CsvTable per_frame = read_csv(per_frame_path);
-  require_header(per_frame,
-                 {"method", "frame_id", "pixels", "rmse", "rel", "mae", "d105", "d110", "d125"},
-                 pfile);
+  require_header(per_frame, with_metric_columns({"method", "frame_id", "pixels"}), pfile);
   run.per_frame.reserve(per_frame.rows.size());
   for (std::size_t r = 0; r < per_frame.rows.size(); ++r) {
     const auto& cells = per_frame.rows[r];
@@ -214,7 +152,7 @@ EvalRun load_eval_run(const fs::path& dir) {
       throw ReportsError(pfile, "line " + std::to_string(line) + ": pixels must be >= 0");
     row.pixels = static_cast<long long>(pixels);
     for (std::size_t m = 0; m < kMetricCount; ++m)
-      row.values[m] = parse_cell(cells[3 + m], pfile, line, metric_infos()[m].key);
+      row.values[m] = parse_cell(cells[3 + m], pfile, line, metrics::kMetricKeys[m].key);
     if (!run.find_method(row.method))
       throw ReportsError(pfile, "line " + std::to_string(line) + ": method '" + row.method +
                                     "' is not in summary.json");
@@ -223,8 +161,7 @@ EvalRun load_eval_run(const fs::path& dir) {
 
   if (fs::exists(dir / "summary.csv")) {
     run.summary_csv = read_csv(dir / "summary.csv");
-    require_header(run.summary_csv,
-                   {"method", "frames", "rmse", "rel", "mae", "d105", "d110", "d125"},
+    require_header(run.summary_csv, with_metric_columns({"method", "frames"}),
                    (dir / "summary.csv").string());
   }
   if (fs::exists(dir / "frames.csv")) {
@@ -232,6 +169,25 @@ EvalRun load_eval_run(const fs::path& dir) {
     require_header(frames, {"frame_id", "camera", "scene_type"}, (dir / "frames.csv").string());
     for (const auto& cells : frames.rows) run.frames[cells[0]] = FrameInfo{cells[1], cells[2]};
   }
+  return run;
+}
+
+EvalRun make_eval_run(const fs::path& dir, const metrics::EvaluationResult& result,
+                      const metrics::Provenance& provenance) {
+  EvalRun run;
+  run.dir = dir;
+  set_summary(run, metrics::make_summary(result, provenance));
+  // per_frame.csv's rows: round-tripping numbers (%.17g) read back as these very values.
+  for (const metrics::MethodResult& m : result.methods)
+    for (std::size_t i = 0; i < m.frames.size(); ++i) {
+      const metrics::FrameOutcome& f = m.frames[i];
+      if (!f.scored) continue;
+      run.per_frame.push_back({m.name, result.frames[i].id, static_cast<long long>(f.object.pixels),
+                               metric_array(metrics::metric_values(f.object))});
+    }
+  run.summary_csv = parse_csv(metrics::summary_csv(result), (dir / "summary.csv").string());
+  for (const metrics::EvaluatedFrame& f : result.frames)
+    run.frames[f.id] = FrameInfo{f.camera, f.scene_type};
   return run;
 }
 

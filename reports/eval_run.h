@@ -1,5 +1,7 @@
-// One evaluation folder (OUTDIR) as the reports read it: summary.json, per_frame.csv,
-// summary.csv and frames.csv (contract in the project's interfaces).
+// One evaluation (OUTDIR) as the reports read it: summary.json (metrics::Summary), per_frame.csv,
+// summary.csv and frames.csv (docs/formats.md). Made from the in-memory result by the job that
+// scored the frames, or read back from the folder (`hdc-eval report --from`): the same values
+// either way.
 #pragma once
 
 #include <filesystem>
@@ -9,6 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "metrics/evaluation.h"
+#include "metrics/provenance.h"
+#include "metrics/summary.h"
 #include "reports/csv.h"
 #include "reports/metric_set.h"
 
@@ -20,15 +25,7 @@ struct DepthBin {
   MetricValues values{};
 };
 
-// Where a method's weights came from (summary.json provenance.weights[NAME]).
-struct WeightsProvenance {
-  std::string file;
-  std::string sha256;
-  std::string arch;
-  std::optional<bool> smfm;  // present only where the weights record the fusion flags
-  std::optional<bool> btmfm;
-};
-
+// One method of summary.json as the tables read it.
 struct MethodSummary {
   std::string name;
   long long frames = 0, skipped = 0, empty_mask = 0;
@@ -36,7 +33,7 @@ struct MethodSummary {
   MetricValues whole_image{};  // NaN where absent
   MetricValues pooled{};
   std::vector<DepthBin> depth_bins;
-  std::optional<WeightsProvenance> weights;
+  std::optional<metrics::WeightsProvenance> weights;  // provenance.weights[name] (models)
 };
 
 struct PerFrameRow {
@@ -53,11 +50,8 @@ struct FrameInfo {
 
 struct EvalRun {
   std::filesystem::path dir;
-  std::string dataset;
-  nlohmann::json protocol;  // {"name": ..., every parameter}
-  long long frames_total = 0;
-  std::vector<MethodSummary> methods;  // in summary.json order (alphabetical: JSON object)
-  nlohmann::json provenance;           // as stored (object; may be empty)
+  metrics::Summary summary;  // summary.json: dataset, protocol, counts, methods, provenance
+  std::vector<MethodSummary> methods;  // summary.methods for the tables, in its (name) order
   std::vector<PerFrameRow> per_frame;
   CsvTable summary_csv;                     // verbatim, for the report's read-back table
   std::map<std::string, FrameInfo> frames;  // frame_id -> camera / scene type (frames.csv)
@@ -65,6 +59,8 @@ struct EvalRun {
   // What the run goes by in tables and report.html: its folder's name ("eval_a" for
   // "/x/eval_a/", the current folder's name for ".").
   std::string name() const;
+  const std::string& dataset() const { return summary.dataset; }
+  const nlohmann::json& protocol() const { return summary.protocol; }
   std::string protocol_name() const;
   const MethodSummary* find_method(const std::string& name) const;
 };
@@ -73,6 +69,11 @@ struct EvalRun {
 // summary.csv and frames.csv are read where present. Throws ReportsError naming the file and
 // the field or line at fault.
 EvalRun load_eval_run(const std::filesystem::path& dir);
+
+// The evaluation `result` with `provenance`, as metrics::write_evaluation_outputs writes it into
+// `dir`, without reading the files back: equal to load_eval_run(dir) after that write.
+EvalRun make_eval_run(const std::filesystem::path& dir, const metrics::EvaluationResult& result,
+                      const metrics::Provenance& provenance);
 
 // "name (key=value, key=value, ...)" from a protocol object; parameters in key order.
 std::string describe_protocol(const nlohmann::json& protocol);

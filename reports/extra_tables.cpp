@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -31,15 +30,6 @@ std::string full(const nlohmann::json& v) {
   return b;
 }
 
-nlohmann::json read_summary(const EvalRun& run) {
-  const auto path = run.dir / "summary.json";
-  std::ifstream in(path);
-  if (!in) throw ReportsError(path.string(), "cannot read");
-  auto j = nlohmann::json::parse(in, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) throw ReportsError(path.string(), "not a JSON object");
-  return j;
-}
-
 long long count(const nlohmann::json& j, const char* key) {
   const auto it = j.find(key);
   if (it == j.end()) return 0;
@@ -59,12 +49,9 @@ std::string absent_text(const nlohmann::json& group) {
 
 // Skip reasons, grouped: the text after the frame/file prefix is too specific, so group by the
 // whole message (one line per distinct message, with its count).
-std::string skipped_text(const nlohmann::json& method) {
+std::string skipped_text(const metrics::SummaryMethod& method) {
   std::map<std::string, long long> reasons;
-  if (method.contains("skipped_frames") && method["skipped_frames"].is_array())
-    for (const auto& s : method["skipped_frames"])
-      if (s.contains("message") && s["message"].is_string())
-        ++reasons[s["message"].get<std::string>()];
+  for (const metrics::SkippedFrame& s : method.skipped_frames) ++reasons[s.message];
   std::string out;
   for (const auto& [r, n] : reasons)
     out += (out.empty() ? "" : "; ") + r + " (" + std::to_string(n) + ")";
@@ -76,14 +63,13 @@ struct Accounting {
   std::string skipped_reasons;
 };
 
-Accounting accounting(const nlohmann::json& summary, const nlohmann::json& method) {
+Accounting accounting(const metrics::Summary& summary, const metrics::SummaryMethod& method) {
   Accounting a;
-  a.selected = summary.contains("frames_selected") ? count(summary, "frames_selected")
-                                                   : count(summary, "frames_total");
-  a.scored = count(method, "frames");
-  a.empty = count(method, "empty_mask");
-  a.skipped = count(method, "skipped");
-  a.invalid = count(method, "invalid_predictions");
+  a.selected = static_cast<long long>(summary.frames_selected);
+  a.scored = static_cast<long long>(method.summary.frames);
+  a.empty = static_cast<long long>(method.summary.empty_mask);
+  a.skipped = static_cast<long long>(method.skipped);
+  a.invalid = static_cast<long long>(method.summary.invalid_predictions);
   a.skipped_reasons = skipped_text(method);
   return a;
 }
@@ -110,40 +96,37 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
   ExtraTables t;
   t.accounting_csv = csv_row({"run", "method", "frames_selected", "scored", "empty_mask", "skipped",
                               "skipped_reasons", "invalid_prediction_pixels"});
-  t.extra_csv = csv_row({"run",
-                         "method",
-                         "variant",
-                         "frames",
-                         "bias_mm",
-                         "chamfer_mm",
-                         "normal_mean_deg",
-                         "normal_median_deg",
-                         "normal_within_11_25",
-                         "normal_within_22_5",
-                         "normal_within_30",
-                         "boundary_precision",
-                         "boundary_recall",
-                         "boundary_f1",
-                         "rmse",
-                         "rel",
-                         "mae",
-                         "d105",
-                         "d110",
-                         "d125",
-                         "absent"});
-  t.known_novel_csv =
-      csv_row({"run", "method", "objects", "frames", "rmse", "rel", "mae", "d105", "d110", "d125"});
+  std::vector<std::string> extra_head = {"run",
+                                         "method",
+                                         "variant",
+                                         "frames",
+                                         "bias_mm",
+                                         "chamfer_mm",
+                                         "normal_mean_deg",
+                                         "normal_median_deg",
+                                         "normal_within_11_25",
+                                         "normal_within_22_5",
+                                         "normal_within_30",
+                                         "boundary_precision",
+                                         "boundary_recall",
+                                         "boundary_f1"};
+  std::vector<std::string> known_novel_head = {"run", "method", "objects", "frames"};
+  for (const auto& info : metric_infos()) {
+    extra_head.push_back(info.key);
+    known_novel_head.push_back(info.key);
+  }
+  extra_head.push_back("absent");
+  t.extra_csv = csv_row(extra_head);
+  t.known_novel_csv = csv_row(known_novel_head);
   std::string& h = t.html;
   h += "<h2 id=\"accounting\">Frame accounting</h2>\n";
   for (const auto& run : runs) {
-    const nlohmann::json summary = read_summary(run);
-    const nlohmann::json methods = summary.value("methods", nlohmann::json::object());
     h += "<table class=\"accounting\"><caption>" + e(run.name()) +
          ": every frame of the selection accounted for</caption><thead><tr><th>method</th>"
          "<th>frames in the selection</th><th>scored</th><th>empty mask</th><th>skipped</th>"
          "<th>skip reasons</th><th>invalid prediction pixels</th></tr></thead><tbody>\n";
     for (const auto& m : run.methods) {
-      const auto a = accounting(summary, methods.value(m.name, nlohmann::json::object()));
+      const auto a = accounting(run.summary, run.summary.methods.at(m.name));
       h += "<tr><td>" + e(m.name) + "</td><td class=\"num\">" + std::to_string(a.selected) +
            "</td><td class=\"num\">" + std::to_string(a.scored) + "</td><td class=\"num\">" +
            std::to_string(a.empty) + "</td><td class=\"num\">" + std::to_string(a.skipped) +
@@ -160,11 +143,8 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
   h += "<h2 id=\"extra\">3D, surface-normal and boundary metrics</h2>\n";
   bool any_extra = false;
   for (const auto& run : runs) {
-    const nlohmann::json summary = read_summary(run);
-    const nlohmann::json methods = summary.value("methods", nlohmann::json::object());
     bool run_extra = false;
-    for (const auto& m : run.methods)
-      run_extra = run_extra || methods.value(m.name, nlohmann::json::object()).contains("extra");
+    for (const auto& [name, m] : run.summary.methods) run_extra = run_extra || !m.extra.is_null();
     if (!run_extra) continue;
     any_extra = true;
     h += "<table class=\"extra-metrics\"><caption>" + e(run.name()) +
@@ -180,9 +160,9 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
     std::string aligned_rows;
     std::string notes;
     for (const auto& m : run.methods) {
-      const nlohmann::json method = methods.value(m.name, nlohmann::json::object());
-      if (!method.contains("extra")) continue;
-      const nlohmann::json& x = method["extra"];
+      const metrics::SummaryMethod& method = run.summary.methods.at(m.name);
+      if (method.extra.is_null()) continue;
+      const nlohmann::json& x = method.extra;
       const auto g = x.value("geometry", nlohmann::json::object());
       const auto n = x.value("normals", nlohmann::json::object());
       const auto b = x.value("boundary", nlohmann::json::object());
@@ -205,7 +185,7 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
            cell(num(b.value("precision", nlohmann::json()), 2)) +
            cell(num(b.value("recall", nlohmann::json()), 2)) +
            cell(num(b.value("f1", nlohmann::json()), 2)) + "<td>" + e(absent) + "</td></tr>\n";
-      const auto a = accounting(summary, method);
+      const auto a = accounting(run.summary, method);
       notes += "<p class=\"note\">" + e(m.name) + ": " + e(accounting_note(a)) + ".</p>\n";
       t.extra_csv += csv_row({run.name(),
                               m.name,
@@ -229,7 +209,7 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
                               full(m.metrics[5]),
                               absent});
       if (x.contains("aligned")) {
-        const auto& al = x["aligned"];
+        const auto& al = x.at("aligned");
         std::string row = "<tr><td>" + e(m.name) + "</td><td>absolute</td>";
         for (std::size_t k = 0; k < kMetricCount; ++k)
           row += "<td class=\"num\">" + e(format_metric(m.metrics[k], k)) + "</td>";
@@ -270,7 +250,7 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
   for (const auto& run : runs) {
     std::map<std::pair<std::string, std::string>, std::pair<long long, MetricValues>> groups;
     for (const auto& row : run.per_frame) {
-      const std::string novelty = object_novelty(run.dataset, row.frame_id);
+      const std::string novelty = object_novelty(run.dataset(), row.frame_id);
       if (novelty.empty() || row.pixels <= 0) continue;
       auto& [n, sums] = groups[{row.method, novelty}];
       if (n == 0) sums.fill(0.0);

@@ -122,32 +122,26 @@ std::string metric_header_cells() {
   return out;
 }
 
-std::string json_text(const nlohmann::json& j, const char* key) {
-  auto it = j.find(key);
-  if (it == j.end() || it->is_null()) return "";
-  return it->is_string() ? it->get<std::string>() : it->dump();
-}
-
 std::string provenance_section(const EvalRun& run) {
-  const auto& p = run.provenance;
+  const metrics::Provenance& p = run.summary.provenance;
   std::string out = "<h3>Run " + e(run.name()) + "</h3>\n<table class=\"provenance\">\n";
   auto row = [&](const std::string& k, const std::string& v) {
     out += "<tr><th>" + e(k) + "</th><td>" + e(v) + "</td></tr>\n";
   };
   row("evaluation folder", run.dir.string());
-  row("dataset", run.dataset);
-  row("protocol", describe_protocol(run.protocol));
-  row("frames in dataset selection", std::to_string(run.frames_total));
-  row("hdc-eval version", json_text(p, "hdc_eval_version"));
-  row("git commit", json_text(p, "git_commit"));
-  row("dataset root", json_text(p, "dataset_root"));
-  row("date", json_text(p, "date"));
-  row("command", json_text(p, "command"));
+  row("dataset", run.dataset());
+  row("protocol", describe_protocol(run.protocol()));
+  row("frames in dataset selection", std::to_string(run.summary.frames_total));
+  row("hdc-eval version", p.hdc_eval_version);
+  row("git commit", p.git_commit);
+  row("dataset root", p.dataset_root);
+  row("date", p.date);
+  row("command", p.command);
   out +=
       "</table>\n<table class=\"weights\"><thead><tr><th>method</th><th>frames</th><th>skipped</th>"
       "<th>empty mask</th><th>weights file</th><th>sha256</th><th>arch</th><th>SMFM</th>"
       "<th>BTMFM</th></tr></thead><tbody>\n";
-  auto flag = [](const std::optional<bool>& f) { return f ? (*f ? "yes" : "no") : ""; };
+  auto flag = [](bool f) { return f ? "yes" : "no"; };
   for (const auto& m : run.methods) {
     out += "<tr><td>" + e(m.name) + "</td><td class=\"num\">" + std::to_string(m.frames) +
            "</td><td class=\"num\">" + std::to_string(m.skipped) + "</td><td class=\"num\">" +

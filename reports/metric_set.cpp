@@ -2,19 +2,29 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace hdc::reports {
 
 const std::array<MetricInfo, kMetricCount>& metric_infos() {
+  using metrics::kMetricKeys;
   static const std::array<MetricInfo, kMetricCount> infos = {{
-      {"rmse", "RMSE", "RMSE ↓", "RMSE $\\downarrow$", true, 3},
-      {"rel", "REL", "REL ↓", "REL $\\downarrow$", true, 3},
-      {"mae", "MAE", "MAE ↓", "MAE $\\downarrow$", true, 3},
-      {"d105", "delta1.05", "δ1.05 ↑", "$\\delta_{1.05}$ $\\uparrow$", false, 2},
-      {"d110", "delta1.10", "δ1.10 ↑", "$\\delta_{1.10}$ $\\uparrow$", false, 2},
-      {"d125", "delta1.25", "δ1.25 ↑", "$\\delta_{1.25}$ $\\uparrow$", false, 2},
+      {kMetricKeys[0].key, "RMSE", "RMSE ↓", "RMSE $\\downarrow$", true, 3},
+      {kMetricKeys[1].key, "REL", "REL ↓", "REL $\\downarrow$", true, 3},
+      {kMetricKeys[2].key, "MAE", "MAE ↓", "MAE $\\downarrow$", true, 3},
+      {kMetricKeys[3].key, "delta1.05", "δ1.05 ↑", "$\\delta_{1.05}$ $\\uparrow$", false, 2},
+      {kMetricKeys[4].key, "delta1.10", "δ1.10 ↑", "$\\delta_{1.10}$ $\\uparrow$", false, 2},
+      {kMetricKeys[5].key, "delta1.25", "δ1.25 ↑", "$\\delta_{1.25}$ $\\uparrow$", false, 2},
   }};
   return infos;
+}
+
+MetricValues metric_array(const std::optional<metrics::MetricValues>& values) {
+  MetricValues out;
+  out.fill(std::numeric_limits<double>::quiet_NaN());
+  if (!values) return out;
+  for (std::size_t m = 0; m < kMetricCount; ++m) out[m] = (*values).*metrics::kMetricKeys[m].field;
+  return out;
 }
 
 std::string format_metric(double value, std::size_t metric_index) {

@@ -56,10 +56,18 @@ std::string breakdown_csv(const ReportData& data,
 void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& options,
                   const fs::path& out_dir) {
   if (eval_dirs.empty()) throw ReportsError("report: no evaluation folder given (--from)");
+  std::vector<EvalRun> runs;
+  for (const auto& dir : eval_dirs) runs.push_back(load_eval_run(dir));
+  write_report(std::move(runs), options, out_dir);
+}
+
+void write_report(std::vector<EvalRun> runs, const ReportOptions& options,
+                  const fs::path& out_dir) {
+  if (runs.empty()) throw ReportsError("report: no evaluation given");
   ReportData data;
   data.bootstrap = options.bootstrap;
   data.max_gallery_images = options.max_gallery_images;
-  for (const auto& dir : eval_dirs) data.runs.push_back(load_eval_run(dir));
+  data.runs = std::move(runs);
 
   data.tables.push_back(build_comparison_table(data.runs, options.reported));
   if (options.ablation)

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "reports/eval_run.h"
 #include "reports/statistics.h"
 
 namespace hdc::reports {
@@ -34,6 +35,9 @@ struct ReportOptions {
 //   breakdown_known_novel.csv (reports/extra_tables.h).
 // out_dir may be one of the eval dirs (the main job writes its report into its own OUTDIR).
 void write_report(const std::vector<std::filesystem::path>& eval_dirs, const ReportOptions& options,
+                  const std::filesystem::path& out_dir);
+// The same from evaluations already in memory (make_eval_run: the job that scored them).
+void write_report(std::vector<EvalRun> runs, const ReportOptions& options,
                   const std::filesystem::path& out_dir);
 
 }  // namespace hdc::reports

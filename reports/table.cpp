@@ -39,7 +39,8 @@ std::vector<std::vector<const EvalRun*>> group_runs(const std::vector<EvalRun>& 
   for (const auto& run : runs) {
     bool placed = false;
     for (auto& group : groups) {
-      if (group.front()->dataset == run.dataset && group.front()->protocol == run.protocol) {
+      if (group.front()->dataset() == run.dataset() &&
+          group.front()->protocol() == run.protocol()) {
         group.push_back(&run);
         placed = true;
         break;
@@ -53,9 +54,10 @@ std::vector<std::vector<const EvalRun*>> group_runs(const std::vector<EvalRun>& 
 std::string group_note(const std::vector<const EvalRun*>& group, bool several) {
   const EvalRun& first = *group.front();
   std::string note = several
-                         ? "Measured block (" + first.dataset + ", " + first.protocol_name() + ")"
+                         ? "Measured block (" + first.dataset() + ", " + first.protocol_name() + ")"
                          : "Measured rows";
-  note += ": dataset " + first.dataset + ", protocol " + describe_protocol(first.protocol) + ".";
+  note +=
+      ": dataset " + first.dataset() + ", protocol " + describe_protocol(first.protocol()) + ".";
   return note;
 }
 
@@ -67,10 +69,10 @@ void disambiguate(std::vector<TableRow>& rows, const std::vector<std::string>& f
     if (count[rows[i].method] > 1) rows[i].method += " [" + folders[i] + "]";
 }
 
-// A member of the HDCNet family (TDCNet = both modules off) whose weights record both flags;
-// other architectures (DFNet) are not ablation variants even if the flags are written.
+// A model of the HDCNet family (TDCNet = both modules off; its weights provenance records both
+// flags); other architectures (DFNet) are not ablation variants even if the flags are written.
 bool is_fusion_variant(const MethodSummary& m) {
-  if (!m.weights || !m.weights->smfm || !m.weights->btmfm) return false;
+  if (!m.weights) return false;
   const std::string& arch = m.weights->arch;
   return arch.empty() || arch == "hdcnet" || arch == "tdcnet";
 }
@@ -122,7 +124,7 @@ ComparisonTable build_comparison_table(const std::vector<EvalRun>& runs,
   for (const auto& group : groups) {
     TableSection section;
     section.origin = RowOrigin::Measured;
-    section.title = groups.size() > 1 ? "Measured (hdc-eval): " + group.front()->dataset +
+    section.title = groups.size() > 1 ? "Measured (hdc-eval): " + group.front()->dataset() +
                                             ", protocol " + group.front()->protocol_name()
                                       : "Measured (hdc-eval)";
     std::vector<std::string> folders;
@@ -177,7 +179,7 @@ ComparisonTable build_ablation_table(const std::vector<EvalRun>& runs, bool incl
   for (const auto& group : groups) {
     TableSection section;
     section.origin = RowOrigin::Measured;
-    section.title = groups.size() > 1 ? "Measured (hdc-eval): " + group.front()->dataset +
+    section.title = groups.size() > 1 ? "Measured (hdc-eval): " + group.front()->dataset() +
                                             ", protocol " + group.front()->protocol_name()
                                       : "Measured (hdc-eval)";
     std::vector<std::string> folders;

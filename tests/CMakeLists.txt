@@ -5,7 +5,7 @@ include(GoogleTest)
 set(HDC_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with spec/ and fixtures/")
 
 add_library(hdc_test_support STATIC support/test_support.cpp)
-target_include_directories(hdc_test_support PUBLIC ${HDC_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
+hdc_include_root(hdc_test_support support DIR ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(hdc_test_support PUBLIC GTest::gtest)
 target_compile_definitions(hdc_test_support PUBLIC
   HDC_SHARED_DIR="${HDC_SHARED_DIR}"
@@ -26,7 +26,7 @@ function(hdc_add_gtest name)
     PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" LABELS "${T_LABELS}")
 endfunction()
 
-foreach(dir core io metrics calib model reports jobs cli tools)
+foreach(dir core io metrics calib model reports jobs cli tools layers)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -11,7 +11,7 @@ add_library(hdc_calib STATIC
   alignment_report.cpp
   solver_options.cpp
 )
-target_include_directories(hdc_calib PUBLIC ${HDC_INCLUDE_DIRS})
+hdc_include_root(hdc_calib calib)
 target_link_libraries(hdc_calib
   PUBLIC hdc_io Ceres::ceres opencv_core opencv_imgproc
   PRIVATE hdc_core opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -9,13 +9,13 @@ add_library(hdc_core STATIC
   for_each_frame.cpp
   html_escape.cpp
 )
-# Included as "core/...": only lib/ is on the path (the other libraries are not visible).
-target_include_directories(hdc_core PUBLIC ${CMAKE_SOURCE_DIR}/lib)
+# Included as "core/..." (cmake/HdcIncludeRoot.cmake): no other library is visible here.
+hdc_include_root(hdc_core core)
 target_link_libraries(hdc_core PRIVATE TBB::tbb)
 
 # hdc_hdf5: the one HDF5 lock and handle (apart from hdc_core, which needs no third party).
 add_library(hdc_hdf5 STATIC
   hdf5_handle.cpp
 )
-target_include_directories(hdc_hdf5 PUBLIC ${CMAKE_SOURCE_DIR}/lib)
-target_link_libraries(hdc_hdf5 PUBLIC hdf5::hdf5)
+# Its header is "core/hdf5_handle.h": the "core/" root comes with hdc_core.
+target_link_libraries(hdc_hdf5 PUBLIC hdc_core hdf5::hdf5)

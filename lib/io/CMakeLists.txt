@@ -19,7 +19,7 @@ add_library(hdc_io STATIC
   prediction_store.cpp
   normals_reader.cpp
 )
-target_include_directories(hdc_io PUBLIC ${HDC_INCLUDE_DIRS})
+hdc_include_root(hdc_io io)
 target_link_libraries(hdc_io PUBLIC hdc_core opencv_core opencv_imgproc Eigen3::Eigen
   PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdc_hdf5 TBB::tbb
   PkgConfig::LIBDEFLATE PNG::PNG)

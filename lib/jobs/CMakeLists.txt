@@ -13,7 +13,7 @@ add_library(hdc_jobs STATIC
   model_method.cpp
   model_tensor.cpp
 )
-target_include_directories(hdc_jobs PUBLIC ${HDC_INCLUDE_DIRS})
+hdc_include_root(hdc_jobs jobs)
 target_compile_definitions(hdc_jobs PRIVATE
   HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
 target_link_libraries(hdc_jobs

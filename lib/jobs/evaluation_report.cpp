@@ -40,9 +40,12 @@ std::unique_ptr<metrics::Predictor> panel_predictor(const metrics::RunMethod& me
 }  // namespace
 
 void write_evaluation_report(const io::Dataset& dataset, const metrics::RunFingerprint& fingerprint,
-                             const metrics::Protocol& protocol, const std::filesystem::path& out,
+                             const metrics::Protocol& protocol,
+                             const metrics::EvaluationResult& result,
+                             const metrics::Provenance& provenance,
+                             const std::filesystem::path& out,
                              const reports::ReportOptions& options) {
-  const reports::EvalRun run = reports::load_eval_run(out);
+  reports::EvalRun run = reports::make_eval_run(out, result, provenance);
   std::vector<std::unique_ptr<metrics::Predictor>> methods;
   for (const auto& m : fingerprint.methods)
     methods.push_back(panel_predictor(m, fingerprint.kept_predictions, out));
@@ -70,7 +73,9 @@ void write_evaluation_report(const io::Dataset& dataset, const metrics::RunFinge
   };
   reports::write_error_gallery(reports::select_error_map_frames(run.per_frame), run.per_frame, load,
                                out / "error_maps");
-  reports::write_report({out}, options, out);
+  std::vector<reports::EvalRun> runs;
+  runs.push_back(std::move(run));
+  reports::write_report(std::move(runs), options, out);
 }
 
 }  // namespace hdc::jobs

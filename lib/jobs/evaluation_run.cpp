@@ -233,7 +233,8 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   metrics::write_evaluation_outputs(result, provenance, args.out);
   run.summary = args.out / "summary.json";
   if (args.write_report) {
-    write_evaluation_report(*dataset, fingerprint, protocol, args.out, args.report);
+    write_evaluation_report(*dataset, fingerprint, protocol, result, provenance, args.out,
+                            args.report);
     run.report = args.out / "report.html";
   }
   journal.close();

@@ -172,7 +172,8 @@ MergeResult run_merge(const MergeOptions& options) {
     reports::ReportOptions report_options;
     report_options.reported = described.report.reported;
     report_options.ablation = described.report.ablation;
-    write_evaluation_report(*dataset, run.fingerprint, result.protocol, out, report_options);
+    write_evaluation_report(*dataset, run.fingerprint, result.protocol, result, provenance, out,
+                            report_options);
     merged.report = out / "report.html";
   }
   merged.result = std::move(result);

@@ -20,8 +20,9 @@ add_library(hdc_metrics STATIC
   run_journal.cpp
   run_record.cpp
   scoring_reference.cpp
+  summary.cpp
 )
-target_include_directories(hdc_metrics PUBLIC ${HDC_INCLUDE_DIRS})
+hdc_include_root(hdc_metrics metrics)
 target_link_libraries(hdc_metrics
   PUBLIC hdc_core hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
   PRIVATE opencv_photo opencv_flann TBB::tbb)

@@ -6,6 +6,7 @@
 
 #include "io/normals_reader.h"
 #include "metrics/error.h"
+#include "metrics/metric_keys.h"
 
 namespace hdc::metrics {
 namespace {
@@ -49,12 +50,19 @@ const std::vector<std::string> kGeometryKeys = {"bias_mm", "chamfer_mm", "pred_t
 const std::vector<std::string> kNormalKeys = {"mean_deg", "median_deg", "within_11_25",
                                               "within_22_5", "within_30"};
 const std::vector<std::string> kBoundaryKeys = {"precision", "recall", "f1"};
-const std::vector<std::string> kAlignedKeys = {"rmse", "rel", "mae", "d105", "d110", "d125"};
+// The aligned variant's keys are the headline metrics' (metrics/metric_keys.h).
+const std::vector<std::string> kAlignedKeys = [] {
+  std::vector<std::string> keys;
+  for (const MetricKey& m : kMetricKeys) keys.push_back(m.key);
+  return keys;
+}();
 
 std::vector<double> aligned_values(const PixelSums& s) {
   const auto v = metric_values(s);
   if (!v) return {};
-  return {v->rmse, v->rel, v->mae, v->d105, v->d110, v->d125};
+  std::vector<double> values;
+  for (const MetricKey& m : kMetricKeys) values.push_back((*v).*m.field);
+  return values;
 }
 
 std::string number(double v) {
@@ -337,8 +345,7 @@ std::vector<std::string> extra_summary_csv_cells(const nlohmann::json& summary, 
       {"normals", "within_30"},  {"boundary", "precision"},   {"boundary", "recall"},
       {"boundary", "f1"}};
   if (aligned)
-    for (const char* k : {"rmse", "rel", "mae", "d105", "d110", "d125"})
-      cells.push_back({"aligned", k});
+    for (const MetricKey& m : kMetricKeys) cells.push_back({"aligned", m.key});
   std::vector<std::string> out;
   for (const auto& [group, key] : cells) {
     const auto g = summary.find(group);

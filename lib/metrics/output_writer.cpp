@@ -11,13 +11,6 @@ namespace {
 
 using core::csv_field;
 
-nlohmann::json values_json(const std::optional<MetricValues>& v) {
-  if (!v) return nullptr;
-  nlohmann::json j = nlohmann::json::object();
-  for (const MetricKey& m : kMetricKeys) j[m.key] = (*v).*m.field;
-  return j;
-}
-
 void append_values(std::string& line, const std::optional<MetricValues>& v) {
   if (!v) {
     line += ",,,,,,";
@@ -38,48 +31,7 @@ std::string format_number(double value) {
 }
 
 nlohmann::json summary_json(const EvaluationResult& result, const Provenance& provenance) {
-  nlohmann::json methods = nlohmann::json::object();
-  for (const MethodResult& m : result.methods) {
-    const DatasetSummary& s = m.summary;
-    nlohmann::json bins = nlohmann::json::array();
-    for (const DepthBinSummary& b : s.depth_bins) {
-      nlohmann::json j = {{"lo", b.lo}, {"hi", b.hi}, {"pixels", b.pixels}};
-      const nlohmann::json v = values_json(b.metrics);
-      for (const MetricKey& m : kMetricKeys) {
-        j[m.key] = v.is_null() ? nlohmann::json(nullptr) : v[m.key];
-      }
-      bins.push_back(std::move(j));
-    }
-    nlohmann::json skipped = nlohmann::json::array();
-    for (const SkippedFrame& f : m.skipped_frames) {
-      skipped.push_back({{"frame_id", f.frame_id}, {"message", f.message}});
-    }
-    methods[m.name] = {{"kind", m.kind},
-                       {"source", m.source},
-                       {"frames", s.frames},
-                       {"skipped", m.skipped_frames.size()},
-                       {"empty_mask", s.empty_mask},
-                       {"pixels", s.pixels},
-                       {"invalid_predictions", s.invalid_predictions},
-                       {"metrics", values_json(s.metrics)},
-                       {"whole_image", values_json(s.whole_image)},
-                       {"whole_image_frames", s.whole_image_frames},
-                       {"whole_image_empty", s.whole_image_empty},
-                       {"pooled", values_json(s.pooled)},
-                       {"depth_bins", std::move(bins)},
-                       {"skipped_frames", std::move(skipped)}};
-    // Issue 17: only where the run computed them, so other outputs stay byte for byte.
-    if (m.extra_frames > 0) methods[m.name]["extra"] = m.extra.summary();
-  }
-  return {{"dataset", result.dataset},
-          {"protocol", to_json(result.protocol)},
-          {"frames_total", result.frames.size()},
-          {"frames_selected", result.selected},
-          {"shard", {{"index", result.shard_index + 1}, {"count", result.shard_count}}},
-          {"excluded", result.excluded},
-          {"unknown_excludes", result.unknown_excludes},
-          {"methods", std::move(methods)},
-          {"provenance", to_json(provenance)}};
+  return to_json(make_summary(result, provenance));
 }
 
 // Extra-metric columns (after the existing ones) where any method has them.
@@ -129,8 +81,8 @@ std::string per_frame_csv(const EvaluationResult& result) {
 std::string summary_csv(const EvaluationResult& result) {
   bool aligned = false;
   const bool extra = any_extra(result, &aligned);
-  std::string out = "method,frames," + metric_columns() +
-                    (extra ? extra_header(aligned) : std::string()) + "\n";
+  std::string out =
+      "method,frames," + metric_columns() + (extra ? extra_header(aligned) : std::string()) + "\n";
   for (const MethodResult& m : result.methods) {
     std::string line = csv_field(m.name) + ',' + std::to_string(m.summary.frames);
     append_values(line, m.summary.metrics);

@@ -10,15 +10,12 @@
 
 #include "metrics/evaluation.h"
 #include "metrics/provenance.h"
+#include "metrics/summary.h"
 
 namespace hdc::metrics {
 
-// summary.json as a JSON value: dataset, protocol (every parameter), frames_total (frames of
-// this run), frames_selected (of the whole selection; more than frames_total in a shard), shard
-// {index (1-based), count}, excluded,
-// methods {name: {kind, source, frames, skipped, empty_mask, pixels, invalid_predictions,
-// metrics, whole_image, whole_image_frames, whole_image_empty, pooled, depth_bins,
-// skipped_frames: [{frame_id, message}]}}, provenance. A metric with no frame is null.
+// summary.json as a JSON value: to_json(make_summary(result, provenance)); its keys are the
+// fields of metrics::Summary (metrics/summary.h, docs/formats.md).
 nlohmann::json summary_json(const EvaluationResult& result, const Provenance& provenance);
 
 // per_frame.csv: `method,frame_id,pixels,rmse,rel,mae,d105,d110,d125`, one row per scored

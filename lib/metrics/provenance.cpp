@@ -54,15 +54,36 @@ WeightsProvenance weights_provenance_from_json(const nlohmann::json& j) {
   return w;
 }
 
+Provenance provenance_from_json(const nlohmann::json& j) {
+  Provenance p;
+  p.hdc_eval_version = j.value("hdc_eval_version", "");
+  p.git_commit = j.value("git_commit", "");
+  p.dataset_root = j.value("dataset_root", "");
+  p.date = j.value("date", "");
+  p.command = j.value("command", "");
+  p.weights = method_weights_from_json(j.value("weights", nlohmann::json::object()));
+  return p;
+}
+
+nlohmann::json to_json(const MethodWeights& weights) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, w] : weights) j[name] = to_json(w);
+  return j;
+}
+
+MethodWeights method_weights_from_json(const nlohmann::json& j) {
+  MethodWeights weights;
+  for (const auto& [name, w] : j.items()) weights[name] = weights_provenance_from_json(w);
+  return weights;
+}
+
 nlohmann::json to_json(const Provenance& p) {
-  nlohmann::json weights = nlohmann::json::object();
-  for (const auto& [name, w] : p.weights) weights[name] = to_json(w);
   return {{"hdc_eval_version", p.hdc_eval_version},
           {"git_commit", p.git_commit},
           {"dataset_root", p.dataset_root},
           {"date", p.date},
           {"command", p.command},
-          {"weights", weights}};
+          {"weights", to_json(p.weights)}};
 }
 
 }  // namespace hdc::metrics

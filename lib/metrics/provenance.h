@@ -35,5 +35,13 @@ nlohmann::json to_json(const Provenance& provenance);
 nlohmann::json to_json(const WeightsProvenance& weights);
 // Inverse of to_json(WeightsProvenance); throws nlohmann::json::exception on a missing field.
 WeightsProvenance weights_provenance_from_json(const nlohmann::json& json);
+// The weights provenance of each model method, by name (summary.json's provenance.weights and
+// run.json's weights), and its inverse.
+using MethodWeights = std::map<std::string, WeightsProvenance>;
+nlohmann::json to_json(const MethodWeights& weights);
+MethodWeights method_weights_from_json(const nlohmann::json& json);
+// Inverse of to_json(Provenance): a missing text field is empty, each weights entry is read by
+// weights_provenance_from_json. Throws nlohmann::json::exception on a field of the wrong type.
+Provenance provenance_from_json(const nlohmann::json& json);
 
 }  // namespace hdc::metrics

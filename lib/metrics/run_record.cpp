@@ -102,15 +102,13 @@ nlohmann::json to_json(const RunFingerprint& f) {
 }
 
 nlohmann::json to_json(const RunDescription& r) {
-  nlohmann::json weights = nlohmann::json::object();
-  for (const auto& [name, w] : r.weights) weights[name] = to_json(w);
   nlohmann::json j = {
       {"fingerprint", to_json(r.fingerprint)},
       {"selection",
        {{"selected", r.selection.selected},
         {"excluded", r.selection.excluded},
         {"unknown_excludes", r.selection.unknown_excludes}}},
-      {"weights", weights},
+      {"weights", to_json(r.weights)},
       {"report", {{"reported", r.report.reported}, {"ablation", r.report.ablation}}}};
   if (!r.merged_from.empty()) j["merged_from"] = r.merged_from;
   return j;
@@ -158,9 +156,7 @@ RunDescription run_description_from_json(const nlohmann::json& j, const std::str
     const nlohmann::json& s = j.at("selection");
     r.selection = {s.at("selected").get<std::size_t>(), s.at("excluded").get<std::size_t>(),
                    s.at("unknown_excludes").get<std::size_t>()};
-    // Bound to a name: items() of a temporary would dangle inside the loop.
-    const nlohmann::json weights = j.value("weights", nlohmann::json::object());
-    for (const auto& [name, w] : weights.items()) r.weights[name] = weights_provenance_from_json(w);
+    r.weights = method_weights_from_json(j.value("weights", nlohmann::json::object()));
     const nlohmann::json report = j.value("report", nlohmann::json::object());
     r.report.reported = report.value("reported", "");
     r.report.ablation = report.value("ablation", false);

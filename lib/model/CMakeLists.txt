@@ -43,11 +43,10 @@ add_library(hdc_model STATIC
   kernels/parallel.cpp
   kernels/small_matmul.cpp
 )
-# Public: lib/ (for "model/..." and the "core/..." it uses); private: this folder (for
-# "engine/..." and "kernels/...").
-target_include_directories(hdc_model
-  PUBLIC ${CMAKE_SOURCE_DIR}/lib
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Public: "model/..." (cmake/HdcIncludeRoot.cmake); private: this folder (for "engine/..." and
+# "kernels/...").
+hdc_include_root(hdc_model model)
+target_include_directories(hdc_model PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hdc_model
   PUBLIC hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE hdc_hdf5 Threads::Threads hdc_dnnl OpenMP::OpenMP_CXX)

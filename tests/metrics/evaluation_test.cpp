@@ -14,6 +14,7 @@
 #include "io/error.h"
 #include "metrics/error.h"
 #include "metrics/output_writer.h"
+#include "metrics/summary.h"
 #include "support/test_support.h"
 
 namespace hdc::metrics {
@@ -312,6 +313,68 @@ TEST(OutputWriter, WritesTheOutdirContract) {
   std::size_t files = 0;
   for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir / "out")) ++files;
   EXPECT_EQ(files, 4u);  // no temporaries left
+}
+
+// summary.json is one type: the writer's JSON is to_json(make_summary(...)), and reading it back
+// gives the same summary, field for field (skipped frames and weights included).
+TEST(SummaryJson, ReadsBackWhatTheWriterWrote) {
+  const MemoryDataset dataset(6, -1);
+  EvaluationOptions o = options(2);
+  o.on_error = io::OnError::kSkip;
+  const EvaluationResult r = evaluate(dataset, methods("scene1/1/d435"), o);
+  Provenance p = fixed_provenance();
+  p.weights["scaled"] = {"/w/scaled.h5", std::string(64, 'a'), "hdcnet", true, false, "bf16"};
+  const Summary written = make_summary(r, p);
+  const nlohmann::json j = summary_json(r, p);
+  EXPECT_EQ(j, to_json(written));
+  const Summary back = summary_from_json(nlohmann::json::parse(j.dump(2)), "summary.json");
+  EXPECT_EQ(to_json(back), j);
+  ASSERT_EQ(back.methods.size(), 3u);
+  const SummaryMethod& scaled = back.methods.at("scaled");
+  EXPECT_EQ(scaled.kind, "test");
+  EXPECT_EQ(scaled.skipped, 1u);
+  ASSERT_EQ(scaled.skipped_frames.size(), 1u);
+  EXPECT_EQ(scaled.skipped_frames[0].frame_id, "scene1/1/d435");
+  EXPECT_EQ(scaled.summary.frames, written.methods.at("scaled").summary.frames);
+  EXPECT_EQ(scaled.summary.metrics->rmse, written.methods.at("scaled").summary.metrics->rmse);
+  EXPECT_EQ(scaled.summary.depth_bins.size(), 6u);
+  EXPECT_TRUE(back.provenance.weights.at("scaled").smfm);
+  EXPECT_EQ(back.provenance.weights.at("scaled").precision, "bf16");
+  EXPECT_EQ(back.frames_selected, 6u);
+  EXPECT_EQ(back.shard_count, 1u);
+}
+
+TEST(SummaryJson, MalformedFieldsAreNamed) {
+  auto error = [](const std::string& text) {
+    try {
+      summary_from_json(nlohmann::json::parse(text), "x/summary.json");
+    } catch (const MetricsError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string head = R"({"dataset": "transcg", "protocol": {"name": "transcg"}, )";
+  EXPECT_EQ(error(R"({"protocol": {"name": "t"}})"),
+            "x/summary.json: dataset is missing or not a string");
+  EXPECT_EQ(error(head + R"("methods": {}})"), "x/summary.json: methods is missing or empty");
+  EXPECT_EQ(error(head + R"("methods": {"A": {"metrics": null}}})"),
+            "x/summary.json: methods.A.frames is missing");
+  EXPECT_EQ(error(head + R"("methods": {"A": {"frames": 1, "metrics": {"rmse": "high"}}}})"),
+            "x/summary.json: methods.A.metrics.rmse is not a number");
+  EXPECT_EQ(error(head + R"("methods": {"A": {"frames": -1, "metrics": null}}})"),
+            "x/summary.json: methods.A.frames is not an integer >= 0");
+  EXPECT_EQ(error(head + R"("shard": {"index": 3, "count": 2}, "methods": {"A": {"frames": 1,
+            "metrics": null}}})"),
+            "x/summary.json: shard 3/2 is not K/N with 1 <= K <= N");
+  // Keys older versions did not write are optional.
+  const Summary old = summary_from_json(
+      nlohmann::json::parse(head + R"("frames_total": 4, "methods": {"A": {"frames": 2,
+      "metrics": {"rmse": 0.5}}}})"),
+      "x");
+  EXPECT_EQ(old.frames_selected, 4u);
+  EXPECT_EQ(old.methods.at("A").summary.metrics->rmse, 0.5);
+  EXPECT_TRUE(std::isnan(old.methods.at("A").summary.metrics->mae));
+  EXPECT_FALSE(old.methods.at("A").summary.pooled.has_value());
 }
 
 }  // namespace

@@ -145,7 +145,7 @@ TEST(ReportsTables, ReportedRowsFromAnotherProtocolAreSaidToBe) {
   };
   EXPECT_FALSE(has_note(build_comparison_table(run_a(), "transcg")));  // both transcg
   std::vector<EvalRun> runs = run_a();
-  runs[0].protocol["name"] = "tdcnet-code";
+  runs[0].summary.protocol["name"] = "tdcnet-code";
   const ComparisonTable t = build_comparison_table(runs, "transcg");
   ASSERT_TRUE(has_note(t));
   const std::string md = table_to_markdown(t);
