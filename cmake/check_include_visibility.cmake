@@ -6,6 +6,7 @@
 #   HIDES     headers of libraries the target does not link: each must fail as "not found"
 #   WORK      a scratch folder
 # Only the preprocessor runs: a missing include is a preprocessor error.
+cmake_minimum_required(VERSION 3.25)
 foreach(var COMPILER INCLUDES WORK)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "check_include_visibility: ${var} is not set")
@@ -33,12 +34,12 @@ foreach(header IN LISTS sees hides)
       string(APPEND failures "  ${header}: must be visible, but:\n${out}\n")
     endif()
   else()
+    # Hidden: the probe's own include is not found. Any other outcome (it preprocessed, or it
+    # was found and something inside it failed) means the header is visible.
     string(REPLACE "." "\\." pattern "${header}")
-    if(rc EQUAL 0)
+    if(rc EQUAL 0 OR NOT out MATCHES "probe_${n}\\.cpp:1:[0-9:]* fatal error: ${pattern}: No such file|'${pattern}' file not found")
       string(APPEND failures "  ${header}: must NOT be visible (its library is not linked), "
                              "but it was found\n")
-    elseif(NOT out MATCHES "${pattern}: No such file|'${pattern}' file not found")
-      string(APPEND failures "  ${header}: failed for another reason than visibility:\n${out}\n")
     endif()
   endif()
 endforeach()
