@@ -61,6 +61,17 @@ std::string group_note(const std::vector<const EvalRun*>& group, bool several) {
   return note;
 }
 
+// The (empty) measured block of the runs grouped with `first`, titled by dataset and protocol
+// where there are several blocks.
+TableSection measured_section(const EvalRun& first, bool several) {
+  TableSection section;
+  section.origin = RowOrigin::Measured;
+  section.title =
+      several ? "Measured (hdc-eval): " + first.dataset() + ", protocol " + first.protocol_name()
+              : "Measured (hdc-eval)";
+  return section;
+}
+
 // Makes row names unique inside a block by appending the eval folder where a name repeats.
 void disambiguate(std::vector<TableRow>& rows, const std::vector<std::string>& folders) {
   std::map<std::string, int> count;
@@ -122,11 +133,7 @@ ComparisonTable build_comparison_table(const std::vector<EvalRun>& runs,
 
   const auto groups = group_runs(runs);
   for (const auto& group : groups) {
-    TableSection section;
-    section.origin = RowOrigin::Measured;
-    section.title = groups.size() > 1 ? "Measured (hdc-eval): " + group.front()->dataset() +
-                                            ", protocol " + group.front()->protocol_name()
-                                      : "Measured (hdc-eval)";
+    TableSection section = measured_section(*group.front(), groups.size() > 1);
     std::vector<std::string> folders;
     for (const EvalRun* run : group) {
       for (const auto& m : run->methods) {
@@ -177,11 +184,7 @@ ComparisonTable build_ablation_table(const std::vector<EvalRun>& runs, bool incl
   const auto groups = group_runs(runs);
   bool any_measured = false;
   for (const auto& group : groups) {
-    TableSection section;
-    section.origin = RowOrigin::Measured;
-    section.title = groups.size() > 1 ? "Measured (hdc-eval): " + group.front()->dataset() +
-                                            ", protocol " + group.front()->protocol_name()
-                                      : "Measured (hdc-eval)";
+    TableSection section = measured_section(*group.front(), groups.size() > 1);
     std::vector<std::string> folders;
     for (const EvalRun* run : group) {
       for (const auto& m : run->methods) {
