@@ -19,6 +19,7 @@ add_library(hdc_reports STATIC
   paper_tables.cpp
   report.cpp
   report_plots.cpp
+  accounting.cpp
   extra_tables.cpp
   statistics.cpp
   svg_plot.cpp

@@ -5,6 +5,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "reports/accounting.h"
 #include "reports/csv.h"
 #include "reports/error.h"
 #include "reports/text_encoding.h"
@@ -45,41 +46,6 @@ std::string absent_text(const nlohmann::json& group) {
     out += (out.empty() ? "" : "; ") + reason + " (" + std::to_string(n.get<long long>()) +
            (n.get<long long>() == 1 ? " frame)" : " frames)");
   return out;
-}
-
-// Skip reasons, grouped: the text after the frame/file prefix is too specific, so group by the
-// whole message (one line per distinct message, with its count).
-std::string skipped_text(const metrics::SummaryMethod& method) {
-  std::map<std::string, long long> reasons;
-  for (const metrics::SkippedFrame& s : method.skipped_frames) ++reasons[s.message];
-  std::string out;
-  for (const auto& [r, n] : reasons)
-    out += (out.empty() ? "" : "; ") + r + " (" + std::to_string(n) + ")";
-  return out;
-}
-
-struct Accounting {
-  long long selected, scored, empty, skipped, invalid;
-  std::string skipped_reasons;
-};
-
-Accounting accounting(const metrics::Summary& summary, const metrics::SummaryMethod& method) {
-  Accounting a;
-  a.selected = static_cast<long long>(summary.frames_selected);
-  a.scored = static_cast<long long>(method.summary.frames);
-  a.empty = static_cast<long long>(method.summary.empty_mask);
-  a.skipped = static_cast<long long>(method.skipped);
-  a.invalid = static_cast<long long>(method.summary.invalid_predictions);
-  a.skipped_reasons = skipped_text(method);
-  return a;
-}
-
-std::string accounting_note(const Accounting& a) {
-  return std::to_string(a.selected) + " frames in the selection, " + std::to_string(a.scored) +
-         " scored, " + std::to_string(a.empty) + " with an empty mask, " +
-         std::to_string(a.skipped) + " skipped" +
-         (a.skipped_reasons.empty() ? "" : " (" + a.skipped_reasons + ")") + ", " +
-         std::to_string(a.invalid) + " invalid prediction pixels";
 }
 
 }  // namespace

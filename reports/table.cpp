@@ -6,6 +6,7 @@
 #include <set>
 #include <string_view>
 
+#include "reports/accounting.h"
 #include "reports/csv.h"
 #include "reports/error.h"
 #include "reports/paper_tables.h"
@@ -59,6 +60,15 @@ std::string group_note(const std::vector<const EvalRun*>& group, bool several) {
   note +=
       ": dataset " + first.dataset() + ", protocol " + describe_protocol(first.protocol()) + ".";
   return note;
+}
+
+// Under every table: where each measured row's frames went (reports/accounting.h), so that a
+// row's numbers can be read against how many frames it covers.
+std::string frames_note(const EvalRun& run, const MethodSummary& m, bool name_run) {
+  const auto method = run.summary.methods.find(m.name);
+  if (method == run.summary.methods.end()) return "";
+  return "Frames of " + m.name + (name_run ? " (" + run.name() + ")" : std::string()) + ": " +
+         accounting_note(accounting(run.summary, method->second)) + ".";
 }
 
 // The (empty) measured block of the runs grouped with `first`, titled by dataset and protocol
@@ -145,6 +155,10 @@ ComparisonTable build_comparison_table(const std::vector<EvalRun>& runs,
     disambiguate(section.rows, folders);
     table.sections.push_back(std::move(section));
     table.notes.push_back(group_note(group, groups.size() > 1));
+    for (const EvalRun* run : group)
+      for (const auto& m : run->methods)
+        if (auto note = frames_note(*run, m, runs.size() > 1); !note.empty())
+          table.notes.push_back(std::move(note));
   }
   if (reported) {
     TableSection section;
@@ -199,6 +213,11 @@ ComparisonTable build_ablation_table(const std::vector<EvalRun>& runs, bool incl
     disambiguate(section.rows, folders);
     table.sections.push_back(std::move(section));
     table.notes.push_back(group_note(group, groups.size() > 1));
+    for (const EvalRun* run : group)
+      for (const auto& m : run->methods)
+        if (is_fusion_variant(m))
+          if (auto note = frames_note(*run, m, runs.size() > 1); !note.empty())
+            table.notes.push_back(std::move(note));
   }
   if (!any_measured)
     table.notes.push_back(
