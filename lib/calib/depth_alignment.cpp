@@ -666,7 +666,9 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
     if (!fine && static_cast<int>(d.points.size()) < min_points) continue;
     ++result.levels;
     converged = false;
-    for (int round = 0; round < options.outer_iterations && !converged; ++round) {
+    const int budget = fine ? std::max(options.fine_iterations, options.outer_iterations)
+                            : options.outer_iterations;
+    for (int round = 0; round < budget && !converged; ++round) {
       ++result.rounds;
       const Pose previous = pose;
       Round r = solve_round(d, pose, gauge, gate, options);
@@ -707,7 +709,24 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
             return std::sqrt(std::max(dy.dot(r.information * dy), 0.0));
           };
           const std::size_t k = fine_path.size() - 1;
-          if (k >= 1 && motion(fine_path[k], fine_path[k - 1]) < options.converged_motion_m) {
+          // A drift is no convergence: where this round's step continues the previous one (in
+          // the same direction, measured in the information metric), the fit is still sliding
+          // along a weakly observed direction (a scale / normal-offset / rotation combination on
+          // a near-planar scene moves the residuals little per round but the parameters far),
+          // however small the step's motion. Two fine steps are needed to tell, so the motion
+          // test starts at the third fine round.
+          bool drifting = false;
+          if (k >= 2) {
+            const Vector7& previous = fine_path[k - 1];
+            const Vector7& before = fine_path[k - 2];
+            const double along = (fine_path[k] - previous).dot(r.information * (previous - before));
+            drifting = along > options.drift_cosine * motion(fine_path[k], previous) *
+                                   motion(previous, before);
+          }
+          if (drifting) {
+            // keep going (within the finest level's round budget)
+          } else if (k >= 2 &&
+                     motion(fine_path[k], fine_path[k - 1]) < options.converged_motion_m) {
             converged = true;
           } else if (k >= 2 &&
                      motion(fine_path[k], fine_path[k - 2]) < options.converged_motion_m) {
@@ -724,7 +743,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
           }
         }
       }
-      if (!converged && fine && round + 1 == options.outer_iterations) {
+      if (!converged && fine && round + 1 == budget) {
         // Out of rounds: on real data the correspondence set flickers between rounds; accept
         // movement far below the tolerances (0.015 deg, 0.25 mm, 2.5e-4 in scale).
         converged = r.converged && change_rot < 2.5e-4 && change_t < 2.5e-4 && change_s < 2.5e-4;

@@ -11,14 +11,14 @@
 // chosen by normal-space sampling (Rusinkiewicz & Levoy 2001: equal shares per bin of GT normal
 // direction), so a few small objects on a large table carry as much weight as the table.
 // (3) Coarse to fine over an image pyramid; the finest level has converged when a round's step
-// moves the residuals by a negligible RMS, or, where the correspondence selection alternates
-// between two sets, when the two-round step does (the cycle's centre is reported). (4) Each
-// round measures which parameter directions the geometry observes (eigen-analysis of the
-// normalised Gauss-Newton information); only those are solved, the rest stay at their start and are
-// named (a bare plane observes its tilt and the offset along its normal, not in-plane translation,
-// rotation about the normal, or a scale apart from that offset). (5) Monotone acceptance: the
-// solution is kept only if it does not raise the robust cost over the evaluation points; otherwise
-// the start is reported with `not_converged`.
+// moves the residuals by a negligible RMS without continuing the previous step (a drift), or, where
+// the correspondence selection alternates between two sets, when the two-round step does (the
+// cycle's centre is reported). (4) Each round measures which parameter directions the geometry
+// observes (eigen-analysis of the normalised Gauss-Newton information); only those are solved, the
+// rest stay at their start and are named (a bare plane observes its tilt and the offset along its
+// normal, not in-plane translation, rotation about the normal, or a scale apart from that offset).
+// (5) Monotone acceptance: the solution is kept only if it does not raise the robust cost over the
+// evaluation points; otherwise the start is reported with `not_converged`.
 #pragma once
 
 #include <array>
@@ -39,7 +39,8 @@ struct DepthAlignmentOptions {
   int mask_dilation_px = 7;    // the object mask is grown by this much and excluded
   int pyramid_levels = 3;      // coarse-to-fine levels at most (each half the size of the next)
   int min_level_width = 240;   // a coarser level is used only while at least this wide
-  int outer_iterations = 8;    // correspondence re-selection rounds per level
+  int outer_iterations = 8;    // correspondence re-selection rounds per level ...
+  int fine_iterations = 40;    // ... and at most this many on the finest (used while drifting)
   int solver_iterations = 25;  // Ceres iterations per round
   int normal_bins = 12;        // per axis of the (nx, ny) grid of normal-space sampling
   double huber_m = 0.004;      // robust loss scale on the point-to-plane residual
@@ -49,6 +50,9 @@ struct DepthAlignmentOptions {
   // alternates between two sets, the two-round step) moves the residuals by less than this RMS
   // (sqrt(dy^T H dy), H the information): far below the noise of any depth sensor.
   double converged_motion_m = 5e-5;
+  // ... unless the step continues the previous one: cos(step, previous step) in the information
+  // metric above this is a drift along a weakly observed direction, not convergence.
+  double drift_cosine = 0.5;
   // A direction of the normalised information with eigenvalue below this fraction of the
   // largest is unobserved by the geometry and left out of the solve.
   double unobserved_ratio = 1e-2;

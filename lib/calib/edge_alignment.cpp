@@ -7,6 +7,10 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "calib/error.h"
@@ -90,6 +94,96 @@ cv::Mat distance_field(const cv::Size& size, const std::vector<EdgePoint>& point
   return field;
 }
 
+// Sum of the squared truncated distances of the points moved by an integer offset;
+// a point moved off the field costs the truncation.
+double grid_cost(const cv::Mat& field, const std::vector<cv::Point2d>& points, int dx, int dy,
+                 double truncation) {
+  double cost = 0.0;
+  for (const auto& p : points) {
+    const int x = static_cast<int>(std::lround(p.x)) + dx;
+    const int y = static_cast<int>(std::lround(p.y)) + dy;
+    const double d = x >= 0 && y >= 0 && x < field.cols && y < field.rows
+                         ? static_cast<double>(field.at<float>(y, x))
+                         : truncation;
+    cost += d * d;
+  }
+  return cost;
+}
+
+struct GridSearch {
+  int dx = 0, dy = 0;        // the best integer offset
+  bool bracketed = false;    // the best lies inside the searched region, not on its border
+  int limit = 0;             // the cost map covers [-limit, limit]^2 ...
+  std::vector<double> cost;  // ... row-major, NaN where not searched
+  double at(int x, int y) const {
+    return cost[static_cast<std::size_t>(y + limit) * (2 * limit + 1) + (x + limit)];
+  }
+};
+
+// Integer grid search over [-r, r]^2; where the best lies on the window's border, the window is
+// re-centred on it and searched again, out to max_search_radius_px (a minimum on the border is
+// no minimum: the cost may fall further outside).
+GridSearch grid_search(const cv::Mat& field, const std::vector<cv::Point2d>& points,
+                       const EdgeAlignmentOptions& options) {
+  const int r = std::max(options.search_radius_px, 1);
+  GridSearch g;
+  g.limit = std::max(options.max_search_radius_px, r);
+  const int limit = g.limit;
+  const int side = 2 * limit + 1;
+  g.cost.assign(static_cast<std::size_t>(side) * side, std::numeric_limits<double>::quiet_NaN());
+  auto at = [&](int dx, int dy) -> double& {
+    return g.cost[static_cast<std::size_t>(dy + limit) * side + (dx + limit)];
+  };
+  int cx = 0, cy = 0;
+  for (;;) {
+    for (int dy = std::max(cy - r, -limit); dy <= std::min(cy + r, limit); ++dy) {
+      for (int dx = std::max(cx - r, -limit); dx <= std::min(cx + r, limit); ++dx) {
+        double& c = at(dx, dy);
+        if (std::isnan(c)) c = grid_cost(field, points, dx, dy, options.truncation_px);
+      }
+    }
+    // Best over everything searched so far (ties: the offset nearest zero).
+    double best = std::numeric_limits<double>::infinity();
+    int best_dx = 0, best_dy = 0;
+    for (int dy = -limit; dy <= limit; ++dy) {
+      for (int dx = -limit; dx <= limit; ++dx) {
+        const double c = at(dx, dy);
+        if (std::isnan(c)) continue;
+        if (c < best - 1e-9 || (std::abs(c - best) <= 1e-9 &&
+                                dx * dx + dy * dy < best_dx * best_dx + best_dy * best_dy)) {
+          best = c;
+          best_dx = dx;
+          best_dy = dy;
+        }
+      }
+    }
+    g.dx = best_dx;
+    g.dy = best_dy;
+    // Bracketed: all eight neighbours searched (and inside the range).
+    bool inside = std::abs(best_dx) < limit && std::abs(best_dy) < limit;
+    for (int ny = best_dy - 1; inside && ny <= best_dy + 1; ++ny) {
+      for (int nx = best_dx - 1; inside && nx <= best_dx + 1; ++nx) {
+        inside = !std::isnan(at(nx, ny));
+      }
+    }
+    if (inside) {
+      g.bracketed = true;
+      break;
+    }
+    if (std::abs(best_dx) >= limit || std::abs(best_dy) >= limit) break;
+    cx = best_dx;
+    cy = best_dy;
+  }
+  return g;
+}
+
+std::string figure(double v) {
+  std::ostringstream s;
+  s.precision(2);
+  s << std::fixed << v;
+  return s.str();
+}
+
 }  // namespace
 
 EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
@@ -125,68 +219,119 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   const double cy = 0.5 * (field.rows - 1);
 
   // Integer grid search for the basin (chamfer cost has local minima at texture edges).
-  const int r = options.search_radius_px;
-  double best_cost = std::numeric_limits<double>::infinity();
-  int best_dx = 0, best_dy = 0;
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      double cost = 0.0;
-      for (const auto& p : points) {
-        const float d = field.at<float>(static_cast<int>(std::lround(p.y)) + dy,
-                                        static_cast<int>(std::lround(p.x)) + dx);
-        cost += static_cast<double>(d) * d;
-      }
-      const bool better =
-          cost < best_cost - 1e-9 || (std::abs(cost - best_cost) <= 1e-9 &&
-                                      dx * dx + dy * dy < best_dx * best_dx + best_dy * best_dy);
-      if (better) {
-        best_cost = cost;
-        best_dx = dx;
-        best_dy = dy;
+  const GridSearch search = grid_search(field, points, options);
+  if (!search.bracketed) {
+    result.status = CheckStatus::insufficient;
+    result.reason = "the edge cost still falls at the edge of the +-" +
+                    std::to_string(search.limit) + " px search (best (" +
+                    std::to_string(search.dx) + ", " + std::to_string(search.dy) +
+                    ") px): no offset within the range fits";
+    return result;
+  }
+  const DistanceGrid grid(field.ptr<float>(0), 0, field.rows, 0, field.cols);
+  const DistanceInterpolator interp(grid);
+  struct Solution {
+    double offset[2] = {0.0, 0.0};
+    double scale_minus_one = 0.0;
+    double cost = 0.0;  // sum of squared truncated distances, as the grid's
+    bool converged = false;
+    std::string message;
+  };
+  const double bound = search.limit + 1.0;
+  auto refine = [&](int start_dx, int start_dy) {
+    Solution sol;
+    sol.offset[0] = start_dx;
+    sol.offset[1] = start_dy;
+    ceres::Problem problem;
+    ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_px);
+    for (const auto& p : points) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeDistanceResidual, 1, 2, 1>(
+                                   new EdgeDistanceResidual(interp, p.x, p.y, cx, cy)),
+                               loss, sol.offset, &sol.scale_minus_one);
+    }
+    if (options.estimate_scale) {
+      problem.SetParameterLowerBound(&sol.scale_minus_one, 0, -0.1);
+      problem.SetParameterUpperBound(&sol.scale_minus_one, 0, 0.1);
+    } else {
+      problem.SetParameterBlockConstant(&sol.scale_minus_one);
+    }
+    for (int i = 0; i < 2; ++i) {
+      problem.SetParameterLowerBound(sol.offset, i, -bound);
+      problem.SetParameterUpperBound(sol.offset, i, bound);
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(small_dense_solver_options(options.solver_iterations), &problem, &summary);
+    sol.converged = summary.termination_type == ceres::CONVERGENCE;
+    sol.message = summary.message;
+    const double rms = rms_distance(field, points, sol.offset[0], sol.offset[1],
+                                    1.0 + sol.scale_minus_one, cx, cy, 1.5, nullptr);
+    sol.cost = rms * rms * static_cast<double>(points.size());
+    return sol;
+  };
+  Solution best = refine(search.dx, search.dy);
+
+  // Uniqueness: the lowest grid offsets at least kRivalDistance from the solution are refined
+  // too (a few, in order of cost); the first that stays apart is the rival basin. One that
+  // slides back into the solution's basin is no rival.
+  constexpr double kRivalDistance = 2.5;
+  constexpr int kRivalTries = 3;
+  const auto apart = [&](double x0, double y0, double x1, double y1) {
+    return std::hypot(x0 - x1, y0 - y1) >= kRivalDistance;
+  };
+  std::vector<std::pair<double, std::pair<int, int>>> cells;
+  for (int dy = -search.limit; dy <= search.limit; ++dy) {
+    for (int dx = -search.limit; dx <= search.limit; ++dx) {
+      const double c = search.at(dx, dy);
+      if (!std::isnan(c) && apart(dx, dy, best.offset[0], best.offset[1])) {
+        cells.push_back({c, {dx, dy}});
       }
     }
   }
+  std::sort(cells.begin(), cells.end());
+  std::vector<std::pair<int, int>> tried;
+  std::optional<Solution> rival;
+  for (const auto& [c, cell] : cells) {
+    if (static_cast<int>(tried.size()) >= kRivalTries) break;
+    bool near_tried = false;
+    for (const auto& t : tried)
+      near_tried = near_tried || !apart(cell.first, cell.second, t.first, t.second);
+    if (near_tried) continue;
+    tried.push_back(cell);
+    Solution other = refine(cell.first, cell.second);
+    if (!apart(other.offset[0], other.offset[1], best.offset[0], best.offset[1])) continue;
+    if (other.cost < best.cost) std::swap(other, best);
+    rival = other;
+    break;
+  }
+  // Against a floor of 0.05 px^2 per point, so that an exact match (cost ~0) with a rival at a
+  // fraction of a pixel squared still counts as unique.
+  const double floor = 0.05 * static_cast<double>(points.size());
+  result.ambiguity = rival ? (rival->cost + floor) / (best.cost + floor) : 1e9;
 
-  const DistanceGrid grid(field.ptr<float>(0), 0, field.rows, 0, field.cols);
-  const DistanceInterpolator interp(grid);
-  double offset[2] = {static_cast<double>(best_dx), static_cast<double>(best_dy)};
-  double scale_minus_one = 0.0;
-  ceres::Problem problem;
-  ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_px);
-  for (const auto& p : points) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeDistanceResidual, 1, 2, 1>(
-                                 new EdgeDistanceResidual(interp, p.x, p.y, cx, cy)),
-                             loss, offset, &scale_minus_one);
-  }
-  if (options.estimate_scale) {
-    problem.SetParameterLowerBound(&scale_minus_one, 0, -0.1);
-    problem.SetParameterUpperBound(&scale_minus_one, 0, 0.1);
-  } else {
-    problem.SetParameterBlockConstant(&scale_minus_one);
-  }
-  for (int i = 0; i < 2; ++i) {
-    problem.SetParameterLowerBound(offset, i, -r - 1.0);
-    problem.SetParameterUpperBound(offset, i, r + 1.0);
-  }
-  ceres::Solver::Summary summary;
-  ceres::Solve(small_dense_solver_options(options.solver_iterations), &problem, &summary);
-
-  result.dx_px = offset[0];
-  result.dy_px = offset[1];
-  result.scale = 1.0 + scale_minus_one;
+  result.dx_px = best.offset[0];
+  result.dy_px = best.offset[1];
+  result.scale = 1.0 + best.scale_minus_one;
   result.rms_before_px = rms_distance(field, points, 0.0, 0.0, 1.0, cx, cy, 1.5, nullptr);
   result.rms_after_px = rms_distance(field, points, result.dx_px, result.dy_px, result.scale, cx,
                                      cy, 1.5, &result.matched_share);
-  if (result.matched_share < options.min_matched_share) {
+  if (result.ambiguity < options.min_cost_ratio) {
+    result.status = CheckStatus::insufficient;
+    result.ambiguous = true;
+    result.reason = "the edges do not fix the offset: (" + figure(best.offset[0]) + ", " +
+                    figure(best.offset[1]) + ") and (" + figure(rival->offset[0]) + ", " +
+                    figure(rival->offset[1]) + ") px fit about equally well (cost ratio " +
+                    figure(result.ambiguity) + " < " + figure(options.min_cost_ratio) +
+                    "; the colour image shows too little of the depth/mask boundary)";
+  } else if (result.matched_share < options.min_matched_share) {
     result.status = CheckStatus::insufficient;
     result.reason = "only " + std::to_string(static_cast<int>(100.0 * result.matched_share)) +
                     " % of the depth/mask edges lie on an RGB edge at the best offset (the colour "
                     "image does not show this boundary)";
-  } else if (summary.termination_type == ceres::CONVERGENCE) {
+  } else if (best.converged) {
     result.status = CheckStatus::ok;
   } else {
     result.status = CheckStatus::not_converged;
-    result.reason = "Ceres: " + summary.message;
+    result.reason = "Ceres: " + best.message;
   }
   return result;
 }

@@ -17,7 +17,10 @@ namespace hdc::calib {
 
 struct EdgeAlignmentOptions {
   bool estimate_scale = false;
-  int search_radius_px = 10;    // integer grid search over [-r, r]^2 seeds the solve
+  int search_radius_px = 10;  // integer grid search over [-r, r]^2 seeds the solve ...
+  // ... re-centred on the best where that lies on the window's border, out to this offset; a
+  // best still on the border there is `insufficient` (no minimum in range).
+  int max_search_radius_px = 20;
   double truncation_px = 12.0;  // distances are capped here (an unmatched edge costs this much)
   int max_points = 5000;        // edge pixels of the moving map used (evenly spread)
   int min_points = 50;          // fewer edge pixels in either map -> insufficient
@@ -27,6 +30,12 @@ struct EdgeAlignmentOptions {
   // colour image does not show this boundary (e.g. clear glass on a textured table): the offset
   // would be a match to unrelated texture, so the check is insufficient instead.
   double min_matched_share = 0.2;
+  // The solution must fit clearly better than any other basin: the lowest grid offsets 2.5 px
+  // or more from it are refined too, and cost(rival) / cost(solution) (sums of squared truncated
+  // distances) must be at least this. Below it the edges leave the offset ambiguous (a long
+  // straight edge slides along itself, or the colour image lacks the depth boundary and a texture
+  // edge fits as well): `insufficient`.
+  double min_cost_ratio = 1.25;
 };
 
 struct EdgeAlignment {
@@ -41,6 +50,10 @@ struct EdgeAlignment {
   double rms_before_px = 0.0;  // RMS truncated edge distance at zero offset
   double rms_after_px = 0.0;   // at the solution
   double matched_share = 0.0;  // moving edges within 1.5 px of an RGB edge at the solution
+  // cost(rival basin) / cost(solution) (EdgeAlignmentOptions::min_cost_ratio; 1e9 where no
+  // rival basin was found); `ambiguous` where it was too low.
+  double ambiguity = 0.0;
+  bool ambiguous = false;
 };
 
 // reference (RGB) and moving (depth or mask) edge maps of one size (calib/edge_maps.h). The

@@ -101,6 +101,55 @@ TEST(CalibEdgeAlignment, FeaturelessImagesAreInsufficient) {
   EXPECT_EQ(c.status, CheckStatus::insufficient);
 }
 
+// A shift beyond the first +-10 px window: its best lies on the window's border, so the search
+// re-centres there and finds the bracketed minimum (before, the solve stopped at the border).
+TEST(CalibEdgeAlignment, OffsetBeyondTheFirstWindowIsFoundByRecentring) {
+  InjectedErrors e;
+  e.rgb_dx_px = 14.0;
+  e.rgb_dy_px = -3.0;
+  const io::Frame f = make_tabletop_frame(e);
+  const EdgeAlignment a = align_edge_maps(rgb_edges(f.rgb), mask_edges(f.mask));
+  print("rgb-to-mask, 14 px", a);
+  ASSERT_EQ(a.status, CheckStatus::ok) << a.reason;
+  EXPECT_NEAR(a.dx_px, 14.0, 0.3);
+  EXPECT_NEAR(a.dy_px, -3.0, 0.3);
+  EXPECT_FALSE(a.ambiguous);
+  // Beyond the whole range: no minimum inside it, and the check says so.
+  EdgeAlignmentOptions narrow;
+  narrow.search_radius_px = 4;
+  narrow.max_search_radius_px = 8;
+  const EdgeAlignment b = align_edge_maps(rgb_edges(f.rgb), mask_edges(f.mask), narrow);
+  print("rgb-to-mask, 14 px, +-8 px range", b);
+  EXPECT_EQ(b.status, CheckStatus::insufficient);
+  EXPECT_NE(b.reason.find("search"), std::string::npos) << b.reason;
+}
+
+// One long straight boundary fixes the offset across it only: sliding along it costs nothing,
+// so the offset is reported as ambiguous (insufficient), not as whatever the grid met first.
+TEST(CalibEdgeAlignment, StraightEdgeAloneLeavesTheOffsetAmbiguous) {
+  cv::Mat rgb(240, 320, CV_8UC3, cv::Scalar(60, 60, 60));
+  rgb.colRange(160, 320).setTo(cv::Scalar(200, 200, 200));
+  cv::Mat mask = cv::Mat::zeros(240, 320, CV_8UC1);
+  mask.colRange(157, 320).setTo(255);  // the same boundary 3 px to the left
+  const EdgeAlignment a = align_edge_maps(rgb_edges(rgb), mask_edges(mask));
+  print("straight edge", a);
+  EXPECT_EQ(a.status, CheckStatus::insufficient);
+  EXPECT_TRUE(a.ambiguous);
+  EXPECT_LT(a.ambiguity, EdgeAlignmentOptions{}.min_cost_ratio);
+  EXPECT_NE(a.reason.find("do not fix the offset"), std::string::npos) << a.reason;
+  // A corner fixes both directions.
+  cv::Mat corner_rgb(240, 320, CV_8UC3, cv::Scalar(60, 60, 60));
+  corner_rgb(cv::Rect(160, 120, 100, 80)).setTo(cv::Scalar(200, 200, 200));
+  cv::Mat corner_mask = cv::Mat::zeros(240, 320, CV_8UC1);
+  corner_mask(cv::Rect(157, 122, 100, 80)).setTo(255);
+  const EdgeAlignment b = align_edge_maps(rgb_edges(corner_rgb), mask_edges(corner_mask));
+  print("rectangle", b);
+  ASSERT_EQ(b.status, CheckStatus::ok) << b.reason;
+  EXPECT_FALSE(b.ambiguous);
+  EXPECT_NEAR(b.dx_px, 3.0, 0.3);
+  EXPECT_NEAR(b.dy_px, -2.0, 0.3);
+}
+
 TEST(CalibEdgeAlignment, MismatchedMapsThrow) {
   const EdgeMap a{cv::Mat::zeros(10, 10, CV_8UC1), cv::Mat::zeros(10, 10, CV_32FC1),
                   cv::Mat::zeros(10, 10, CV_32FC1)};

@@ -95,7 +95,8 @@ bool depth_matches(const GeneratedFrame& g, const FrameAlignment& a, const Toler
 bool shift_matches(const EdgeAlignment& e, double dx, double dy, double tol, const char* name,
                    std::string* detail) {
   *detail += std::string(name) + " (" + fmt(e.dx_px, 2) + ", " + fmt(e.dy_px, 2) + ") vs (" +
-             fmt(dx, 2) + ", " + fmt(dy, 2) + ") " + std::string(to_string(e.status)) + "; ";
+             fmt(dx, 2) + ", " + fmt(dy, 2) + ") " + std::string(to_string(e.status)) +
+             " (cost ratio " + fmt(e.ambiguity, 2) + "); ";
   return e.status == CheckStatus::ok && std::abs(e.dx_px - dx) <= tol &&
          std::abs(e.dy_px - dy) <= tol;
 }
@@ -145,9 +146,15 @@ Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances
       // edges (holes are not edges): rgb-to-depth may rightly be insufficient there.
       const bool no_depth_edges =
           g.spec.opaque_objects == 0 && a.rgb_to_depth.status == CheckStatus::insufficient;
+      // Where the colour image does not show enough of the depth boundary, the check must say
+      // so (`insufficient`, ambiguous) rather than report a texture match; the mask check still
+      // has to find the shift and flag the frame.
+      const bool depth_ambiguous =
+          a.rgb_to_depth.status == CheckStatus::insufficient && a.rgb_to_depth.ambiguous;
+      v.ambiguous = depth_ambiguous;
       const bool depth_ok = shift_matches(a.rgb_to_depth, rgb ? e.dx_px : 0.0, rgb ? e.dy_px : 0.0,
                                           t.px, "depth", &v.detail) ||
-                            no_depth_edges;
+                            no_depth_edges || depth_ambiguous;
       const bool must_flag =
           std::max(std::abs(e.dx_px), std::abs(e.dy_px)) > AlignmentThresholds{}.px + t.px;
       v.recovered = mask_ok && depth_ok && (!must_flag || flagged);
@@ -181,6 +188,7 @@ void RecoveryTable::add(ErrorKind kind, const Verdict& v) {
     false_alarms_ += v.false_alarm;
   }
   rms_raised_ += v.rms_raised;
+  ambiguous_ += v.ambiguous;
 }
 
 int RecoveryTable::total() const {
@@ -204,6 +212,9 @@ std::string RecoveryTable::text() const {
   s << "| all | " << recovered() << " / " << total() << " |\n";
   s << "\nfalse alarms on aligned frames: " << false_alarms_ << " / " << aligned_ << "\n";
   s << "ok/flagged frames with rms_after > rms_before: " << rms_raised_ << "\n";
+  s << "rgb/mask-shift frames whose rgb-to-depth check reported an ambiguous offset "
+       "(insufficient): "
+    << ambiguous_ << "\n";
   return s.str();
 }
 

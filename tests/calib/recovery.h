@@ -24,6 +24,7 @@ struct Verdict {
   bool recovered = false;
   bool false_alarm = false;  // aligned frame flagged (or with a units finding)
   bool rms_raised = false;   // an ok/flagged frame whose depth rms_after > rms_before
+  bool ambiguous = false;    // shift frame: rgb-to-depth said `insufficient` (ambiguous offset)
   std::string detail;        // what was measured against what was injected
 };
 
@@ -52,6 +53,7 @@ class RecoveryTable {
   int false_alarms_ = 0;
   int aligned_ = 0;
   int rms_raised_ = 0;
+  int ambiguous_ = 0;
 };
 
 }  // namespace hdc::calib::testing

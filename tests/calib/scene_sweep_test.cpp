@@ -83,5 +83,43 @@ TEST(CalibSceneSweep, AlternatingCorrespondenceSetsConvergeToTheCycleCentre) {
   }
 }
 
+// transcg/1208/rgb_shift (one opaque box): the colour image shows the box's left side but not its
+// top rim or right side against the light table, so the depth edges slide along the left side
+// and a checkerboard line happens to meet the top rim 10 px up. The grid minimum lay on the
+// window's border in a flat valley ((2.60, -9.56) px was reported, injected (2.80, -2.37)). The
+// check now says the offset is ambiguous; the mask check still finds the shift and flags it.
+TEST(CalibSceneSweep, RgbToDepthOffsetTheColourImageDoesNotFixIsAmbiguous) {
+  const SweepCase c = sweep_case(208);
+  const GeneratedFrame g = generate_frame(c.spec, c.injection);
+  const FrameAlignment a = check_frame(g.frame);
+  const Verdict v = judge(g, a);
+  std::cout << g.frame.id << ": " << v.detail << "\n  " << a.rgb_to_depth.reason << "\n";
+  EXPECT_EQ(a.rgb_to_depth.status, CheckStatus::insufficient);
+  EXPECT_TRUE(a.rgb_to_depth.ambiguous);
+  ASSERT_EQ(a.rgb_to_mask.status, CheckStatus::ok) << a.rgb_to_mask.reason;
+  EXPECT_NEAR(a.rgb_to_mask.dx_px, g.injected.dx_px, 0.5);
+  EXPECT_NEAR(a.rgb_to_mask.dy_px, g.injected.dy_px, 0.5);
+  EXPECT_EQ(a.status, CheckStatus::flagged);
+  EXPECT_TRUE(v.recovered) << v.detail;
+}
+
+// transcg/1246/rotation (1.28 deg, two opaque objects): on the finest level the fit slid along a
+// weakly observed scale / normal-offset / rotation combination by 0.02-0.05 deg per round, each
+// step moving the residuals by under 0.05 mm, so the motion test called it converged at 1.04 deg.
+// Steps that continue the previous one are now a drift, and the rounds go on.
+TEST(CalibSceneSweep, SlowDriftAlongAWeakDirectionIsNotConvergence) {
+  const SweepCase c = sweep_case(246);
+  const GeneratedFrame g = generate_frame(c.spec, c.injection);
+  const FrameAlignment a = check_frame(g.frame);
+  const Verdict v = judge(g, a);
+  std::cout << g.frame.id << ": " << v.detail << "\n";
+  ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+  EXPECT_TRUE(a.depth.unobserved.empty());
+  EXPECT_NEAR(a.depth.rotation_deg, g.injected.rotation_deg, 0.1);
+  EXPECT_TRUE(v.recovered) << v.detail;
+  EXPECT_FALSE(v.rms_raised);
+  EXPECT_EQ(a.status, CheckStatus::flagged);
+}
+
 }  // namespace
 }  // namespace hdc::calib
