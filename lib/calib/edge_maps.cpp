@@ -30,8 +30,12 @@ EdgeMap rgb_edges(const cv::Mat& rgb, const EdgeMapOptions& options) {
   if (rgb.empty() || rgb.type() != CV_8UC3) throw CalibError("rgb_edges: image must be CV_8UC3");
   // Colour gradients (Canny keeps, per pixel, the channel with the strongest one): a red box on
   // a brown table has little contrast in grey but plenty in colour.
-  cv::Mat blurred = rgb;
-  if (options.rgb_blur_sigma > 0.0) cv::GaussianBlur(rgb, blurred, {0, 0}, options.rgb_blur_sigma);
+  // A new buffer for the blur: `blurred = rgb` would share the caller's pixels and blur them.
+  cv::Mat blurred;
+  if (options.rgb_blur_sigma > 0.0)
+    cv::GaussianBlur(rgb, blurred, {0, 0}, options.rgb_blur_sigma);
+  else
+    blurred = rgb;
   cv::Mat dx, dy;
   cv::Sobel(blurred, dx, CV_16S, 1, 0, 3);
   cv::Sobel(blurred, dy, CV_16S, 0, 1, 3);

@@ -22,6 +22,18 @@ void print(const char* what, const EdgeAlignment& a) {
             << a.rms_after_px << " px, matched " << a.matched_share << "\n";
 }
 
+// The edge map leaves the caller's image as it was (it once blurred it in place, so a second
+// call found fewer edges and later overlays showed a blurred picture).
+TEST(CalibEdgeAlignment, RgbEdgesLeaveTheImageUnchanged) {
+  const io::Frame f = make_tabletop_frame(InjectedErrors{});
+  const cv::Mat before = f.rgb.clone();
+  const EdgeMap first = rgb_edges(f.rgb);
+  EXPECT_EQ(cv::norm(f.rgb, before, cv::NORM_INF), 0.0);
+  const EdgeMap second = rgb_edges(f.rgb);
+  EXPECT_EQ(cv::countNonZero(first.edges), cv::countNonZero(second.edges));
+  EXPECT_GT(cv::countNonZero(first.edges), 0);
+}
+
 TEST(CalibEdgeAlignment, RecoversRgbShiftAgainstDepthAndMask) {
   InjectedErrors e;
   e.rgb_dx_px = 3.0;
