@@ -33,7 +33,6 @@ endif()
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo flann)
 find_package(OpenImageIO CONFIG REQUIRED)
-find_package(OpenEXR CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PNG REQUIRED)  # PNGs the fast grey decoder declines, with our own error handler
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -34,6 +34,9 @@ set(HDC_PYTHON_INSTALL_DIR
     CACHE STRING "Where `cmake --install` puts the hdc_eval package, relative to the prefix")
 install(TARGETS hdc_eval_native LIBRARY DESTINATION ${HDC_PYTHON_INSTALL_DIR}/hdc_eval
         COMPONENT python)
+# lib/io's image codec module (EXR, JPEG) goes beside the extension, where lib/io looks for it.
+install(TARGETS hdc_io_oiio LIBRARY DESTINATION ${HDC_PYTHON_INSTALL_DIR}/hdc_eval
+        COMPONENT python)
 install(FILES hdc_eval/__init__.py DESTINATION ${HDC_PYTHON_INSTALL_DIR}/hdc_eval
         COMPONENT python)
 

@@ -31,5 +31,4 @@ add_library(hdc_reports STATIC
 # metrics/provenance.h, metrics/metric_keys.h); its error-map panels take an io::Frame.
 hdc_include_root(hdc_reports reports)
 target_link_libraries(hdc_reports
-  PUBLIC hdc_core hdc_metrics hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
-  PRIVATE opencv_imgcodecs)
+  PUBLIC hdc_core hdc_metrics hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json)

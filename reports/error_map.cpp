@@ -3,10 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
 
+#include "io/error.h"
+#include "io/png_libpng.h"
 #include "reports/atomic_file.h"
 #include "reports/error.h"
 
@@ -189,9 +190,12 @@ cv::Mat render_error_panel(const io::Frame& frame, const cv::Mat& prediction_met
 }
 
 void write_png(const std::filesystem::path& path, const cv::Mat& bgr) {
-  std::vector<std::uint8_t> bytes;
-  if (bgr.empty() || !cv::imencode(".png", bgr, bytes))
+  std::vector<unsigned char> bytes;
+  try {
+    bytes = io::encode_png(bgr, io::PngOrder::bgr, path.string());
+  } catch (const io::IoError&) {
     throw ReportsError(path.string(), "PNG encoding failed");
+  }
   write_file_atomic(path,
                     std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }

@@ -14,4 +14,4 @@ add_library(hdc_calib STATIC
 hdc_include_root(hdc_calib calib)
 target_link_libraries(hdc_calib
   PUBLIC hdc_io Ceres::ceres opencv_core opencv_imgproc
-  PRIVATE hdc_core opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json)
+  PRIVATE hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "calib/error.h"
 #include "core/csv.h"
 #include "core/html_escape.h"
 #include "io/atomic_file.h"
+#include "io/png_libpng.h"
 
 namespace hdc::calib {
 namespace {
@@ -255,13 +255,7 @@ std::string write_overlay_png(const std::filesystem::path& out_dir, const std::s
     name.replace(pos, 1, "__");
   }
   const std::string relative = "overlays/" + name + ".png";
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", bgr, bytes)) {
-    throw CalibError((out_dir / relative).string() + ": could not encode the overlay PNG");
-  }
-  io::write_file_atomically(
-      out_dir / relative,
-      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  io::write_png(out_dir / relative, bgr, io::PngOrder::bgr);
   return relative;
 }
 

@@ -1,12 +1,13 @@
 # hdc_core: small building blocks shared by the other libraries: recycled buffers, atomic file
 # writing, CSV field quoting and HTML escaping, the advisory folder lock, the parallel frame
-# loop (TBB, private).
+# loop (TBB, private), the home thread for OpenMP work handed over from a thread pool.
 add_library(hdc_core STATIC
   atomic_file.cpp
   buffer_pool.cpp
   csv.cpp
   directory_lock.cpp
   for_each_frame.cpp
+  home_thread.cpp
   html_escape.cpp
 )
 # Included as "core/..." (cmake/HdcIncludeRoot.cmake): no other library is visible here.

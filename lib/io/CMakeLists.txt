@@ -6,6 +6,7 @@ add_library(hdc_io STATIC
   input_fingerprint.cpp
   npy.cpp
   image.cpp
+  image_codec.cpp
   png_gray.cpp
   png_libpng.cpp
   pixel_pool.cpp
@@ -21,5 +22,18 @@ add_library(hdc_io STATIC
 )
 hdc_include_root(hdc_io io)
 target_link_libraries(hdc_io PUBLIC hdc_core opencv_core opencv_imgproc Eigen3::Eigen
-  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR yaml-cpp nlohmann_json::nlohmann_json hdc_hdf5 TBB::tbb
-  PkgConfig::LIBDEFLATE PNG::PNG)
+  PRIVATE yaml-cpp nlohmann_json::nlohmann_json hdc_hdf5 TBB::tbb
+  PkgConfig::LIBDEFLATE PNG::PNG ${CMAKE_DL_LIBS})
+
+# The general image codec (OpenImageIO: EXR, JPEG and every other format) is a module of its own
+# that hdc_io loads on first use (io/image_codec.h): a process that reads only PNGs never maps
+# OpenImageIO and the ~200 libraries it pulls in. Built whenever hdc_io is; found beside the
+# binary holding hdc_io (an installed Python package) or here in the build tree.
+add_library(hdc_io_oiio MODULE oiio_codec_module.cpp)
+hdc_include_root(hdc_io_oiio io PRIVATE)
+target_link_libraries(hdc_io_oiio PRIVATE OpenImageIO::OpenImageIO)
+set_target_properties(hdc_io_oiio PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/io CXX_VISIBILITY_PRESET hidden)
+add_dependencies(hdc_io hdc_io_oiio)
+target_compile_definitions(hdc_io PRIVATE
+  HDC_IO_CODEC_MODULE_BUILD_PATH="$<TARGET_FILE:hdc_io_oiio>")

@@ -1,7 +1,5 @@
 #include "io/image.h"
 
-#include <OpenImageIO/imageio.h>
-
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -10,6 +8,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/image_codec.h"
 #include "io/path_checks.h"
 #include "io/png_gray.h"
 #include "io/png_libpng.h"
@@ -17,34 +16,22 @@
 namespace hdc::io {
 namespace {
 
-namespace OIIO = OIIO_NAMESPACE;
-
-std::string oiio_error(const OIIO::ImageInput* in) {
-  std::string message = in ? in->geterror() : std::string();
-  if (message.empty()) message = OIIO::geterror();
-  // One line: OpenImageIO messages sometimes span several.
-  for (char& c : message)
-    if (c == '\n') c = ' ';
-  while (!message.empty() && message.back() == ' ') message.pop_back();
-  return message.empty() ? "unknown decoder error" : message;
-}
+using codec::Sample;
 
 struct OpenedImage {
-  std::unique_ptr<OIIO::ImageInput> input;
-  OIIO::ImageSpec spec;
+  std::unique_ptr<codec::Reader> input;
+  codec::ImageInfo spec;
 };
 
+// Formats other than PNG, through the general codec module (io/image_codec.h).
 OpenedImage open_image(const std::filesystem::path& path) {
   require_regular_file(path);
   OpenedImage image;
   // Keep stored values as they are: without this OpenImageIO premultiplies RGB by alpha.
-  OIIO::ImageSpec config;
-  config.attribute("oiio:UnassociatedAlpha", 1);
-  image.input = OIIO::ImageInput::open(path.string(), &config);
-  if (!image.input) throw IoError(path.string(), "cannot decode image: " + oiio_error(nullptr));
-  image.spec = image.input->spec();
+  image.input = open_with_codec(path, /*unassociated_alpha=*/true, "cannot decode image");
+  image.spec = image.input->info();
   const auto& spec = image.spec;
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1)
+  if (spec.width <= 0 || spec.height <= 0 || spec.channels <= 0 || spec.depth != 1)
     throw IoError(path.string(), "not a 2-D image");
   if (static_cast<long long>(spec.width) * spec.height > (1LL << 28))
     throw IoError(path.string(), "image too large (" + std::to_string(spec.width) + "x" +
@@ -52,45 +39,36 @@ OpenedImage open_image(const std::filesystem::path& path) {
   return image;
 }
 
-std::string describe(const OIIO::ImageSpec& spec) {
-  return std::to_string(spec.nchannels) + "-channel " + spec.format.c_str();
+std::string describe(const codec::ImageInfo& spec) {
+  return std::to_string(spec.channels) + "-channel " + spec.sample_name;
 }
 
-// Reads channels [ch, ch+1) or [0, nchannels) into a contiguous Mat of the given type.
+// Reads channels [chbegin, chend) into a contiguous Mat of the matching type.
 void read_channels(OpenedImage& image, const std::filesystem::path& path, int chbegin, int chend,
-                   OIIO::TypeDesc type, cv::Mat& out) {
-  if (!image.input->read_image(0, 0, chbegin, chend, type, out.data)) {
-    throw IoError(path.string(), "corrupt or truncated image: " + oiio_error(image.input.get()));
-  }
-  // Some decoders recover from damage and only leave a message: libjpeg fills the rest of a
-  // truncated JPEG with grey ("Premature end of JPEG file") and reports success. Pixels that are
-  // partly invented are no data to score.
-  if (image.input->has_error()) {
-    throw IoError(path.string(), "corrupt or truncated image: " + oiio_error(image.input.get()));
-  }
-  image.input->close();
+                   Sample type, cv::Mat& out) {
+  std::string error;
+  if (!image.input->read(chbegin, chend, type, out.data, error))
+    throw IoError(path.string(), "corrupt or truncated image: " + error);
 }
 
-std::string oiio_out_error(const OIIO::ImageOutput* out) {
-  std::string message = out ? out->geterror() : OIIO::geterror();
-  for (char& c : message)
-    if (c == '\n') c = ' ';
-  return message.empty() ? "unknown encoder error" : message;
-}
-
-// Writes `pixels` (continuous, `type` per channel) with the given spec, atomically.
-void write_image(const std::filesystem::path& path, const OIIO::ImageSpec& spec,
-                 OIIO::TypeDesc type, const void* pixels) {
+// Writes `pixels` (continuous, `given` per channel) atomically, in the format the extension
+// names.
+void write_image(const std::filesystem::path& path, codec::WriteSpec spec, const void* pixels) {
   AtomicFile file(path);
-  auto out = OIIO::ImageOutput::create(file.temp_path().string());
-  if (!out)
-    throw IoError(path.string(), "no encoder for this extension: " + oiio_out_error(nullptr));
-  if (!out->open(file.temp_path().string(), spec) || !out->write_image(type, pixels) ||
-      !out->close()) {
-    throw IoError(path.string(), "cannot write image: " + oiio_out_error(out.get()));
-  }
-  out.reset();
+  write_with_codec(file.temp_path(), path, spec, pixels);
   file.commit();
+}
+
+codec::WriteSpec write_spec(const cv::Mat& m, int channels, Sample stored, Sample given,
+                            std::string compression = {}) {
+  codec::WriteSpec spec;
+  spec.width = m.cols;
+  spec.height = m.rows;
+  spec.channels = channels;
+  spec.stored = stored;
+  spec.given = given;
+  spec.compression = std::move(compression);
+  return spec;
 }
 
 // Grey PNGs (depth, masks) go through the fast decoder first; it declines anything unusual or
@@ -148,11 +126,11 @@ cv::Mat read_rgb(const std::filesystem::path& path) {
   }
   OpenedImage image = open_image(path);
   const auto& spec = image.spec;
-  if (spec.format != OIIO::TypeDesc::UINT8 || (spec.nchannels != 3 && spec.nchannels != 4))
+  if (spec.sample != Sample::u8 || (spec.channels != 3 && spec.channels != 4))
     throw IoError(path.string(),
                   "expected an 8-bit RGB image (3 or 4 channels), got " + describe(spec));
   cv::Mat rgb(spec.height, spec.width, CV_8UC3);
-  read_channels(image, path, 0, 3, OIIO::TypeDesc::UINT8, rgb);
+  read_channels(image, path, 0, 3, Sample::u8, rgb);
   return rgb;
 }
 
@@ -186,14 +164,14 @@ cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units, std::siz
   const auto& spec = image.spec;
   cv::Mat depth(spec.height, spec.width, CV_32FC1);
   std::size_t bad = 0;
-  const auto basetype = spec.format.basetype;
-  if (basetype == OIIO::TypeDesc::UINT16) {
-    if (spec.nchannels != 1)
+  const Sample basetype = spec.sample;
+  if (basetype == Sample::u16) {
+    if (spec.channels != 1)
       throw IoError(path.string(),
                     "expected a 1-channel 16-bit depth image, got " + describe(spec));
     check_depth_units(units, path);
     cv::Mat raw(spec.height, spec.width, CV_16UC1);
-    read_channels(image, path, 0, 1, OIIO::TypeDesc::UINT16, raw);
+    read_channels(image, path, 0, 1, Sample::u16, raw);
     // The same correctly rounded float division as the fast PNG path (not convertTo's multiply).
     const auto divisor = static_cast<float>(units.units_per_metre);
     for (int row = 0; row < raw.rows; ++row) {
@@ -201,16 +179,15 @@ cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units, std::siz
       float* dst = depth.ptr<float>(row);
       for (int col = 0; col < raw.cols; ++col) dst[col] = static_cast<float>(src[col]) / divisor;
     }
-  } else if (basetype == OIIO::TypeDesc::HALF || basetype == OIIO::TypeDesc::FLOAT ||
-             basetype == OIIO::TypeDesc::DOUBLE) {
+  } else if (basetype == Sample::f16 || basetype == Sample::f32 || basetype == Sample::f64) {
     int channel = 0;
-    const int r = spec.channelindex("R");
-    const int y = spec.channelindex("Y");
+    const int r = spec.channel_r;
+    const int y = spec.channel_y;
     if (r >= 0)
       channel = r;
     else if (y >= 0)
       channel = y;
-    read_channels(image, path, channel, channel + 1, OIIO::TypeDesc::FLOAT, depth);
+    read_channels(image, path, channel, channel + 1, Sample::f32, depth);
     for (int row = 0; row < depth.rows; ++row) {
       float* p = depth.ptr<float>(row);
       for (int col = 0; col < depth.cols; ++col) {
@@ -222,7 +199,7 @@ cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units, std::siz
         }
       }
     }
-  } else if (basetype == OIIO::TypeDesc::UINT8) {
+  } else if (basetype == Sample::u8) {
     throw IoError(path.string(),
                   "8-bit image where 16-bit depth is expected (" + describe(spec) + ")");
   } else {
@@ -248,15 +225,19 @@ cv::Mat read_mask(const std::filesystem::path& path) {
   }
   OpenedImage image = open_image(path);
   const auto& spec = image.spec;
-  if (spec.format != OIIO::TypeDesc::UINT8)
+  if (spec.sample != Sample::u8)
     throw IoError(path.string(), "expected an 8-bit mask, got " + describe(spec));
   cv::Mat mask(spec.height, spec.width, CV_8UC1);
-  read_channels(image, path, 0, 1, OIIO::TypeDesc::UINT8, mask);
+  read_channels(image, path, 0, 1, Sample::u8, mask);
   binarise_mask(mask);
   return mask;
 }
 
 cv::Size read_image_size(const std::filesystem::path& path) {
+  if (has_png_extension(path)) {
+    require_regular_file(path);
+    return read_png_size(path);
+  }
   OpenedImage image = open_image(path);
   return {image.spec.width, image.spec.height};
 }
@@ -281,8 +262,11 @@ void write_depth_png16(const std::filesystem::path& path, const cv::Mat& metres,
       dst[col] = static_cast<std::uint16_t>(units);
     }
   }
-  OIIO::ImageSpec spec(coded.cols, coded.rows, 1, OIIO::TypeDesc::UINT16);
-  write_image(path, spec, OIIO::TypeDesc::UINT16, coded.data);
+  if (has_png_extension(path)) {
+    write_png(path, coded);
+    return;
+  }
+  write_image(path, write_spec(coded, 1, Sample::u16, Sample::u16), coded.data);
 }
 
 void write_depth_exr(const std::filesystem::path& path, const cv::Mat& metres, bool half) {
@@ -290,32 +274,37 @@ void write_depth_exr(const std::filesystem::path& path, const cv::Mat& metres, b
   cv::Mat rgb;
   cv::Mat planes[] = {metres, metres, metres};
   cv::merge(planes, 3, rgb);
-  OIIO::ImageSpec spec(rgb.cols, rgb.rows, 3, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-  spec.attribute("compression", "zip");
-  write_image(path, spec, OIIO::TypeDesc::FLOAT, rgb.data);
+  write_image(path, write_spec(rgb, 3, half ? Sample::f16 : Sample::f32, Sample::f32, "zip"),
+              rgb.data);
 }
 
 void write_exr_rgb(const std::filesystem::path& path, const cv::Mat& rgb, bool half) {
   require(rgb, CV_32FC3, path, "image must be a non-empty CV_32FC3 image");
   const cv::Mat continuous = rgb.isContinuous() ? rgb : rgb.clone();
-  OIIO::ImageSpec spec(rgb.cols, rgb.rows, 3, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-  spec.attribute("compression", "zip");
-  write_image(path, spec, OIIO::TypeDesc::FLOAT, continuous.data);
+  write_image(path, write_spec(rgb, 3, half ? Sample::f16 : Sample::f32, Sample::f32, "zip"),
+              continuous.data);
 }
 
 void write_rgb(const std::filesystem::path& path, const cv::Mat& rgb, int jpeg_quality) {
   require(rgb, CV_8UC3, path, "RGB must be a non-empty CV_8UC3 image");
   cv::Mat continuous = rgb.isContinuous() ? rgb : rgb.clone();
-  OIIO::ImageSpec spec(rgb.cols, rgb.rows, 3, OIIO::TypeDesc::UINT8);
-  spec.attribute("Compression", "jpeg:" + std::to_string(jpeg_quality));
-  write_image(path, spec, OIIO::TypeDesc::UINT8, continuous.data);
+  if (has_png_extension(path)) {
+    write_png(path, continuous);
+    return;
+  }
+  write_image(path,
+              write_spec(rgb, 3, Sample::u8, Sample::u8, "jpeg:" + std::to_string(jpeg_quality)),
+              continuous.data);
 }
 
 void write_mask(const std::filesystem::path& path, const cv::Mat& mask) {
   require(mask, CV_8UC1, path, "mask must be a non-empty CV_8UC1 image");
   cv::Mat continuous = mask.isContinuous() ? mask : mask.clone();
-  OIIO::ImageSpec spec(mask.cols, mask.rows, 1, OIIO::TypeDesc::UINT8);
-  write_image(path, spec, OIIO::TypeDesc::UINT8, continuous.data);
+  if (has_png_extension(path)) {
+    write_png(path, continuous);
+    return;
+  }
+  write_image(path, write_spec(mask, 1, Sample::u8, Sample::u8), continuous.data);
 }
 
 }  // namespace hdc::io

@@ -1,7 +1,8 @@
-// Image files through OpenImageIO, converted to the Frame pixel conventions (io/frame.h).
-// Grey 16-bit depth and 8-bit mask PNGs, most of a dataset's bytes, are first tried by the
-// faster decoder of io/png_gray.h, which gives the same pixels and leaves anything unusual or
-// damaged to OpenImageIO.
+// Image files, converted to the Frame pixel conventions (io/frame.h). PNGs (most of a dataset's
+// bytes) go through libpng, grey 16-bit depth and 8-bit mask PNGs first through the faster decoder
+// of io/png_gray.h, which gives the same pixels and leaves anything unusual or damaged to libpng.
+// EXR, JPEG and every other format go through OpenImageIO, in a module loaded on the first such
+// file (io/image_codec.h).
 // Every reader checks bit depth and channel count against what the caller expects and throws
 // IoError naming the file; writers are atomic (temporary file + rename).
 #pragma once

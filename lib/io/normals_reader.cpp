@@ -1,55 +1,68 @@
 #include "io/normals_reader.h"
 
-#include <OpenImageIO/imageio.h>
+#include <opencv2/core.hpp>
 
 #include <cmath>
 #include <memory>
 #include <system_error>
 
 #include "io/error.h"
+#include "io/image_codec.h"
+#include "io/png_libpng.h"
 
 namespace hdc::io {
 namespace {
 
-namespace OIIO = OIIO_NAMESPACE;
+using codec::Sample;
 
-std::string one_line(std::string message) {
-  for (char& c : message)
-    if (c == '\n') c = ' ';
-  return message.empty() ? "unknown decoder error" : message;
+bool has_png_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(c | 0x20);
+  return ext == ".png";
 }
 
-// Opens `path`, checks its pixel type with `accept`, and reads its first three channels as
-// `type` into a CV_<type>C3 Mat.
-cv::Mat read_three_channels(const std::filesystem::path& path, OIIO::TypeDesc type, int cv_type,
-                            bool (*accept)(const OIIO::ImageSpec&), const char* expected) {
+// Opens `path`, checks its sample type and channel count with `accept`, and reads its first three
+// channels as `sample` into a CV_<type>C3 Mat. PNGs go through libpng, the rest through the
+// general codec module.
+cv::Mat read_three_channels(const std::filesystem::path& path, Sample sample, int cv_type,
+                            bool (*accept)(Sample, int channels), const char* expected) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path.string(), "file not found");
-  auto input = OIIO::ImageInput::open(path.string());
-  if (!input) throw IoError(path.string(), "cannot decode normals: " + one_line(OIIO::geterror()));
-  const OIIO::ImageSpec spec = input->spec();
+  if (has_png_extension(path)) {
+    const cv::Mat png = read_png_libpng(path);
+    const Sample stored = png.depth() == CV_16U ? Sample::u16 : Sample::u8;
+    if (!accept(stored, png.channels()))
+      throw IoError(path.string(), std::string("normals: expected ") + expected + ", got " +
+                                       std::to_string(png.channels()) + "-channel " +
+                                       (stored == Sample::u16 ? "uint16" : "uint8"));
+    if (png.type() == cv_type) return png;
+    cv::Mat out(png.size(), cv_type);
+    const int from_to[] = {0, 0, 1, 1, 2, 2};
+    cv::mixChannels(&png, 1, &out, 1, from_to, 3);
+    return out;
+  }
+  auto input = open_with_codec(path, /*unassociated_alpha=*/false, "cannot decode normals");
+  const codec::ImageInfo& spec = input->info();
   if (spec.width <= 0 || spec.height <= 0 || spec.depth != 1 ||
       static_cast<long long>(spec.width) * spec.height > (1LL << 28))
     throw IoError(path.string(), "normals: not a 2-D image of a plausible size");
-  if (!accept(spec))
+  if (!accept(spec.sample, spec.channels))
     throw IoError(path.string(), std::string("normals: expected ") + expected + ", got " +
-                                     std::to_string(spec.nchannels) + "-channel " +
-                                     spec.format.c_str());
+                                     std::to_string(spec.channels) + "-channel " +
+                                     spec.sample_name);
   cv::Mat out(spec.height, spec.width, cv_type);
-  if (!input->read_image(0, 0, 0, 3, type, out.data))
-    throw IoError(path.string(), "corrupt or truncated normals: " + one_line(input->geterror()));
-  input->close();
+  std::string error;
+  if (!input->read(0, 3, sample, out.data, error))
+    throw IoError(path.string(), "corrupt or truncated normals: " + error);
   return out;
 }
 
-bool is_float_rgb(const OIIO::ImageSpec& spec) {
-  const auto base = spec.format.basetype;
-  return spec.nchannels >= 3 && (base == OIIO::TypeDesc::HALF || base == OIIO::TypeDesc::FLOAT ||
-                                 base == OIIO::TypeDesc::DOUBLE);
+bool is_float_rgb(Sample sample, int channels) {
+  return channels >= 3 && (sample == Sample::f16 || sample == Sample::f32 || sample == Sample::f64);
 }
 
-bool is_u8_rgb(const OIIO::ImageSpec& spec) {
-  return (spec.nchannels == 3 || spec.nchannels == 4) && spec.format == OIIO::TypeDesc::UINT8;
+bool is_u8_rgb(Sample sample, int channels) {
+  return (channels == 3 || channels == 4) && sample == Sample::u8;
 }
 
 // A stored vector far from unit length is not a normal (background, sentinel, damage).
@@ -69,7 +82,7 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 }  // namespace
 
 cv::Mat read_cleargrasp_normals(const std::filesystem::path& path) {
-  const cv::Mat stored = read_three_channels(path, OIIO::TypeDesc::FLOAT, CV_32FC3, is_float_rgb,
+  const cv::Mat stored = read_three_channels(path, Sample::f32, CV_32FC3, is_float_rgb,
                                              "a float or half EXR with 3 channels (R, G, B)");
   cv::Mat normals(stored.size(), CV_32FC3);
   for (int v = 0; v < stored.rows; ++v) {
@@ -85,8 +98,8 @@ cv::Mat read_cleargrasp_normals(const std::filesystem::path& path) {
 }
 
 cv::Mat read_transcg_normals(const std::filesystem::path& path) {
-  const cv::Mat stored = read_three_channels(path, OIIO::TypeDesc::UINT8, CV_8UC3, is_u8_rgb,
-                                             "an 8-bit 3-channel PNG");
+  const cv::Mat stored =
+      read_three_channels(path, Sample::u8, CV_8UC3, is_u8_rgb, "an 8-bit 3-channel PNG");
   cv::Mat normals(stored.size(), CV_32FC3);
   for (int v = 0; v < stored.rows; ++v) {
     const auto* in = stored.ptr<cv::Vec3b>(v);

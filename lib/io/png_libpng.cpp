@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "io/atomic_file.h"
 #include "io/error.h"
 
 namespace hdc::io {
@@ -78,10 +79,8 @@ bool decode(ReadState& s) {
   return true;
 }
 
-}  // namespace
-
-cv::Mat read_png_libpng(const std::filesystem::path& path) {
-  ReadState s;
+// Opens `path` and checks the signature; the caller then reads through `s.png`.
+void open_png(ReadState& s, const std::filesystem::path& path) {
   s.file = std::fopen(path.c_str(), "rb");
   if (s.file == nullptr) throw IoError(path.string(), "cannot open for reading");
   png_byte signature[8] = {};
@@ -92,6 +91,91 @@ cv::Mat read_png_libpng(const std::filesystem::path& path) {
   s.info = png_create_info_struct(s.png);
   if (s.info == nullptr) throw IoError(path.string(), "cannot decode image: out of memory");
   png_set_sig_bytes(s.png, 8);
+}
+
+bool read_header(ReadState& s, png_uint_32& width, png_uint_32& height) {
+  if (setjmp(png_jmpbuf(s.png))) return false;
+  png_init_io(s.png, s.file);
+  png_read_info(s.png, s.info);
+  width = png_get_image_width(s.png, s.info);
+  height = png_get_image_height(s.png, s.info);
+  return true;
+}
+
+struct WriteState {
+  png_structp png = nullptr;
+  png_infop info = nullptr;
+  ErrorSink sink;
+  std::vector<png_const_bytep> rows;
+  std::vector<unsigned char> bytes;
+  ~WriteState() {
+    if (png != nullptr) png_destroy_write_struct(&png, info != nullptr ? &info : nullptr);
+  }
+};
+
+void append_bytes(png_structp png, png_bytep data, png_size_t length) {
+  auto* out = static_cast<std::vector<unsigned char>*>(png_get_io_ptr(png));
+  out->insert(out->end(), data, data + length);
+}
+
+void no_flush(png_structp) {}
+
+bool encode(WriteState& s, const cv::Mat& image, PngOrder order) {
+  if (setjmp(png_jmpbuf(s.png))) return false;
+  static constexpr int kColour[] = {PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA,
+                                    PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA};
+  const int channels = image.channels();
+  const int bit_depth = image.depth() == CV_16U ? 16 : 8;
+  png_set_write_fn(s.png, &s.bytes, append_bytes, no_flush);
+  png_set_IHDR(s.png, s.info, static_cast<png_uint_32>(image.cols),
+               static_cast<png_uint_32>(image.rows), bit_depth, kColour[channels - 1],
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(s.png, s.info);
+  if (bit_depth == 16) png_set_swap(s.png);  // host order in, big-endian in the file
+  if (order == PngOrder::bgr && channels >= 3) png_set_bgr(s.png);
+  s.rows.resize(static_cast<std::size_t>(image.rows));
+  for (int y = 0; y < image.rows; ++y) s.rows[static_cast<std::size_t>(y)] = image.ptr<png_byte>(y);
+  png_write_image(s.png, const_cast<png_bytepp>(s.rows.data()));
+  png_write_end(s.png, nullptr);
+  return true;
+}
+
+}  // namespace
+
+cv::Size read_png_size(const std::filesystem::path& path) {
+  ReadState s;
+  open_png(s, path);
+  png_uint_32 width = 0, height = 0;
+  if (!read_header(s, width, height))
+    throw IoError(path.string(), "corrupt or truncated image: " + s.sink.message);
+  return {static_cast<int>(width), static_cast<int>(height)};
+}
+
+std::vector<unsigned char> encode_png(const cv::Mat& image, PngOrder order,
+                                      const std::string& named) {
+  if (image.empty() || image.dims != 2 || image.channels() < 1 || image.channels() > 4 ||
+      (image.depth() != CV_8U && image.depth() != CV_16U))
+    throw IoError(named,
+                  "cannot encode PNG: expected a non-empty 8- or 16-bit image with 1 to 4 "
+                  "channels");
+  WriteState s;
+  s.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &s.sink, on_error, on_warning);
+  if (s.png == nullptr) throw IoError(named, "cannot encode PNG: out of memory");
+  s.info = png_create_info_struct(s.png);
+  if (s.info == nullptr) throw IoError(named, "cannot encode PNG: out of memory");
+  if (!encode(s, image, order)) throw IoError(named, "cannot encode PNG: " + s.sink.message);
+  return std::move(s.bytes);
+}
+
+void write_png(const std::filesystem::path& path, const cv::Mat& image, PngOrder order) {
+  const std::vector<unsigned char> bytes = encode_png(image, order, path.string());
+  write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+cv::Mat read_png_libpng(const std::filesystem::path& path) {
+  ReadState s;
+  open_png(s, path);
   if (!decode(s)) throw IoError(path.string(), "corrupt or truncated image: " + s.sink.message);
   return s.pixels;
 }

@@ -1,10 +1,13 @@
 #include "io/prediction_store.h"
 
 #include <hdf5.h>
+#include <libdeflate.h>
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -32,6 +35,35 @@ std::string slash(const std::string& id) {
   std::string p(1, '/');
   p.append(id);
   return p;
+}
+
+struct CompressorDeleter {
+  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
+// One prediction's chunk as HDF5's shuffle + deflate(1) filters would store it: the bytes of
+// the float32 values grouped by significance, then a zlib stream. Compressed here with
+// libdeflate, about 3x faster than the zlib that HDF5's filter calls, and written with
+// H5Dwrite_chunk; any HDF5 reader decodes it through the standard filters.
+std::vector<unsigned char> shuffled_deflated(const float* values, std::size_t count) {
+  static_assert(std::endian::native == std::endian::little, "the datasets are stored as F32LE");
+  thread_local std::unique_ptr<libdeflate_compressor, CompressorDeleter> compressor{
+      libdeflate_alloc_compressor(1)};
+  thread_local std::vector<unsigned char> shuffled;
+  const std::size_t bytes = count * sizeof(float);
+  shuffled.resize(bytes);
+  const auto* in = reinterpret_cast<const unsigned char*>(values);
+  for (std::size_t b = 0; b < sizeof(float); ++b) {
+    unsigned char* out = shuffled.data() + b * count;
+    for (std::size_t i = 0; i < count; ++i) out[i] = in[i * sizeof(float) + b];
+  }
+  std::vector<unsigned char> packed;
+  if (!compressor) return packed;
+  packed.resize(libdeflate_zlib_compress_bound(compressor.get(), bytes));
+  const std::size_t size = libdeflate_zlib_compress(compressor.get(), shuffled.data(), bytes,
+                                                    packed.data(), packed.size());
+  packed.resize(size);  // 0: the caller reports the failure
+  return packed;
 }
 
 void check_id(const std::string& id, const std::string& where) {
@@ -329,6 +361,8 @@ void PredictionStoreWriter::write(const std::string& id, const cv::Mat& metres) 
   cv::Mat m;
   metres.convertTo(m, CV_32F);
   if (!m.isContinuous()) m = m.clone();
+  const std::vector<unsigned char> chunk = shuffled_deflated(m.ptr<float>(), m.total());
+  if (chunk.empty()) throw IoError(target_.string(), "cannot compress the prediction", id);
   std::lock_guard lock(mutex_);
   if (!impl_ || impl_->file < 0) throw IoError(target_.string(), "writer already finished", id);
   if (!written_.insert(id).second) {
@@ -348,7 +382,9 @@ void PredictionStoreWriter::write(const std::string& id, const cv::Mat& metres) 
                   H5Dclose);
   if (!dset.ok()) throw IoError(target_.string(), "cannot create dataset " + slash(id), id);
   // The chunk reaches the file when the dataset is closed: that is where a full disk shows.
-  if (H5Dwrite(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.ptr<float>()) < 0 ||
+  const std::array<hsize_t, 2> origin = {0, 0};
+  if (H5Dwrite_chunk(dset.get(), H5P_DEFAULT, /*filters: all applied*/ 0, origin.data(),
+                     chunk.size(), chunk.data()) < 0 ||
       !dset.close()) {
     throw IoError(target_.string(), "cannot write dataset " + slash(id) + with_detail(), id);
   }

@@ -1,15 +1,14 @@
 #include "jobs/model_method.h"
 
 #include <openssl/evp.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
-#include <mutex>
 #include <thread>
 #include <vector>
 
+#include "core/home_thread.h"
 #include "io/error.h"
 #include "jobs/model_tensor.h"
 #include "metrics/model_input.h"
@@ -38,14 +37,10 @@ class ModelPredictor final : public metrics::Predictor {
 
   cv::Mat predict(const io::Frame& frame, const metrics::ScoringReference&) const override {
     const ModelTensors input = model_tensors(metrics::model_input(frame, protocol_));
-    model::Tensor out;
-    {
-      // One frame at a time: the runner uses every thread it was given. isolate() keeps this
-      // thread from taking another pipeline task (which would wait on the same mutex) while
-      // the forward pass waits for its workers.
-      std::lock_guard<std::mutex> lock(mutex_);
-      tbb::this_task_arena::isolate([&] { out = model_.forward(input.rgb, input.depth); });
-    }
+    // One frame at a time, always on the same thread (core/home_thread.h says why): the runner
+    // uses every thread it was given. The calling pipeline thread blocks meanwhile instead of
+    // taking another frame, which would only wait for the same thread.
+    const model::Tensor out = home_.run([&] { return model_.forward(input.rgb, input.depth); });
     return prediction_image(out);
   }
 
@@ -53,7 +48,7 @@ class ModelPredictor final : public metrics::Predictor {
   std::string name_;
   model::Model model_;
   metrics::Protocol protocol_;
-  mutable std::mutex mutex_;
+  mutable core::HomeThread home_;
 };
 
 }  // namespace

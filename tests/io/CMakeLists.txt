@@ -4,6 +4,12 @@ hdc_add_gtest(hdc_io_tests
           lsan_suppressions.cpp
   LIBS hdc_io opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 
+# The general image codec module, loaded on first use (io/image_codec.h). Links neither
+# OpenImageIO nor OpenCV's codecs, so that the test can see when the module comes in.
+hdc_add_gtest(hdc_io_codec_tests
+  SOURCES image_codec_test.cpp
+  LIBS hdc_io opencv_core)
+
 # The fast grey-PNG decoder against OpenImageIO (which io/image.h uses for everything else).
 hdc_add_gtest(hdc_io_png_tests
   SOURCES png_gray_test.cpp lsan_suppressions.cpp

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <thread>
 
@@ -195,6 +196,44 @@ TEST(Hdf5Store, StoreUsesTheProcessWideLock) {
   }
   other.join();
   EXPECT_TRUE(opened.load());
+}
+
+// Issue 13: predictions are compressed by us (libdeflate) and written as raw chunks. The file
+// must still declare HDF5's standard shuffle and deflate filters, so that any reader (h5py,
+// h5dump) decodes it, and the values must come back bit for bit.
+TEST(Hdf5Store, ChunksWrittenDirectlyDeclareTheStandardFiltersAndReadBackExactly) {
+  TempDir dir;
+  const cv::Mat values = noise(37, 53, 7);
+  {
+    PredictionStoreWriter writer(dir / "p.h5");
+    writer.write("scene1/0/d435", values);
+    writer.finish();
+  }
+  {
+    Hdf5Lock lock;
+    Hdf5Handle file(H5Fopen((dir / "p.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    ASSERT_TRUE(file.ok());
+    Hdf5Handle dset(H5Dopen2(file.get(), "/scene1/0/d435", H5P_DEFAULT), H5Dclose);
+    ASSERT_TRUE(dset.ok());
+    Hdf5Handle dcpl(H5Dget_create_plist(dset.get()), H5Pclose);
+    ASSERT_EQ(H5Pget_nfilters(dcpl.get()), 2);
+    unsigned flags = 0;
+    std::size_t n = 1;
+    unsigned level = 0;
+    EXPECT_EQ(H5Pget_filter2(dcpl.get(), 0, &flags, &n, &level, 0, nullptr, nullptr),
+              H5Z_FILTER_SHUFFLE);
+    n = 1;
+    EXPECT_EQ(H5Pget_filter2(dcpl.get(), 1, &flags, &n, &level, 0, nullptr, nullptr),
+              H5Z_FILTER_DEFLATE);
+    // Stored smaller than raw (the chunk really is compressed), read through HDF5's filters.
+    EXPECT_LT(H5Dget_storage_size(dset.get()), values.total() * sizeof(float));
+    cv::Mat back(values.size(), CV_32FC1);
+    ASSERT_GE(H5Dread(dset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, back.data), 0);
+    EXPECT_EQ(std::memcmp(back.data, values.data, values.total() * sizeof(float)), 0);
+  }
+  EXPECT_EQ(
+      cv::norm(PredictionSource::open(dir / "p.h5")->read("scene1/0/d435"), values, cv::NORM_INF),
+      0.0);
 }
 
 }  // namespace

@@ -1,0 +1,55 @@
+// core::HomeThread: work handed over from any thread runs on one thread, one piece at a time.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "core/home_thread.h"
+
+namespace {
+
+TEST(HomeThread, WorkFromManyThreadsRunsOnOneThreadOneAtATime) {
+  hdc::core::HomeThread home;
+  std::mutex ids_mutex;
+  std::set<std::thread::id> ids;
+  std::atomic<int> running{0}, most{0}, total{0};
+  std::vector<std::thread> callers;
+  for (int c = 0; c < 4; ++c)
+    callers.emplace_back([&, c] {
+      for (int i = 0; i < 50; ++i) {
+        const int got = home.run([&] {
+          const int now = ++running;
+          most = std::max(most.load(), now);
+          {
+            std::lock_guard<std::mutex> lock(ids_mutex);
+            ids.insert(std::this_thread::get_id());
+          }
+          ++total;
+          --running;
+          return c * 1000 + i;
+        });
+        EXPECT_EQ(got, c * 1000 + i);
+      }
+    });
+  for (auto& t : callers) t.join();
+  EXPECT_EQ(total.load(), 200);
+  EXPECT_EQ(most.load(), 1);
+  ASSERT_EQ(ids.size(), 1u);
+  EXPECT_NE(*ids.begin(), std::this_thread::get_id());
+}
+
+TEST(HomeThread, ExceptionsReachTheCallerAndTheThreadGoesOn) {
+  hdc::core::HomeThread home;
+  EXPECT_THROW(home.run([]() -> int { throw std::runtime_error("bad frame"); }),
+               std::runtime_error);
+  EXPECT_EQ(home.run([] { return 7; }), 7);
+  // Work handed over from the home thread itself runs at once (no deadlock).
+  EXPECT_EQ(home.run([&] { return home.run([] { return 8; }); }), 8);
+}
+
+}  // namespace
