@@ -85,7 +85,10 @@ double median(std::vector<double> v) {
 }
 
 void run_bench(const BenchOptions& o) {
+  const auto load_start = std::chrono::steady_clock::now();
   model::Model m = model::Model::load(o.weights);
+  const double load_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count();
   m.set_threads(o.threads);
   if (o.no_memory_plan) m.set_memory_planning(false);
   const double loaded_rss_mb = peak_rss_mb();
@@ -102,8 +105,13 @@ void run_bench(const BenchOptions& o) {
 
   // The FLOP count (and, with --profile, the per-kind times of the timed runs) come from the
   // layers themselves.
+  // The first pass at a size also plans its memory and prepares each layer for it (weight
+  // layouts, kernels): a fixed cost a run pays once, reported apart from the steady state.
   model::ForwardStats counted;
+  const auto first_start = std::chrono::steady_clock::now();
   const model::Tensor first = m.forward(rgb, depth, &counted);
+  const double first_pass_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - first_start).count();
   for (int i = 1; i < o.warmup; ++i) m.forward(rgb, depth);
 
   model::ForwardStats profile;
@@ -131,6 +139,8 @@ void run_bench(const BenchOptions& o) {
   j["gflops_per_s"] = gflop / med;
   j["peak_rss_mb"] = peak_rss_mb();
   j["peak_rss_after_load_mb"] = loaded_rss_mb;
+  j["load_s"] = load_s;
+  j["first_pass_s"] = first_pass_s;
   j["page_faults_per_pass"] = faults_per_pass;
   {
     const model::MemoryPlanStats ms = m.memory_stats();

@@ -38,6 +38,9 @@ TEST(BenchCommand, JsonHasTheTimingsFlopMemoryAndProfile) {
   EXPECT_NEAR(j.at("gflops_per_s").get<double>(),
               j.at("gflop").get<double>() / j.at("median_s").get<double>(), 1e-9);
   EXPECT_GE(j.at("peak_rss_mb").get<double>(), j.at("peak_rss_after_load_mb").get<double>());
+  // The one-off costs, apart from the steady state: loading, and the first pass at the size.
+  EXPECT_GT(j.at("load_s").get<double>(), 0.0);
+  EXPECT_GT(j.at("first_pass_s").get<double>(), 0.0);
   const auto& p = j.at("profile");
   ASSERT_TRUE(p.contains("conv3x3")) << p.dump();
   EXPECT_GT(p.at("conv3x3").at("calls").get<int>(), 0);
