@@ -71,14 +71,6 @@ codec::WriteSpec write_spec(const cv::Mat& m, int channels, Sample stored, Sampl
   return spec;
 }
 
-// Grey PNGs (depth, masks) go through the fast decoder first; it declines anything unusual or
-// damaged, which OpenImageIO then decodes or reports.
-bool has_png_extension(const std::filesystem::path& path) {
-  const std::string ext = path.extension().string();
-  return ext.size() == 4 && ext[0] == '.' && (ext[1] | 0x20) == 'p' && (ext[2] | 0x20) == 'n' &&
-         (ext[3] | 0x20) == 'g';
-}
-
 // Units usable as a float divisor: positive and finite in float.
 bool valid_units(DepthUnits units) {
   const auto divisor = static_cast<float>(units.units_per_metre);

@@ -15,12 +15,6 @@ namespace {
 
 using codec::Sample;
 
-bool has_png_extension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  for (char& c : ext) c = static_cast<char>(c | 0x20);
-  return ext == ".png";
-}
-
 // Opens `path`, checks its sample type and channel count with `accept`, and reads its first three
 // channels as `sample` into a CV_<type>C3 Mat. PNGs go through libpng, the rest through the
 // general codec module.

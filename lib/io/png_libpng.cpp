@@ -142,6 +142,12 @@ bool encode(WriteState& s, const cv::Mat& image, PngOrder order) {
 
 }  // namespace
 
+bool has_png_extension(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  return ext.size() == 4 && ext[0] == '.' && (ext[1] | 0x20) == 'p' && (ext[2] | 0x20) == 'n' &&
+         (ext[3] | 0x20) == 'g';
+}
+
 cv::Size read_png_size(const std::filesystem::path& path) {
   ReadState s;
   open_png(s, path);

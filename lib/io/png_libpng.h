@@ -11,6 +11,10 @@
 
 namespace hdc::io {
 
+// Whether `path` ends in ".png" (any case): the files the readers give to libpng (grey depth and
+// mask PNGs first to the faster decoder of io/png_gray.h) rather than to the general codec.
+bool has_png_extension(const std::filesystem::path& path);
+
 // Pixels as stored, palettes and grey below 8 bits expanded (tRNS becomes an alpha channel):
 // CV_8UC(n) or CV_16UC(n) (host byte order), n = 1..4 channels in the file's order (G, GA, RGB,
 // RGBA). Throws IoError naming the file when it is not a PNG, is damaged or truncated (every
