@@ -105,7 +105,8 @@ std::string describe(const cv::Mat& m) {
 
 cv::Mat read_rgb(const std::filesystem::path& path) {
   if (has_png_extension(path)) {
-    require_regular_file(path);
+    require_regular_file(path);  // before the fast path opens it (a FIFO would block)
+    if (cv::Mat rgb; read_png_rgb(path, rgb)) return rgb;
     cv::Mat png = read_png_libpng(path);
     if (png.depth() != CV_8U || png.channels() < 3)
       throw IoError(path.string(),

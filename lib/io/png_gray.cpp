@@ -16,7 +16,7 @@
 namespace hdc::io {
 namespace {
 
-// Images larger than this are left to OpenImageIO, whose reader rejects them with a message
+// Images larger than this are left to libpng, whose reader rejects them with a message
 // (the same limit as io/image.cpp's).
 constexpr std::uint64_t kMaxPixels = 1ULL << 28;
 
@@ -139,11 +139,18 @@ bool unfilter_row(int filter, unsigned char* __restrict cur, const unsigned char
   }
 }
 
-// Decodes `path` if it is a grey PNG of `bit_depth` (see read_gray_png); `out` is created with
+// The PNG kinds this decoder takes: IHDR bit depth and colour type, and samples per pixel.
+struct Kind {
+  int bit_depth;
+  int colour_type;  // 0 grey, 2 RGB
+  int channels;
+};
+constexpr Kind kGrey8{8, 0, 1}, kGrey16{16, 0, 1}, kRgb8{8, 2, 3};
+
+// Decodes `path` if it is a PNG of `kind` (see read_gray_png); `out` is created with
 // `out_type`, and sink(big-endian unfiltered row bytes, destination row, width) fills each row.
 template <typename Sink>
-bool decode(const std::filesystem::path& path, int bit_depth, int out_type, cv::Mat& out,
-            Sink sink) {
+bool decode(const std::filesystem::path& path, Kind kind, int out_type, cv::Mat& out, Sink sink) {
   thread_local Scratch scratch;
   struct Trim {
     Scratch& s;
@@ -177,13 +184,14 @@ bool decode(const std::filesystem::path& path, int bit_depth, int out_type, cv::
       return false;
     const bool is_idat = is_type(type, "IDAT");
     if (!have_header) {
-      // IHDR first: colour type 0 (grey), the wanted bit depth, compression and filter method 0,
-      // no interlacing.
+      // IHDR first: the wanted colour type and bit depth, compression and filter method 0, no
+      // interlacing.
       if (!is_type(type, "IHDR") || length != 13) return false;
       width = be32(data);
       height = be32(data + 4);
       if (width == 0 || height == 0 || width > 0x7fffffffu || height > 0x7fffffffu) return false;
-      if (data[8] != bit_depth || data[9] != 0 || data[10] != 0 || data[11] != 0 || data[12] != 0)
+      if (data[8] != kind.bit_depth || data[9] != kind.colour_type || data[10] != 0 ||
+          data[11] != 0 || data[12] != 0)
         return false;
       if (std::uint64_t{width} * height > kMaxPixels) return false;
       have_header = true;
@@ -193,8 +201,8 @@ bool decode(const std::filesystem::path& path, int bit_depth, int out_type, cv::
     } else if (is_type(type, "IEND")) {
       have_end = true;
     } else if (is_type(type, "tRNS") || !(type[0] & 0x20)) {
-      // Transparency (an alpha channel in OpenImageIO's reading), PLTE (invalid for grey), or
-      // another critical chunk: not ours to interpret.
+      // Transparency (an alpha channel in libpng's reading), PLTE (invalid for grey, a
+      // suggestion only for RGB), or another critical chunk: left to libpng.
       return false;
     }
     if (!idat.empty() && !is_idat) idat_ended = true;
@@ -202,7 +210,8 @@ bool decode(const std::filesystem::path& path, int bit_depth, int out_type, cv::
   }
   if (idat.empty()) return false;
 
-  const std::size_t row_bytes = std::size_t{width} * static_cast<std::size_t>(bit_depth / 8);
+  const int pixel_bytes = kind.channels * kind.bit_depth / 8;
+  const std::size_t row_bytes = std::size_t{width} * static_cast<std::size_t>(pixel_bytes);
   const std::size_t stride = row_bytes + 1;  // filter byte + row
   const std::size_t inflated_size = stride * height;
 
@@ -230,8 +239,9 @@ bool decode(const std::filesystem::path& path, int bit_depth, int out_type, cv::
   for (std::uint32_t y = 0; y < height; ++y) {
     unsigned char* row = inflated + std::size_t{y} * stride;
     unsigned char* cur = row + 1;
-    const bool ok = bit_depth == 8 ? unfilter_row<1>(row[0], cur, prev, row_bytes)
-                                   : unfilter_row<2>(row[0], cur, prev, row_bytes);
+    const bool ok = pixel_bytes == 1   ? unfilter_row<1>(row[0], cur, prev, row_bytes)
+                    : pixel_bytes == 2 ? unfilter_row<2>(row[0], cur, prev, row_bytes)
+                                       : unfilter_row<3>(row[0], cur, prev, row_bytes);
     if (!ok) return false;
     sink(cur, image.ptr(static_cast<int>(y)), static_cast<std::size_t>(width));
     prev = cur;
@@ -249,20 +259,21 @@ inline std::uint16_t sample16(const unsigned char* p) {
 
 bool read_gray_png(const std::filesystem::path& path, int bit_depth, cv::Mat& out) {
   if (bit_depth == 8)
-    return decode(path, 8, CV_8UC1, out, [](const unsigned char* src, uchar* dst, std::size_t n) {
-      std::memcpy(dst, src, n);
-    });
+    return decode(
+        path, kGrey8, CV_8UC1, out,
+        [](const unsigned char* src, uchar* dst, std::size_t n) { std::memcpy(dst, src, n); });
   if (bit_depth == 16)
-    return decode(path, 16, CV_16UC1, out, [](const unsigned char* src, uchar* dst, std::size_t n) {
-      auto* d = reinterpret_cast<std::uint16_t*>(dst);
-      for (std::size_t x = 0; x < n; ++x) d[x] = sample16(src + 2 * x);
-    });
+    return decode(path, kGrey16, CV_16UC1, out,
+                  [](const unsigned char* src, uchar* dst, std::size_t n) {
+                    auto* d = reinterpret_cast<std::uint16_t*>(dst);
+                    for (std::size_t x = 0; x < n; ++x) d[x] = sample16(src + 2 * x);
+                  });
   return false;
 }
 
 bool read_png_depth(const std::filesystem::path& path, float units_per_metre, cv::Mat& metres) {
   // A division, not a multiplication by the reciprocal: only the quotient is correctly rounded.
-  return decode(path, 16, CV_32FC1, metres,
+  return decode(path, kGrey16, CV_32FC1, metres,
                 [units_per_metre](const unsigned char* src, uchar* dst, std::size_t n) {
                   auto* d = reinterpret_cast<float*>(dst);
                   for (std::size_t x = 0; x < n; ++x)
@@ -271,8 +282,15 @@ bool read_png_depth(const std::filesystem::path& path, float units_per_metre, cv
 }
 
 bool read_png_mask(const std::filesystem::path& path, cv::Mat& mask) {
-  return decode(path, 8, CV_8UC1, mask, [](const unsigned char* src, uchar* dst, std::size_t n) {
-    for (std::size_t x = 0; x < n; ++x) dst[x] = src[x] ? 255 : 0;
+  return decode(path, kGrey8, CV_8UC1, mask,
+                [](const unsigned char* src, uchar* dst, std::size_t n) {
+                  for (std::size_t x = 0; x < n; ++x) dst[x] = src[x] ? 255 : 0;
+                });
+}
+
+bool read_png_rgb(const std::filesystem::path& path, cv::Mat& rgb) {
+  return decode(path, kRgb8, CV_8UC3, rgb, [](const unsigned char* src, uchar* dst, std::size_t n) {
+    std::memcpy(dst, src, 3 * n);
   });
 }
 

@@ -1,8 +1,9 @@
 // A fast decoder for the PNGs that make up most of a dataset's bytes: greyscale 8-bit (masks)
-// and 16-bit (depth) images, inflated with libdeflate (about 2-3x zlib's speed) and unfiltered
-// here. It decodes only well-formed, non-interlaced grey PNGs without transparency and declines
-// everything else, so the readers in io/image.h fall back to OpenImageIO, which then decodes the
-// file or gives the error message; both paths produce the same pixels.
+// and 16-bit (depth) images and 8-bit RGB (colour), inflated with libdeflate (about 2-3x zlib's
+// speed) and unfiltered here. It decodes only well-formed, non-interlaced PNGs of these kinds
+// without transparency or palette and declines everything else, so the readers in io/image.h
+// fall back to libpng, which then decodes the file or gives the error message; both paths
+// produce the same pixels.
 #pragma once
 
 #include <filesystem>
@@ -23,5 +24,8 @@ bool read_gray_png(const std::filesystem::path& path, int bit_depth, cv::Mat& ou
 //  - an 8-bit grey PNG -> CV_8UC1 mask, nonzero -> 255.
 bool read_png_depth(const std::filesystem::path& path, float units_per_metre, cv::Mat& metres);
 bool read_png_mask(const std::filesystem::path& path, cv::Mat& mask);
+
+// An 8-bit RGB PNG (IHDR colour type 2, otherwise as read_gray_png) -> CV_8UC3 in R, G, B order.
+bool read_png_rgb(const std::filesystem::path& path, cv::Mat& rgb);
 
 }  // namespace hdc::io

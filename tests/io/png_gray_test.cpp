@@ -22,6 +22,7 @@
 #include "io/error.h"
 #include "io/image.h"
 #include "io/png_gray.h"
+#include "io/png_libpng.h"
 #include "io/synth.h"
 #include "support/test_support.h"
 
@@ -269,6 +270,60 @@ TEST(PngGray, HandBuiltFilesMatchOpenImageIO) {
       }
     }
   }
+}
+
+// 8-bit RGB (the colour images): every filter type, split IDATs and ancillary chunks, against
+// the samples written and against libpng (which io::read_rgb used for them before).
+TEST(PngGray, HandBuiltRgbFilesMatchTheSamplesAndLibpng) {
+  TempDir dir;
+  int index = 0;
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{1, 1}, {3, 2}, {37, 23}, {64, 5}}) {
+    for (const int idat_size : {0, 97}) {
+      PngSpec s;
+      s.width = w;
+      s.height = h;
+      s.bit_depth = 8;
+      s.colour_type = 2;
+      s.channels = 3;
+      s.idat_size = static_cast<std::size_t>(idat_size);
+      if (idat_size) s.ancillary = {{"gAMA", Bytes("\0\0\xb1\x8f", 4)}};
+      const auto samples = test_samples(w, h, 3, 8, static_cast<unsigned>(200 + index));
+      const fs::path p = dir / ("rgb" + std::to_string(index++) + ".png");
+      write_bytes(p, encode_png(s, samples));
+      cv::Mat expected(h, w, CV_8UC3);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          for (int c = 0; c < 3; ++c)
+            expected.at<cv::Vec3b>(y, x)[c] = static_cast<std::uint8_t>(
+                samples[(static_cast<std::size_t>(y) * w + x) * 3 + static_cast<std::size_t>(c)]);
+      cv::Mat fast;
+      ASSERT_TRUE(read_png_rgb(p, fast)) << p;
+      EXPECT_TRUE(same(fast, expected)) << p;
+      EXPECT_TRUE(same(read_png_libpng(p), expected)) << p;
+      EXPECT_TRUE(same(read_rgb(p), expected)) << p;
+      EXPECT_FALSE(read_gray_png(p, 8, fast)) << p;
+    }
+  }
+  // Declined: RGB with tRNS, 16-bit RGB, grey; io::read_rgb still reads the RGB ones (libpng).
+  PngSpec trns;
+  trns.width = 9;
+  trns.height = 4;
+  trns.bit_depth = 8;
+  trns.colour_type = 2;
+  trns.channels = 3;
+  trns.ancillary = {{"tRNS", Bytes("\0\0\0\0\0\0", 6)}};
+  const fs::path pt = dir / "rgb-trns.png";
+  write_bytes(pt, encode_png(trns, test_samples(9, 4, 3, 8, 5)));
+  cv::Mat fast;
+  EXPECT_FALSE(read_png_rgb(pt, fast));
+  EXPECT_EQ(read_rgb(pt).type(), CV_8UC3);
+  PngSpec grey;
+  grey.width = 9;
+  grey.height = 4;
+  grey.bit_depth = 8;
+  const fs::path pg = dir / "grey.png";
+  write_bytes(pg, encode_png(grey, test_samples(9, 4, 1, 8, 6)));
+  EXPECT_FALSE(read_png_rgb(pg, fast));
 }
 
 // Whether q is float32(v / n) correctly rounded (round to nearest, ties to even), checked in
