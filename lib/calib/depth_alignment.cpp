@@ -486,8 +486,8 @@ std::vector<std::string> describe_unobserved(const Observability& o) {
   }
   if (o.scale_inseparable) {
     out.push_back(
-        "scale (not separable from an offset along the surface normal, which is "
-        "reported as translation)");
+        "scale (not separable from an offset along the surface normal: the two are judged "
+        "together, as the depth change along the view ray)");
   }
   return out;
 }
@@ -794,9 +794,13 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   Comparison c = compare(at_start, at_solution, options.huber_m, options.inlier_m);
   bool rejected = false;
   if (c.after > c.before || c.matched_after < 0.5 * c.matched_before) {
-    // Equal within rounding: the start was already the optimum (an exactly aligned frame).
-    rejected =
-        c.after > c.before * (1.0 + 1e-9) + 1e-18 || c.matched_after < 0.5 * c.matched_before;
+    // Equal within the cost's own noise (the solve optimises over the round's matches, the
+    // comparison runs over the evaluation points matched at both poses, so a fit that changed
+    // nothing meaningful can end a hair above the start): the start is as good, and is what is
+    // reported, with rms_after = rms_before. Only a real rise is a rejected fit.
+    const double tolerance = options.equal_cost_relative * c.before +
+                             options.equal_cost_absolute_m * options.equal_cost_absolute_m;
+    rejected = c.after > c.before + tolerance || c.matched_after < 0.5 * c.matched_before;
     if (rejected) {
       result.status = CheckStatus::not_converged;
       result.reason = c.after > c.before
@@ -821,6 +825,22 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   result.rms_after_mm = std::sqrt(c.after) * 1000.0;
   result.inlier_share =
       static_cast<double>(c.inliers_after) / static_cast<double>(finest.points.size());
+  result.scale_separable = !last.observability.scale_inseparable;
+  {
+    // What a scale and an offset along the normal do together, whichever way the fit split them:
+    // the median change of depth along the view ray over the points matched at the start.
+    std::vector<double> change;
+    change.reserve(finest.points.size());
+    for (std::size_t i = 0; i < finest.points.size(); ++i) {
+      if (!std::isfinite(at_start[i])) continue;
+      change.push_back(transform(pose, finest.points[i]).z() - finest.points[i].z());
+    }
+    if (!change.empty()) {
+      const auto mid = change.begin() + static_cast<std::ptrdiff_t>(change.size() / 2);
+      std::nth_element(change.begin(), mid, change.end());
+      result.depth_change_mm = *mid * 1000.0;
+    }
+  }
   if (rejected) return result;
 
   if (!converged) {

@@ -60,6 +60,12 @@ struct DepthAlignmentOptions {
   // at least this fraction of the largest eigenvalue (else it is not separable from an offset
   // along a normal, and stays 1).
   double scale_separable_ratio = 1e-3;
+  // Monotone acceptance: a solution whose robust cost (mean rho over the points matched at both
+  // poses) exceeds the start's by at most equal_cost_relative of it plus
+  // equal_cost_absolute_m^2 counts as equal to the start (0.05 % in RMS, 0.01 mm: far below
+  // any sensor's noise); the start is reported then. A larger rise is `not_converged`.
+  double equal_cost_relative = 1e-3;
+  double equal_cost_absolute_m = 1e-5;
   DepthUnitsOptions units;  // mask_dilation_px is taken from above
 };
 
@@ -93,6 +99,14 @@ struct DepthAlignment {
   int observed_parameters = 0;          // of 7 (6 with a fixed scale)
   std::vector<std::string> unobserved;  // the components left out, in words
   double gt_unit_m = 1.0;               // metres per GT depth unit (0.001: GT in millimetres)
+  // False where the scale is not separable from an offset along the surface normal (a near-planar
+  // scene): the fit's split of the two into fit_scale and translation_mm is then arbitrary, and
+  // only their joint effect is measured ...
+  bool scale_separable = true;
+  // ... the median change of depth along the view ray that the reported correction makes
+  // (z(Q) - z(P), millimetres, over the evaluation points matched at the start): a 1.2 % scale
+  // error at 1 m reads -12 mm whether the fit put it into the scale or the translation.
+  double depth_change_mm = 0.0;
 };
 
 // raw, gt: CV_32FC1 metres (0 or NaN = no depth); mask: CV_8UC1 (nonzero = object) or empty;

@@ -53,6 +53,16 @@ void apply_thresholds(FrameAlignment& a, const AlignmentThresholds& t) {
                           (d.units.finding ? " after the units correction" : "") + " (|s-1| > " +
                           figure(t.scale, 4) + ")");
     }
+    // Where the scale is not separable from the offset along the normal, the fit's split of the
+    // two is arbitrary (a 1.2 % scale error may show as 3 mm of translation and a 0.8 % scale):
+    // their joint effect, the depth change, is what the data measure and what is judged.
+    if (!d.scale_separable && std::abs(d.depth_change_mm) > t.trans_mm) {
+      flagged = true;
+      a.reasons.push_back("depth change along the view ray " + figure(d.depth_change_mm, 2) +
+                          " mm (median) > " + figure(t.trans_mm, 2) +
+                          " (scale not separable from an offset along the surface normal: a "
+                          "depth scale error or a translation along the normal)");
+    }
     if (!d.reason.empty()) a.reasons.push_back("depth-to-depth: " + d.reason);
   } else {
     depth_missing = d.status == CheckStatus::insufficient;

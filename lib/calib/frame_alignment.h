@@ -14,7 +14,9 @@
 namespace hdc::calib {
 
 // A frame is flagged when the depth units check finds a units error (whatever the fit says) or
-// any solved figure exceeds its threshold (the depth scale after the units correction).
+// any solved figure exceeds its threshold (the depth scale after the units correction); where
+// the scale is not separable from an offset along the normal, their joint effect (the median
+// depth change, DepthAlignment::depth_change_mm) is held to trans_mm.
 struct AlignmentThresholds {
   double rot_deg = 0.5;
   double trans_mm = 5.0;

@@ -156,5 +156,27 @@ TEST(CalibIntrinsicsCheck, FlagsTheFrame) {
   EXPECT_EQ(a.intrinsics[0].check, "principal_point");
 }
 
+// Where the scale is not separable from the offset along the normal, the fit's split of the two
+// does not decide the verdict: the depth change they make together is held to trans_mm.
+TEST(CalibFrameAlignment, InseparableScaleIsJudgedByTheDepthChange) {
+  FrameAlignment a;
+  a.depth.status = CheckStatus::ok;
+  a.depth.fit_scale = 0.992;  // each figure under its threshold ...
+  a.depth.translation_mm = 2.9;
+  a.depth.depth_change_mm = -11.5;  // ... but together -11.5 mm of depth
+  a.rgb_to_mask.status = CheckStatus::ok;
+  a.rgb_to_depth.status = CheckStatus::ok;
+  apply_thresholds(a, {});
+  EXPECT_EQ(a.status, CheckStatus::ok);  // separable: the figures stand as solved
+  a.depth.scale_separable = false;
+  apply_thresholds(a, {});
+  EXPECT_EQ(a.status, CheckStatus::flagged);
+  ASSERT_FALSE(a.reasons.empty());
+  EXPECT_NE(a.reasons.front().find("depth change"), std::string::npos) << a.reasons.front();
+  a.depth.depth_change_mm = 0.6;  // an aligned frame's noise
+  apply_thresholds(a, {});
+  EXPECT_EQ(a.status, CheckStatus::ok);
+}
+
 }  // namespace
 }  // namespace hdc::calib

@@ -121,5 +121,43 @@ TEST(CalibSceneSweep, SlowDriftAlongAWeakDirectionIsNotConvergence) {
   EXPECT_EQ(a.status, CheckStatus::flagged);
 }
 
+// cleargrasp-real/1354/units (x1000, two opaque objects): after the units correction the start
+// is the optimum; the fit moved 0.009 deg / 0.1 mm and ended with a robust cost 0.05 % above the
+// start's over the points matched at both (the solve optimises over its own matches). That was
+// rejected as a rise (`not_converged`, "0.34 mm to 0.34 mm"). A cost equal within the noise is no
+// rise: the start is reported, and rms_after = rms_before.
+TEST(CalibSceneSweep, FitEqualToTheStartWithinNoiseReportsTheStart) {
+  const SweepCase c = sweep_case(354);
+  const GeneratedFrame g = generate_frame(c.spec, c.injection);
+  const FrameAlignment a = check_frame(g.frame);
+  const Verdict v = judge(g, a);
+  std::cout << g.frame.id << ": " << v.detail << "\n";
+  ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+  EXPECT_TRUE(a.depth.units.finding);
+  EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);
+  EXPECT_LT(a.depth.rotation_deg, 0.1);
+  EXPECT_LT(a.depth.translation_mm, 1.0);
+  EXPECT_EQ(a.status, CheckStatus::flagged);
+  EXPECT_TRUE(v.recovered) << v.detail;
+}
+
+// transcg/1430/scale (0.988, one opaque box): the scale is not separable from the offset along
+// the table's normal here (5 of 7 parameters observed), and the fit split the -12 mm depth error
+// into a 0.9917 scale and 2.93 mm of translation, each under its threshold: the frame passed as
+// `ok`. Their joint effect, the depth change along the view ray, is what is judged there.
+TEST(CalibSceneSweep, InseparableScaleIsJudgedByTheDepthChangeItMakes) {
+  const SweepCase c = sweep_case(430);
+  const GeneratedFrame g = generate_frame(c.spec, c.injection);
+  const FrameAlignment a = check_frame(g.frame);
+  const Verdict v = judge(g, a);
+  std::cout << g.frame.id << ": " << v.detail << "\n";
+  ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+  EXPECT_FALSE(a.depth.scale_separable);
+  EXPECT_NE(a.depth.reason.find("scale (not separable"), std::string::npos) << a.depth.reason;
+  EXPECT_LT(a.depth.depth_change_mm, -8.0);
+  EXPECT_EQ(a.status, CheckStatus::flagged);
+  EXPECT_TRUE(v.recovered) << v.detail;
+}
+
 }  // namespace
 }  // namespace hdc::calib
