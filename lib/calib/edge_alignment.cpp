@@ -238,12 +238,15 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
     std::string message;
   };
   const double bound = search.limit + 1.0;
-  auto refine = [&](int start_dx, int start_dy) {
+  auto refine = [&](double start_dx, double start_dy, double start_scale_minus_one, bool polish) {
     Solution sol;
     sol.offset[0] = start_dx;
     sol.offset[1] = start_dy;
+    sol.scale_minus_one = start_scale_minus_one;
     ceres::Problem problem;
-    ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_px);
+    ceres::LossFunction* loss =
+        polish ? static_cast<ceres::LossFunction*>(new ceres::TukeyLoss(options.tukey_px))
+               : new ceres::HuberLoss(options.huber_px);
     for (const auto& p : points) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeDistanceResidual, 1, 2, 1>(
                                    new EdgeDistanceResidual(interp, p.x, p.y, cx, cy)),
@@ -268,7 +271,7 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
     sol.cost = rms * rms * static_cast<double>(points.size());
     return sol;
   };
-  Solution best = refine(search.dx, search.dy);
+  Solution best = refine(search.dx, search.dy, 0.0, false);
 
   // Uniqueness: the lowest grid offsets at least kRivalDistance from the solution are refined
   // too (a few, in order of cost); the first that stays apart is the rival basin. One that
@@ -297,7 +300,7 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
       near_tried = near_tried || !apart(cell.first, cell.second, t.first, t.second);
     if (near_tried) continue;
     tried.push_back(cell);
-    Solution other = refine(cell.first, cell.second);
+    Solution other = refine(cell.first, cell.second, 0.0, false);
     if (!apart(other.offset[0], other.offset[1], best.offset[0], best.offset[1])) continue;
     if (other.cost < best.cost) std::swap(other, best);
     rival = other;
@@ -307,6 +310,11 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   // fraction of a pixel squared still counts as unique.
   const double floor = 0.05 * static_cast<double>(points.size());
   result.ambiguity = rival ? (rival->cost + floor) / (best.cost + floor) : 1e9;
+  // The basin is settled: polish within it, without the pull of the edges that match nothing.
+  if (best.converged) {
+    const Solution polished = refine(best.offset[0], best.offset[1], best.scale_minus_one, true);
+    if (polished.converged) best = polished;
+  }
 
   result.dx_px = best.offset[0];
   result.dy_px = best.offset[1];

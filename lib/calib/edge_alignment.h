@@ -24,7 +24,13 @@ struct EdgeAlignmentOptions {
   double truncation_px = 12.0;  // distances are capped here (an unmatched edge costs this much)
   int max_points = 5000;        // edge pixels of the moving map used (evenly spread)
   int min_points = 50;          // fewer edge pixels in either map -> insufficient
-  double huber_px = 1.5;
+  double huber_px = 1.5;  // robust loss of the basin-wide solve (and of the rival basins') ...
+  // ... whose solution is then polished under a redescending loss (Tukey's biweight): a moving
+  // edge farther than this from any RGB edge exerts no pull there. Under the Huber loss alone
+  // every such edge (a depth or mask boundary the colour image does not show, 4-12 px from the
+  // nearest texture edge) pulls with constant force along the distance field's slope; where one
+  // box fixes the offset across its sides only by its rim, that biased the offset by 0.5-0.8 px.
+  double tukey_px = 3.0;
   int solver_iterations = 50;
   // At the solution, fewer moving edges than this share within 1.5 px of an RGB edge means the
   // colour image does not show this boundary (e.g. clear glass on a textured table): the offset

@@ -159,5 +159,22 @@ TEST(CalibSceneSweep, InseparableScaleIsJudgedByTheDepthChangeItMakes) {
   EXPECT_TRUE(v.recovered) << v.detail;
 }
 
+// cleargrasp-real/1482/mask_shift (one opaque box; the RGB is not shifted, so rgb-to-depth must
+// read (0, 0)): the colour image does not show most of the box's back rim, and those rim edges,
+// 4-12 px from the nearest texture edge, pulled the Huber solve along the field's slope by
+// 0.63 px in y (the sides do not resist a shift along themselves). The basin's solution is now
+// polished under a redescending loss, where edges that match nothing exert no pull.
+TEST(CalibSceneSweep, UnmatchedEdgesDoNotBiasTheColourOffset) {
+  const SweepCase c = sweep_case(482);
+  const GeneratedFrame g = generate_frame(c.spec, c.injection);
+  const FrameAlignment a = check_frame(g.frame);
+  const Verdict v = judge(g, a);
+  std::cout << g.frame.id << ": " << v.detail << "\n";
+  ASSERT_EQ(a.rgb_to_depth.status, CheckStatus::ok) << a.rgb_to_depth.reason;
+  EXPECT_NEAR(a.rgb_to_depth.dx_px, 0.0, 0.5);
+  EXPECT_NEAR(a.rgb_to_depth.dy_px, 0.0, 0.5);
+  EXPECT_TRUE(v.recovered) << v.detail;
+}
+
 }  // namespace
 }  // namespace hdc::calib
