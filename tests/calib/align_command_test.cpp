@@ -114,6 +114,11 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   EXPECT_EQ(json["frames_total"].get<std::size_t>(), rows.size());
   EXPECT_EQ(json["thresholds"]["scale"].get<double>(), 0.01);
   EXPECT_TRUE(json["intrinsics"].contains("consistency_findings"));
+  // The options that decide verdicts are recorded with the run (reproducibility).
+  const auto& options = json["options"];
+  EXPECT_EQ(options["depth"]["equal_cost_relative"].get<double>(), 1e-3);
+  EXPECT_EQ(options["edges"]["tukey_px"].get<double>(), 3.0);
+  EXPECT_EQ(options["edges"]["min_cost_ratio"].get<double>(), 1.25);
   ASSERT_EQ(json["units_findings"].size(), 1u);
   EXPECT_EQ(json["units_findings"][0]["frame_id"], "scene1/0/d435");
   EXPECT_EQ(json["units_findings"][0]["cause"], "L515-vs-D435");
