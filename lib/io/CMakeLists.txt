@@ -29,7 +29,7 @@ target_link_libraries(hdc_io PUBLIC hdc_core opencv_core opencv_imgproc Eigen3::
 # that hdc_io loads on first use (io/image_codec.h): a process that reads only PNGs never maps
 # OpenImageIO and the ~200 libraries it pulls in. Built whenever hdc_io is; found beside the
 # binary holding hdc_io (an installed Python package) or here in the build tree.
-add_library(hdc_io_oiio MODULE oiio_codec_module.cpp)
+add_library(hdc_io_oiio SHARED oiio_codec_module.cpp)
 hdc_include_root(hdc_io_oiio io PRIVATE)
 target_link_libraries(hdc_io_oiio PRIVATE OpenImageIO::OpenImageIO)
 set_target_properties(hdc_io_oiio PROPERTIES
@@ -37,3 +37,10 @@ set_target_properties(hdc_io_oiio PROPERTIES
 add_dependencies(hdc_io hdc_io_oiio)
 target_compile_definitions(hdc_io PRIVATE
   HDC_IO_CODEC_MODULE_BUILD_PATH="$<TARGET_FILE:hdc_io_oiio>")
+# Sanitizer builds link the module into every program, so that it is loaded at start: GCC 12's
+# LeakSanitizer crashes at exit ("Tracer caught signal 11") scanning the thread-local storage of
+# libraries dlopen'ed later on glibc 2.36 (unallocated DTV slots). The loader then finds the
+# module already mapped; the lazy loading itself is tested in the Release tree.
+if(HDC_SANITIZE)
+  target_link_libraries(hdc_io PUBLIC hdc_io_oiio)
+endif()

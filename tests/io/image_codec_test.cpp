@@ -31,6 +31,9 @@ cv::Mat ramp_depth() {
 
 // One test for the whole sequence: the module, once loaded, stays for the process's life.
 TEST(ImageCodecModule, PngFilesNeverLoadOpenImageIoAndOtherFormatsLoadItOnFirstUse) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "sanitizer builds link the codec module at start (lib/io/CMakeLists.txt)";
+#endif
   ASSERT_FALSE(maps_contain("libOpenImageIO")) << "this test program must not link OpenImageIO";
   TempDir dir;
   const cv::Mat depth = ramp_depth();
