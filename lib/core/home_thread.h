@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <functional>
 #include <future>
+#include <memory>
 #include <mutex>
 #include <queue>
 #include <thread>
@@ -35,6 +36,17 @@ class HomeThread {
     std::future<R> result = task.get_future();
     submit([&task] { task(); });
     return result.get();
+  }
+
+  // Hands `f` over to run after the work handed over before it and returns at once; the
+  // future gives its result or rethrows its exception. (Work handed over later runs after it.)
+  template <typename F>
+  std::future<std::invoke_result_t<F&>> post(F&& f) {
+    using R = std::invoke_result_t<F&>;
+    auto task = std::make_shared<std::packaged_task<R()>>(std::forward<F>(f));
+    std::future<R> result = task->get_future();
+    submit([task] { (*task)(); });
+    return result;
   }
 
  private:

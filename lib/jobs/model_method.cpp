@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <future>
 #include <thread>
 #include <vector>
 
@@ -26,6 +27,14 @@ class ModelPredictor final : public metrics::Predictor {
     // could pick up another frame's work while waiting (see predict()).
     const int cores = static_cast<int>(std::thread::hardware_concurrency());
     model_.set_threads(threads > 0 ? threads : (cores > 0 ? cores : 1));
+    // Compiling the kernels, transforming the weights and planning the memory for the input
+    // size happen once, on the home thread, while the caller goes on (opening the dataset,
+    // reading earlier results) instead of inside the first frame (wait_until_ready()).
+    prepared_ = home_
+                    .post([this] {
+                      model_.prepare(protocol_.model_input_height, protocol_.model_input_width);
+                    })
+                    .share();
   }
 
   const std::string& name() const override { return name_; }
@@ -35,7 +44,11 @@ class ModelPredictor final : public metrics::Predictor {
   }
   bool needs_rgb() const override { return true; }
 
+  void wait_until_ready() const override { std::shared_future<void>(prepared_).get(); }
+
   cv::Mat predict(const io::Frame& frame, const metrics::ScoringReference&) const override {
+    // A failed preparation fails every frame the same way (the same pass at the same size).
+    wait_until_ready();
     const ModelTensors input = model_tensors(metrics::model_input(frame, protocol_));
     // One frame at a time, always on the same thread (core/home_thread.h says why): the runner
     // uses every thread it was given. The calling pipeline thread blocks meanwhile instead of
@@ -49,6 +62,7 @@ class ModelPredictor final : public metrics::Predictor {
   model::Model model_;
   metrics::Protocol protocol_;
   mutable core::HomeThread home_;
+  std::shared_future<void> prepared_;  // after home_: destroyed first, never waited on there
 };
 
 }  // namespace

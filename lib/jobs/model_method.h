@@ -24,7 +24,9 @@ struct ModelMethod {
 // sensor depth resized with the floor nearest rule and prepared by the protocol
 // (prepare_input_depth); one forward pass with `threads` threads; the (H, W) output in metres
 // is the prediction (the loop resizes it to the scoring size). Inference runs one frame at a
-// time (the runner parallelises inside a frame) while other frames decode and score.
+// time (the runner parallelises inside a frame) while other frames decode and score. Loading
+// also starts preparing the model for the protocol's input size (model::Model::prepare) on the
+// thread that runs its passes, so that the first frame runs at the steady-state speed.
 // `precision` as in model::Model::set_precision (BF16 without CPU support: model::ModelError).
 ModelMethod make_model_method(const std::string& name, const std::filesystem::path& weights,
                               const metrics::Protocol& protocol, int threads,

@@ -192,6 +192,7 @@ EvaluationResult evaluate(const io::Dataset& dataset,
   const io::LoadParts parts{need_rgb};
 
   const bool skip = options.on_error == io::OnError::kSkip;
+  for (const auto& m : methods) m->wait_until_ready();
   const auto start = std::chrono::steady_clock::now();
   auto last_report = start;
   auto elapsed = [&start] {

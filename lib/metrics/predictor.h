@@ -28,6 +28,12 @@ class Predictor {
   // Called concurrently from several threads. Throws io::IoError or MetricsError naming the
   // frame (and file) when no prediction can be produced.
   virtual cv::Mat predict(const io::Frame& frame, const ScoringReference& reference) const = 0;
+
+  // Returns once the method predicts at its steady speed: a model finishes the preparation for
+  // its input size that began when it was made (jobs/model_method.h). The evaluation loop
+  // waits for every method before its clock starts, so that frames/s and the ETA are the
+  // loop's rate from the first frame on. Throws what predict() would throw for that reason.
+  virtual void wait_until_ready() const {}
 };
 
 // Predictions read from a PredictionSource (folder or HDF5 store) by frame id.

@@ -101,6 +101,14 @@ void Model::set_precision(Precision p) {
 
 MemoryPlanStats Model::memory_stats() const { return plans_->stats(); }
 
+void Model::prepare(std::int64_t height, std::int64_t width) const {
+  if (height <= 0 || width <= 0)
+    throw ModelError("cannot prepare for input " + std::to_string(width) + "x" +
+                     std::to_string(height) + " (width x height): not a size");
+  // The pass is the same for any input of a size (its memory plan depends on the size alone).
+  forward(Tensor({1, 3, height, width}, 0.5f), Tensor({1, 1, height, width}, 1.0f));
+}
+
 Tensor Model::forward(const Tensor& rgb, const Tensor& depth) const {
   return forward(rgb, depth, nullptr);
 }

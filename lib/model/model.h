@@ -73,6 +73,15 @@ class Model {
   Tensor forward(const Tensor& rgb, const Tensor& depth) const;
   // The same, also adding this call's time and FLOP per layer kind to *stats (may be nullptr).
   Tensor forward(const Tensor& rgb, const Tensor& depth, ForwardStats* stats) const;
+  // Makes forward() at this input size cost its steady-state time from the first call: compiles
+  // the kernels for the size, puts the weights into the layouts they take (blocked,
+  // Winograd-transformed) and plans the pass's memory, by running one pass on a neutral input
+  // (mid-grey RGB, 1 m depth) with the current threads and precision. What the first forward()
+  // at a size would do anyway; worth calling ahead where the size is known and the time can be
+  // spent before the frames come (the main job prepares each model for its protocol's input
+  // size while it opens the dataset). Errors as forward() (a size below min_input_size(), a
+  // pass over the memory limit).
+  void prepare(std::int64_t height, std::int64_t width) const;
   // The smallest height and width forward() takes.
   std::int64_t min_input_size() const;
 

@@ -32,6 +32,10 @@ class ModelObject {
     std::lock_guard<std::mutex> lock(mutex_);
     return model_->forward(rgb, depth);
   }
+  void prepare(std::int64_t height, std::int64_t width) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    model_->prepare(height, width);
+  }
   const model::Model& model() const { return *model_; }
 
  private:
@@ -155,6 +159,16 @@ void register_model(py::module_& m) {
           py::arg("rgb"), py::arg("depth"),
           "completed depth (H, W) float32 metres from rgb (uint8 (H, W, 3), or float (3, H, W) "
           "in [0, 1]) and raw depth (float (H, W) metres, 0 = hole); GIL released")
+      .def(
+          "prepare",
+          [](const ModelObject& self, std::int64_t height, std::int64_t width) {
+            py::gil_scoped_release release;
+            self.prepare(height, width);
+          },
+          py::arg("height"), py::arg("width"),
+          "compile the kernels, lay out the weights and plan the memory for inputs of this size "
+          "now (one pass on a neutral input), so that the first predict() at that size runs at "
+          "the steady-state speed; GIL released")
       .def(
           "predict_frame",
           [](const ModelObject& self, const FrameObject& frame, const py::handle& protocol) {

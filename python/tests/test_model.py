@@ -46,6 +46,16 @@ def test_predict_rejects_bad_inputs(inputs):
         model.predict(rgb[:8, :8], depth[:8, :8])  # below the network's minimum size
 
 
+def test_prepare_changes_no_output(inputs):
+    rgb, depth = inputs
+    want = hdc_eval.Model(WEIGHTS, threads=1).predict(rgb, depth)
+    model = hdc_eval.Model(WEIGHTS, threads=1)
+    model.prepare(*depth.shape)
+    assert np.array_equal(model.predict(rgb, depth), want)
+    with pytest.raises(hdc_eval.ModelError, match="minimum"):
+        model.prepare(8, 8)
+
+
 def test_bad_weights_file_is_named(tmp_path):
     bad = tmp_path / "broken.h5"
     bad.write_bytes(b"not hdf5")

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <future>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -50,6 +52,34 @@ TEST(HomeThread, ExceptionsReachTheCallerAndTheThreadGoesOn) {
   EXPECT_EQ(home.run([] { return 7; }), 7);
   // Work handed over from the home thread itself runs at once (no deadlock).
   EXPECT_EQ(home.run([&] { return home.run([] { return 8; }); }), 8);
+}
+
+TEST(HomeThread, PostedWorkRunsLaterInOrderWithoutBlockingTheCaller) {
+  hdc::core::HomeThread home;
+  std::promise<void> gate;
+  std::shared_future<void> open = gate.get_future().share();
+  std::vector<int> order;  // written on the home thread only
+  // The first piece waits for the caller: post() returned before it ran.
+  std::future<int> first = home.post([&] {
+    open.wait();
+    order.push_back(1);
+    return 1;
+  });
+  std::future<void> failing = home.post([&] {
+    order.push_back(2);
+    throw std::runtime_error("preparation failed");
+  });
+  EXPECT_EQ(first.wait_for(std::chrono::milliseconds(0)), std::future_status::timeout);
+  gate.set_value();
+  // run() after post() runs after the posted work.
+  EXPECT_EQ(home.run([&] {
+    order.push_back(3);
+    return 3;
+  }),
+            3);
+  EXPECT_EQ(first.get(), 1);
+  EXPECT_THROW(failing.get(), std::runtime_error);
+  EXPECT_EQ(order, (std::vector<int>{1, 2, 3}));
 }
 
 }  // namespace

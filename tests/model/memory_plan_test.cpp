@@ -243,6 +243,39 @@ TEST(MemoryPlan, PlannedPassAllocatesNothingAndMatchesTheUnplannedOutput) {
   }
 }
 
+TEST(MemoryPlan, PreparedSizeRunsItsFirstPassFromThePlanWithTheSameOutput) {
+  const std::filesystem::path path = golden("dfnet-250x333.h5");
+  const auto g = read_tensor_group(path, "/golden");
+  const std::int64_t h = g.at("depth").shape()[g.at("depth").shape().size() - 2];
+  const std::int64_t w = g.at("depth").shape().back();
+  Model fresh = Model::load(path);
+  fresh.set_threads(2);
+  fresh.set_memory_planning(true);
+  const Tensor want = fresh.forward(g.at("rgb"), g.at("depth"));
+
+  Model m = Model::load(path);
+  m.set_threads(2);
+  m.set_memory_planning(true);
+  m.prepare(h, w);
+  EXPECT_EQ(m.memory_stats().plans, 1u);
+  const std::size_t system_allocs = buffer_pool().counters().system_allocs;
+  const Tensor got = m.forward(g.at("rgb"), g.at("depth"));
+  EXPECT_TRUE(bit_identical(got, want));
+  const MemoryPlanStats s = m.memory_stats();
+  EXPECT_GT(s.last_from_arena, 10u) << "the first real pass replays the prepared plan";
+  EXPECT_EQ(s.replans, 0u);
+  EXPECT_EQ(s.plans, 1u);
+  // Its arena, the output and the copies of the two inputs; nothing more from the system.
+  EXPECT_LE(buffer_pool().counters().system_allocs, system_allocs + 4);
+
+  try {
+    m.prepare(0, w);
+    ADD_FAILURE() << "prepare(0, w) did not throw";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a size"), std::string::npos) << e.what();
+  }
+}
+
 TEST(MemoryPlan, TwoInputSizesKeepTwoPlansAndConcurrentCallersGetArenasOfTheirOwn) {
   const auto a = read_tensor_group(golden("hdcnet-smfm0-btmfm0-240x320.h5"), "/golden");
   const auto b = read_tensor_group(golden("hdcnet-smfm0-btmfm0-250x333.h5"), "/golden");

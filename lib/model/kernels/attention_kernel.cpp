@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "kernels/parallel.h"
+#include "model/buffer_pool.h"
 
 namespace hdc::model {
 namespace {
@@ -144,11 +145,16 @@ void fused_attention(const float* qkv, std::int64_t rows, std::int64_t c, std::i
   // Work items (head, group) in pieces of about 64k multiply-adds.
   const std::int64_t grain =
       std::max<std::int64_t>(1, 65536 / std::max<std::int64_t>(n * n * d, 1));
+  // One scratch slice per thread, taken here from the pass's memory: a thread-local buffer
+  // grew inside a planned pass whenever a thread ran this loop for the first time (on a loaded
+  // machine, whichever thread was free took the pieces, so that could be any later pass).
+  const std::int64_t np = (n + 15) / 16 * 16;
+  const auto per_thread = static_cast<std::size_t>((2 * d + n + 2) * np);
+  std::vector<float, PoolAllocator<float>> scratch(per_thread *
+                                                   static_cast<std::size_t>(parallel_slots()));
   parallel_for(heads * groups, grain, [&](std::int64_t begin, std::int64_t end) {
-    thread_local std::vector<float> scratch;
-    const std::int64_t np = (n + 15) / 16 * 16;
-    scratch.resize(static_cast<std::size_t>((2 * d + n + 2) * np));
-    attend_groups(qkv, c, heads, n, groups, scale, bias, mask, out, begin, end, scratch.data());
+    float* mine = scratch.data() + per_thread * static_cast<std::size_t>(parallel_slot());
+    attend_groups(qkv, c, heads, n, groups, scale, bias, mask, out, begin, end, mine);
   });
 }
 

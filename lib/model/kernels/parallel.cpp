@@ -35,6 +35,14 @@ void parallel_for(std::int64_t n, std::int64_t grain,
   if (error) std::rethrow_exception(error);
 }
 
+// Inside an enclosing parallel region a parallel_for runs on its caller, whose index in that
+// region's team is below the team's size.
+int parallel_slots() {
+  return omp_in_parallel() ? omp_get_num_threads() : std::max(1, omp_get_max_threads());
+}
+
+int parallel_slot() { return omp_get_thread_num(); }
+
 void run_with_threads(int threads, const std::function<void()>& fn) {
   if (threads <= 0) {
     fn();

@@ -17,6 +17,12 @@ namespace hdc::model {
 void parallel_for(std::int64_t n, std::int64_t grain,
                   const std::function<void(std::int64_t, std::int64_t)>& fn);
 
+// The most threads a parallel_for started now would use, and the index (0 .. that - 1) of the
+// thread running the calling piece (0 outside a parallel_for): for per-thread scratch, taken
+// before the loop on the calling thread (workers allocate nothing).
+int parallel_slots();
+int parallel_slot();
+
 // Runs fn with at most `threads` worker threads (<= 0: all cores) on the calling thread.
 void run_with_threads(int threads, const std::function<void()>& fn);
 
