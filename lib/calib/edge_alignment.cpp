@@ -177,6 +177,122 @@ GridSearch grid_search(const cv::Mat& field, const std::vector<cv::Point2d>& poi
   return g;
 }
 
+// Where the offset along some direction is fixed by the matched points of one straight line
+// alone. Such a line fits any parallel texture edge as well as its own (a table's checker lines),
+// and where the colour image does not show the boundary itself it fits the texture: the other
+// matched edges (a box's sides) slide along themselves and do not object. For each straight line
+// through the matched points, the matched points off it must still hold a share of the
+// information sum(n n^T) along every direction. The normals here are the contour's own (a line
+// fitted through the neighbouring edge points): the gradient directions of a depth step are
+// those of its pixel staircase, up to 45 deg off.
+struct LineSupport {
+  bool single = false;            // some direction is fixed by one line's points only
+  double share = 1.0;             // min over lines of lambda_min(rest) / lambda_max(all)
+  cv::Point2d observed{1, 0};     // where single: the direction the rest fixes ...
+  cv::Point2d line_normal{0, 1};  // ... and the normal of the line that alone fixes the other
+  int line_points = 0;
+};
+
+// Eigenvalues of [[a, b], [b, c]], ascending; v: the unit eigenvector of the smaller.
+void eigen_2x2(double a, double b, double c, double* lo, double* hi, cv::Point2d* v) {
+  const double mean = 0.5 * (a + c), radius = std::hypot(0.5 * (a - c), b);
+  *lo = mean - radius;
+  *hi = mean + radius;
+  const cv::Point2d e = std::abs(b) > 1e-12 ? cv::Point2d(b, *lo - a)
+                                            : (a <= c ? cv::Point2d(1, 0) : cv::Point2d(0, 1));
+  const double len = std::hypot(e.x, e.y);
+  *v = len > 0.0 ? e / len : cv::Point2d(1, 0);
+}
+
+LineSupport line_support(const std::vector<cv::Point2d>& points, const cv::Size& size,
+                         const cv::Mat& field, double dx, double dy, double scale, double cx,
+                         double cy, double match_px, double min_share) {
+  constexpr int kNeighbourhood = 5;      // px: the contour's direction from the points this close
+  constexpr double kLineDistance = 1.5;  // px from the line
+  const double cos_limit = std::cos(20.0 * 3.14159265358979323846 / 180.0);
+  const DistanceGrid grid(field.ptr<float>(0), 0, field.rows, 0, field.cols);
+  const DistanceInterpolator interp(grid);
+  cv::Mat index(size, CV_32SC1, cv::Scalar(-1));
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const int x = std::clamp(static_cast<int>(std::lround(points[i].x)), 0, size.width - 1);
+    const int y = std::clamp(static_cast<int>(std::lround(points[i].y)), 0, size.height - 1);
+    index.at<int>(y, x) = static_cast<int>(i);
+  }
+  std::vector<std::size_t> matched;
+  std::vector<cv::Point2d> normal;  // of the matched points, from their neighbourhood
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    double d;
+    interp.Evaluate(cy + scale * (points[i].y - cy) + dy, cx + scale * (points[i].x - cx) + dx, &d);
+    if (std::abs(d) > match_px) continue;
+    const int x0 = static_cast<int>(std::lround(points[i].x));
+    const int y0 = static_cast<int>(std::lround(points[i].y));
+    double sxx = 0, sxy = 0, syy = 0;
+    int n = 0;
+    for (int y = std::max(y0 - kNeighbourhood, 0);
+         y <= std::min(y0 + kNeighbourhood, size.height - 1); ++y) {
+      for (int x = std::max(x0 - kNeighbourhood, 0);
+           x <= std::min(x0 + kNeighbourhood, size.width - 1); ++x) {
+        const int j = index.at<int>(y, x);
+        if (j < 0) continue;
+        const cv::Point2d r = points[static_cast<std::size_t>(j)] - points[i];
+        if (r.dot(r) > kNeighbourhood * kNeighbourhood) continue;
+        sxx += r.x * r.x;
+        sxy += r.x * r.y;
+        syy += r.y * r.y;
+        ++n;
+      }
+    }
+    if (n < 3) continue;  // an isolated point says nothing about a direction
+    double lo, hi;
+    cv::Point2d v;
+    eigen_2x2(sxx, sxy, syy, &lo, &hi, &v);  // v: across the contour
+    matched.push_back(i);
+    normal.push_back(v);
+  }
+  LineSupport out;
+  if (matched.size() < 3) return out;
+  double a = 0, b = 0, c = 0;
+  for (const auto& n : normal) {
+    a += n.x * n.x;
+    b += n.x * n.y;
+    c += n.y * n.y;
+  }
+  double lo, hi;
+  cv::Point2d weak;
+  eigen_2x2(a, b, c, &lo, &hi, &weak);
+  if (!(hi > 0.0)) return out;
+  // Candidate lines through a spread of the matched points (a few hundred suffice).
+  const std::size_t step = std::max<std::size_t>(1, matched.size() / 300);
+  for (std::size_t k = 0; k < matched.size(); k += step) {
+    const cv::Point2d& p0 = points[matched[k]];
+    const cv::Point2d& n0 = normal[k];
+    double ra = a, rb = b, rc = c;
+    int count = 0;
+    for (std::size_t m = 0; m < matched.size(); ++m) {
+      const cv::Point2d& n = normal[m];
+      if (std::abs(n.dot(n0)) >= cos_limit &&
+          std::abs((points[matched[m]] - p0).dot(n0)) <= kLineDistance) {
+        ra -= n.x * n.x;
+        rb -= n.x * n.y;
+        rc -= n.y * n.y;
+        ++count;
+      }
+    }
+    double rest_lo, rest_hi;
+    cv::Point2d rest_weak;
+    eigen_2x2(ra, rb, rc, &rest_lo, &rest_hi, &rest_weak);
+    const double share = std::max(rest_lo, 0.0) / hi;
+    if (share < out.share) {
+      out.share = share;
+      out.observed = cv::Point2d(-rest_weak.y, rest_weak.x);
+      out.line_normal = n0;
+      out.line_points = count;
+    }
+  }
+  out.single = out.share < min_share;
+  return out;
+}
+
 std::string figure(double v) {
   std::ostringstream s;
   s.precision(2);
@@ -322,6 +438,9 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   result.rms_before_px = rms_distance(field, points, 0.0, 0.0, 1.0, cx, cy, 1.5, nullptr);
   result.rms_after_px = rms_distance(field, points, result.dx_px, result.dy_px, result.scale, cx,
                                      cy, 1.5, &result.matched_share);
+  const LineSupport line = line_support(points, field.size(), field, result.dx_px, result.dy_px,
+                                        result.scale, cx, cy, 1.5, options.min_line_support);
+  result.line_support = line.share;
   if (result.ambiguity < options.min_cost_ratio) {
     result.status = CheckStatus::insufficient;
     result.ambiguous = true;
@@ -330,6 +449,18 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
                     figure(rival->offset[1]) + ") px fit about equally well (cost ratio " +
                     figure(result.ambiguity) + " < " + figure(options.min_cost_ratio) +
                     "; the colour image shows too little of the depth/mask boundary)";
+  } else if (line.single) {
+    // The observable part: the offset along the direction the other matched edges fix.
+    result.status = CheckStatus::insufficient;
+    result.ambiguous = true;
+    result.reason =
+        "one straight edge (" + std::to_string(line.line_points) + " matched points, normal (" +
+        figure(line.line_normal.x) + ", " + figure(line.line_normal.y) +
+        ")) alone fixes the offset along its normal; a straight edge fits any parallel "
+        "RGB edge (texture) as well as its own, so the offset is ambiguous along it "
+        "(the other edges fix it along (" +
+        figure(line.observed.x) + ", " + figure(line.observed.y) + ") only; offset found (" +
+        figure(result.dx_px) + ", " + figure(result.dy_px) + ") px)";
   } else if (result.matched_share < options.min_matched_share) {
     result.status = CheckStatus::insufficient;
     result.reason = "only " + std::to_string(static_cast<int>(100.0 * result.matched_share)) +

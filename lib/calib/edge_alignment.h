@@ -42,6 +42,14 @@ struct EdgeAlignmentOptions {
   // straight edge slides along itself, or the colour image lacks the depth boundary and a texture
   // edge fits as well): `insufficient`.
   double min_cost_ratio = 1.25;
+  // Every direction of the offset must be fixed by more than one straight line: for each straight
+  // line through the matched edges, the matched edges off it must still hold at least this share
+  // of the information (sum of n n^T over matched edges; its smallest eigenvalue against the
+  // whole's largest) along every direction. Below it one line alone fixes the offset along its
+  // normal; a straight edge fits any parallel texture edge (checker lines) as well as its own,
+  // and where the colour image does not show the boundary it fits the texture: `insufficient`,
+  // ambiguous, with the component the other edges fix in the reason.
+  double min_line_support = 0.05;
 };
 
 struct EdgeAlignment {
@@ -60,6 +68,9 @@ struct EdgeAlignment {
   // rival basin was found); `ambiguous` where it was too low.
   double ambiguity = 0.0;
   bool ambiguous = false;
+  // min over the straight lines through the matched edges of the information left off the line
+  // (EdgeAlignmentOptions::min_line_support), at the solution; 1 where too few edges matched.
+  double line_support = 1.0;
 };
 
 // reference (RGB) and moving (depth or mask) edge maps of one size (calib/edge_maps.h). The

@@ -162,6 +162,44 @@ TEST(CalibEdgeAlignment, StraightEdgeAloneLeavesTheOffsetAmbiguous) {
   EXPECT_NEAR(b.dy_px, -2.0, 0.3);
 }
 
+// A box seen face-on: its depth boundary is the far rim (one straight line) and the two sides;
+// the colour image does not show the rim, but a texture line runs parallel to it 4 px further
+// out. The sides fix the offset across themselves only, and the rim matches the texture line
+// there, with no rival basin (the true offset leaves the rim unmatched). The offset along the
+// rim's normal is fixed by that one line alone: ambiguous, not (0, -4).
+TEST(CalibEdgeAlignment, OffsetFixedByOneStraightLineAloneIsAmbiguous) {
+  cv::Mat mask = cv::Mat::zeros(240, 320, CV_8UC1);
+  mask(cv::Rect(120, 100, 80, 140)).setTo(255);  // rim at row 100, sides down past the border
+  cv::Mat rgb(240, 320, CV_8UC3, cv::Scalar(60, 60, 60));
+  rgb(cv::Rect(120, 96, 80, 144)).setTo(cv::Scalar(200, 200, 200));  // the line 4 px above
+  const EdgeAlignment a = align_edge_maps(rgb_edges(rgb), mask_edges(mask));
+  print("rim hidden, texture line 4 px out", a);
+  EXPECT_EQ(a.status, CheckStatus::insufficient);
+  EXPECT_TRUE(a.ambiguous);
+  EXPECT_LT(a.line_support, EdgeAlignmentOptions{}.min_line_support);
+  EXPECT_NE(a.reason.find("one straight edge"), std::string::npos) << a.reason;
+  // With the rule off (min_line_support 0) the texture match is reported as an offset.
+  EdgeAlignmentOptions off;
+  off.min_line_support = 0.0;
+  const EdgeAlignment b = align_edge_maps(rgb_edges(rgb), mask_edges(mask), off);
+  print("rule off", b);
+  EXPECT_EQ(b.status, CheckStatus::ok) << b.reason;
+  EXPECT_NEAR(b.dy_px, -4.0, 0.5);
+  // A second line parallel to the rim (a step in it) fixes that direction too: not ambiguous.
+  cv::Mat step_mask = mask.clone();
+  step_mask(cv::Rect(160, 100, 40, 12)).setTo(0);  // the right half of the rim 12 px lower
+  cv::Mat step_rgb(240, 320, CV_8UC3, cv::Scalar(60, 60, 60));
+  step_rgb(cv::Rect(123, 98, 80, 142)).setTo(cv::Scalar(200, 200, 200));
+  step_rgb(cv::Rect(163, 98, 40, 12)).setTo(cv::Scalar(60, 60, 60));
+  const EdgeAlignment c = align_edge_maps(rgb_edges(step_rgb), mask_edges(step_mask));
+  print("stepped rim, shifted (3, -2)", c);
+  ASSERT_EQ(c.status, CheckStatus::ok) << c.reason;
+  EXPECT_FALSE(c.ambiguous);
+  EXPECT_GE(c.line_support, EdgeAlignmentOptions{}.min_line_support);
+  EXPECT_NEAR(c.dx_px, 3.0, 0.3);
+  EXPECT_NEAR(c.dy_px, -2.0, 0.3);
+}
+
 TEST(CalibEdgeAlignment, MismatchedMapsThrow) {
   const EdgeMap a{cv::Mat::zeros(10, 10, CV_8UC1), cv::Mat::zeros(10, 10, CV_32FC1),
                   cv::Mat::zeros(10, 10, CV_32FC1)};

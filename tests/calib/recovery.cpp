@@ -101,6 +101,26 @@ bool shift_matches(const EdgeAlignment& e, double dx, double dy, double tol, con
          std::abs(e.dy_px - dy) <= tol;
 }
 
+// Both colour checks against the offsets the injection implies: rgb-to-mask must find its offset;
+// rgb-to-depth must find its offset, or rightly say it cannot: without opaque objects the raw
+// depth has no discontinuities to compare with the RGB edges (holes are not edges), and where the
+// colour image shows too little of the depth boundary the check must say the offset is ambiguous
+// (`insufficient`) rather than report a texture match.
+bool colour_offsets_match(const GeneratedFrame& g, const FrameAlignment& a, double mask_dx,
+                          double mask_dy, double depth_dx, double depth_dy, double tol,
+                          Verdict* v) {
+  const bool mask_ok = shift_matches(a.rgb_to_mask, mask_dx, mask_dy, tol, "mask", &v->detail);
+  const bool no_depth_edges =
+      g.spec.opaque_objects == 0 && a.rgb_to_depth.status == CheckStatus::insufficient;
+  const bool depth_ambiguous =
+      a.rgb_to_depth.status == CheckStatus::insufficient && a.rgb_to_depth.ambiguous;
+  v->ambiguous = v->ambiguous || depth_ambiguous;
+  const bool depth_ok =
+      shift_matches(a.rgb_to_depth, depth_dx, depth_dy, tol, "depth", &v->detail) ||
+      no_depth_edges || depth_ambiguous;
+  return mask_ok && depth_ok;
+}
+
 }  // namespace
 
 Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances& t) {
@@ -115,8 +135,11 @@ Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances
       v.false_alarm = flagged || a.depth.units.finding;
       std::string depth;
       const bool depth_ok = depth_matches(g, a, t, &depth);
-      v.detail += depth;
-      v.recovered = a.status == CheckStatus::ok && depth_ok;
+      v.detail += depth + "; ";
+      // The colour checks too: an offset reported on an aligned frame must read (0, 0) within
+      // the tolerance (one between it and the flagging threshold passes as `ok` but is wrong).
+      const bool colour_ok = colour_offsets_match(g, a, 0.0, 0.0, 0.0, 0.0, t.px, &v);
+      v.recovered = a.status == CheckStatus::ok && depth_ok && colour_ok;
       break;
     }
     case ErrorKind::kRotation:
@@ -140,24 +163,12 @@ Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances
       const bool rgb = e.kind == ErrorKind::kRgbShift;
       // RGB content moved by (dx, dy): both offsets read (dx, dy). Mask moved: rgb-to-mask
       // reads (-dx, -dy) and rgb-to-depth stays 0.
-      const bool mask_ok = shift_matches(a.rgb_to_mask, rgb ? e.dx_px : -e.dx_px,
-                                         rgb ? e.dy_px : -e.dy_px, t.px, "mask", &v.detail);
-      // Without opaque objects the raw depth has no discontinuities to compare with the RGB
-      // edges (holes are not edges): rgb-to-depth may rightly be insufficient there.
-      const bool no_depth_edges =
-          g.spec.opaque_objects == 0 && a.rgb_to_depth.status == CheckStatus::insufficient;
-      // Where the colour image does not show enough of the depth boundary, the check must say
-      // so (`insufficient`, ambiguous) rather than report a texture match; the mask check still
-      // has to find the shift and flag the frame.
-      const bool depth_ambiguous =
-          a.rgb_to_depth.status == CheckStatus::insufficient && a.rgb_to_depth.ambiguous;
-      v.ambiguous = depth_ambiguous;
-      const bool depth_ok = shift_matches(a.rgb_to_depth, rgb ? e.dx_px : 0.0, rgb ? e.dy_px : 0.0,
-                                          t.px, "depth", &v.detail) ||
-                            no_depth_edges || depth_ambiguous;
+      const bool colour_ok =
+          colour_offsets_match(g, a, rgb ? e.dx_px : -e.dx_px, rgb ? e.dy_px : -e.dy_px,
+                               rgb ? e.dx_px : 0.0, rgb ? e.dy_px : 0.0, t.px, &v);
       const bool must_flag =
           std::max(std::abs(e.dx_px), std::abs(e.dy_px)) > AlignmentThresholds{}.px + t.px;
-      v.recovered = mask_ok && depth_ok && (!must_flag || flagged);
+      v.recovered = colour_ok && (!must_flag || flagged);
       break;
     }
   }
@@ -212,7 +223,7 @@ std::string RecoveryTable::text() const {
   s << "| all | " << recovered() << " / " << total() << " |\n";
   s << "\nfalse alarms on aligned frames: " << false_alarms_ << " / " << aligned_ << "\n";
   s << "ok/flagged frames with rms_after > rms_before: " << rms_raised_ << "\n";
-  s << "rgb/mask-shift frames whose rgb-to-depth check reported an ambiguous offset "
+  s << "aligned and rgb/mask-shift frames whose rgb-to-depth check reported an ambiguous offset "
        "(insufficient): "
     << ambiguous_ << "\n";
   return s.str();
