@@ -14,16 +14,30 @@ namespace {
 
 using namespace testing;
 
+// One sweep frame generated and checked, with the judge's verdict.
+struct Checked {
+  SweepCase c;
+  GeneratedFrame g;
+  FrameAlignment a;
+  Verdict v;
+};
+
+Checked check_sweep_case(int index) {
+  Checked k;
+  k.c = sweep_case(index);
+  k.g = generate_frame(k.c.spec, k.c.injection);
+  k.a = check_frame(k.g.frame);
+  k.v = judge(k.g, k.a);
+  return k;
+}
+
 // Every error kind once, the layouts alternating (sweep cases 0, 2, 4, 6: ClearGrasp real;
 // 8, 10, 12: TransCG; three opaque objects), the bare table in the next test. Kept small: the
 // tests also run under ASan; bench_alignment_recovery runs the >= 100-frame sweep.
 TEST(CalibSceneSweep, EveryKindRecoveredWithinTolerance) {
   RecoveryTable table;
   for (int i : {0, 8, 2, 10, 4, 12, 6}) {
-    const SweepCase c = sweep_case(i);
-    const GeneratedFrame g = generate_frame(c.spec, c.injection);
-    const FrameAlignment a = check_frame(g.frame);
-    const Verdict v = judge(g, a);
+    const auto [c, g, a, v] = check_sweep_case(i);
     std::cout << g.frame.id << " (" << c.spec.opaque_objects << " opaque): " << v.detail << "\n";
     for (const auto& r : a.reasons) std::cout << "    " << r << "\n";
     EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
@@ -72,10 +86,7 @@ TEST(CalibSceneSweep, BareTableShowsTiltScaleAndNamesTheUnobserved) {
 // centre of the cycle is reported, within the tolerances.
 TEST(CalibSceneSweep, AlternatingCorrespondenceSetsConvergeToTheCycleCentre) {
   for (int i : {79, 109}) {  // transcg translation (2 opaque), transcg units (bare table)
-    const SweepCase c = sweep_case(i);
-    const GeneratedFrame g = generate_frame(c.spec, c.injection);
-    const FrameAlignment a = check_frame(g.frame);
-    const Verdict v = judge(g, a);
+    const auto [c, g, a, v] = check_sweep_case(i);
     std::cout << g.frame.id << ": " << v.detail << "\n";
     EXPECT_EQ(a.depth.status, CheckStatus::ok) << g.frame.id << ": " << a.depth.reason;
     EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
@@ -89,10 +100,7 @@ TEST(CalibSceneSweep, AlternatingCorrespondenceSetsConvergeToTheCycleCentre) {
 // window's border in a flat valley ((2.60, -9.56) px was reported, injected (2.80, -2.37)). The
 // check now says the offset is ambiguous; the mask check still finds the shift and flags it.
 TEST(CalibSceneSweep, RgbToDepthOffsetTheColourImageDoesNotFixIsAmbiguous) {
-  const SweepCase c = sweep_case(208);
-  const GeneratedFrame g = generate_frame(c.spec, c.injection);
-  const FrameAlignment a = check_frame(g.frame);
-  const Verdict v = judge(g, a);
+  const auto [c, g, a, v] = check_sweep_case(208);
   std::cout << g.frame.id << ": " << v.detail << "\n  " << a.rgb_to_depth.reason << "\n";
   EXPECT_EQ(a.rgb_to_depth.status, CheckStatus::insufficient);
   EXPECT_TRUE(a.rgb_to_depth.ambiguous);
@@ -108,10 +116,7 @@ TEST(CalibSceneSweep, RgbToDepthOffsetTheColourImageDoesNotFixIsAmbiguous) {
 // step moving the residuals by under 0.05 mm, so the motion test called it converged at 1.04 deg.
 // Steps that continue the previous one are now a drift, and the rounds go on.
 TEST(CalibSceneSweep, SlowDriftAlongAWeakDirectionIsNotConvergence) {
-  const SweepCase c = sweep_case(246);
-  const GeneratedFrame g = generate_frame(c.spec, c.injection);
-  const FrameAlignment a = check_frame(g.frame);
-  const Verdict v = judge(g, a);
+  const auto [c, g, a, v] = check_sweep_case(246);
   std::cout << g.frame.id << ": " << v.detail << "\n";
   ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
   EXPECT_TRUE(a.depth.unobserved.empty());
@@ -127,10 +132,7 @@ TEST(CalibSceneSweep, SlowDriftAlongAWeakDirectionIsNotConvergence) {
 // rejected as a rise (`not_converged`, "0.34 mm to 0.34 mm"). A cost equal within the noise is no
 // rise: the start is reported, and rms_after = rms_before.
 TEST(CalibSceneSweep, FitEqualToTheStartWithinNoiseReportsTheStart) {
-  const SweepCase c = sweep_case(354);
-  const GeneratedFrame g = generate_frame(c.spec, c.injection);
-  const FrameAlignment a = check_frame(g.frame);
-  const Verdict v = judge(g, a);
+  const auto [c, g, a, v] = check_sweep_case(354);
   std::cout << g.frame.id << ": " << v.detail << "\n";
   ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
   EXPECT_TRUE(a.depth.units.finding);
@@ -146,10 +148,7 @@ TEST(CalibSceneSweep, FitEqualToTheStartWithinNoiseReportsTheStart) {
 // into a 0.9917 scale and 2.93 mm of translation, each under its threshold: the frame passed as
 // `ok`. Their joint effect, the depth change along the view ray, is what is judged there.
 TEST(CalibSceneSweep, InseparableScaleIsJudgedByTheDepthChangeItMakes) {
-  const SweepCase c = sweep_case(430);
-  const GeneratedFrame g = generate_frame(c.spec, c.injection);
-  const FrameAlignment a = check_frame(g.frame);
-  const Verdict v = judge(g, a);
+  const auto [c, g, a, v] = check_sweep_case(430);
   std::cout << g.frame.id << ": " << v.detail << "\n";
   ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
   EXPECT_FALSE(a.depth.scale_separable);
@@ -165,15 +164,33 @@ TEST(CalibSceneSweep, InseparableScaleIsJudgedByTheDepthChangeItMakes) {
 // 0.63 px in y (the sides do not resist a shift along themselves). The basin's solution is now
 // polished under a redescending loss, where edges that match nothing exert no pull.
 TEST(CalibSceneSweep, UnmatchedEdgesDoNotBiasTheColourOffset) {
-  const SweepCase c = sweep_case(482);
-  const GeneratedFrame g = generate_frame(c.spec, c.injection);
-  const FrameAlignment a = check_frame(g.frame);
-  const Verdict v = judge(g, a);
+  const auto [c, g, a, v] = check_sweep_case(482);
   std::cout << g.frame.id << ": " << v.detail << "\n";
   ASSERT_EQ(a.rgb_to_depth.status, CheckStatus::ok) << a.rgb_to_depth.reason;
   EXPECT_NEAR(a.rgb_to_depth.dx_px, 0.0, 0.5);
   EXPECT_NEAR(a.rgb_to_depth.dy_px, 0.0, 0.5);
   EXPECT_TRUE(v.recovered) << v.detail;
+}
+
+// One box or cylinder whose far rim the colour image does not show, a checker line running
+// parallel to it a few px off: the sides fix the offset across themselves only, the rim matched
+// the line, and no rival basin existed (the true offset leaves the rim unmatched). Reported were
+// (-1.34, -2.49) px for transcg/1377/mask_shift (rgb-to-depth must read (0, 0)), (0.14, -11.61)
+// not_converged for transcg/1601/mask_shift, and (1.40, -6.81) against (1.93, -1.31) for
+// cleargrasp-real/1649/rgb_shift. One straight edge alone fixes that direction: ambiguous; the
+// mask check still finds each shift.
+TEST(CalibSceneSweep, OffsetFixedByOneStraightRimIsAmbiguous) {
+  for (int i : {377, 601, 649}) {
+    const auto [c, g, a, v] = check_sweep_case(i);
+    std::cout << g.frame.id << ": " << v.detail << "\n  " << a.rgb_to_depth.reason << "\n";
+    EXPECT_EQ(a.rgb_to_depth.status, CheckStatus::insufficient) << g.frame.id;
+    EXPECT_TRUE(a.rgb_to_depth.ambiguous) << g.frame.id;
+    EXPECT_NE(a.rgb_to_depth.reason.find("one straight edge"), std::string::npos)
+        << a.rgb_to_depth.reason;
+    ASSERT_EQ(a.rgb_to_mask.status, CheckStatus::ok) << a.rgb_to_mask.reason;
+    // (flagged where the shift exceeds the 2 px threshold: 1377, 1601; 1649's is 1.93 px)
+    EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
+  }
 }
 
 }  // namespace
