@@ -130,6 +130,7 @@ std::string summary_json(const AlignmentReport& r) {
           {"normal_bins", d.normal_bins},
           {"unobserved_ratio", d.unobserved_ratio},
           {"scale_separable_ratio", d.scale_separable_ratio},
+          {"offset_as_scale_gain", d.offset_as_scale_gain},
           {"equal_cost_relative", d.equal_cost_relative},
           {"equal_cost_absolute_m", d.equal_cost_absolute_m},
           {"units_ratio", d.units.units_ratio}}},

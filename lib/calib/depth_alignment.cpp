@@ -401,7 +401,10 @@ struct Observability {
   double conditioning = 0.0;
 };
 
-Observability analyse(const Matrix7& h, bool estimate_scale, double ratio, double scale_ratio) {
+// offset_as_scale: where the scale is not separable, solve it instead of the rigid direction it
+// is confounded with (the offset along the normal), which is held then.
+Observability analyse(const Matrix7& h, bool estimate_scale, double ratio, double scale_ratio,
+                      bool offset_as_scale) {
   Observability o;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> rigid(h.topLeftCorner<6, 6>());
   const Eigen::Matrix<double, 6, 1> lambda = rigid.eigenvalues();  // ascending
@@ -413,17 +416,40 @@ Observability analyse(const Matrix7& h, bool estimate_scale, double ratio, doubl
   }
   std::vector<int> seen, unseen;
   for (int i = 5; i >= 0; --i) (lambda[i] >= ratio * largest ? seen : unseen).push_back(i);
+  const auto schur_of = [&](const std::vector<int>& rigid_set) {
+    double schur = h(6, 6);
+    for (int i : rigid_set) {
+      const double g = rigid.eigenvectors().col(i).dot(h.block<6, 1>(0, 6));
+      schur -= g * g / lambda[i];
+    }
+    return schur;
+  };
+  double schur = schur_of(seen);
+  o.scale_free = estimate_scale && schur >= scale_ratio * largest;
+  o.scale_inseparable = estimate_scale && !o.scale_free;
+  if (o.scale_inseparable && offset_as_scale && !seen.empty()) {
+    // The rigid direction the scale is confounded with: the one whose coupling to it removes
+    // the most of its information.
+    std::size_t k = 0;
+    double most = -1.0;
+    for (std::size_t j = 0; j < seen.size(); ++j) {
+      const double g = rigid.eigenvectors().col(seen[j]).dot(h.block<6, 1>(0, 6));
+      if (g * g / lambda[seen[j]] > most) {
+        most = g * g / lambda[seen[j]];
+        k = j;
+      }
+    }
+    unseen.push_back(seen[k]);
+    seen.erase(seen.begin() + static_cast<std::ptrdiff_t>(k));
+    schur = schur_of(seen);
+    o.scale_free = true;
+  }
   int column = 0;
-  double schur = h(6, 6);
   for (int i : seen) {
     o.basis.col(column).setZero();
     o.basis.col(column).head<6>() = rigid.eigenvectors().col(i);
-    const double g = rigid.eigenvectors().col(i).dot(h.block<6, 1>(0, 6));
-    schur -= g * g / lambda[i];
     ++column;
   }
-  o.scale_free = estimate_scale && schur >= scale_ratio * largest;
-  o.scale_inseparable = estimate_scale && !o.scale_free;
   if (o.scale_free) o.basis.col(column++) = Vector7::Unit(6);
   o.observed = column;
   o.unobserved_rigid.resize(6, static_cast<Eigen::Index>(unseen.size()));
@@ -526,7 +552,7 @@ struct Round {
 };
 
 Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
-                  const DepthAlignmentOptions& o) {
+                  const DepthAlignmentOptions& o, bool offset_as_scale) {
   Round round;
   struct Match {
     Eigen::Vector3d point, gt, normal;
@@ -563,8 +589,8 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
     ceres::Problem probe;
     build(probe);
     round.information = information(probe, round.matches);
-    round.observability =
-        analyse(round.information, o.estimate_scale, o.unobserved_ratio, o.scale_separable_ratio);
+    round.observability = analyse(round.information, o.estimate_scale, o.unobserved_ratio,
+                                  o.scale_separable_ratio, offset_as_scale);
   }
   if (round.observability.observed == 0) return round;
   space.basis = round.observability.basis;
@@ -593,9 +619,11 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
 
 }  // namespace
 
-DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
-                                    const cv::Mat& mask, const io::Intrinsics& intrinsics,
-                                    const DepthAlignmentOptions& options) {
+namespace {
+
+DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv::Mat& mask,
+                          const io::Intrinsics& intrinsics, const DepthAlignmentOptions& options,
+                          bool offset_as_scale) {
   check_inputs(raw_in, gt_in, mask);
   const Camera cam = camera_for(intrinsics, raw_in.size());
   DepthAlignment result;
@@ -671,7 +699,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
     for (int round = 0; round < budget && !converged; ++round) {
       ++result.rounds;
       const Pose previous = pose;
-      Round r = solve_round(d, pose, gauge, gate, options);
+      Round r = solve_round(d, pose, gauge, gate, options, offset_as_scale);
       if (r.failed) {
         result.status = CheckStatus::not_converged;
         result.reason = r.message;
@@ -861,6 +889,27 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
                     " parameters); unobserved: " + list;
   }
   return result;
+}
+
+}  // namespace
+
+DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
+                                    const cv::Mat& mask, const io::Intrinsics& intrinsics,
+                                    const DepthAlignmentOptions& options) {
+  DepthAlignment a = align_once(raw_in, gt_in, mask, intrinsics, options, false);
+  if (a.status != CheckStatus::ok || a.scale_separable || !options.estimate_scale) return a;
+  // Where the scale is not separable from the offset along the normal, the fit above held the
+  // scale and solved the offset. On a bare plane the two are the same; off it (an object on the
+  // table) they differ slightly, and the wrong one leaves a mismatch on the object that the
+  // weakly observed rotation absorbs (0.18 deg of tilt for a 2.8 % scale error). The other
+  // model (the scale solved, the offset held) is solved too, and kept where it fits clearly
+  // better.
+  DepthAlignment b = align_once(raw_in, gt_in, mask, intrinsics, options, true);
+  if (b.status == CheckStatus::ok &&
+      b.rms_after_mm < (1.0 - options.offset_as_scale_gain) * a.rms_after_mm) {
+    return b;
+  }
+  return a;
 }
 
 cv::Mat apply_depth_alignment(const cv::Mat& raw, const io::Intrinsics& intrinsics,

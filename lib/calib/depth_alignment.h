@@ -17,6 +17,8 @@
 // observes (eigen-analysis of the normalised Gauss-Newton information); only those are solved, the
 // rest stay at their start and are named (a bare plane observes its tilt and the offset along its
 // normal, not in-plane translation, rotation about the normal, or a scale apart from that offset).
+// Where the scale is not separable, the fit runs a second time with the scale solved instead of
+// the offset along the normal, and the better of the two is kept (offset_as_scale_gain).
 // (5) Monotone acceptance: the solution is kept only if it does not raise the robust cost over the
 // evaluation points; otherwise the start is reported with `not_converged`.
 #pragma once
@@ -60,6 +62,11 @@ struct DepthAlignmentOptions {
   // at least this fraction of the largest eigenvalue (else it is not separable from an offset
   // along a normal, and stays 1).
   double scale_separable_ratio = 1e-3;
+  // Where it is not, the fit is solved twice: the scale held and the offset along the normal
+  // solved, and the other way round; the second is reported where its robust RMS is lower by at
+  // least this fraction (the two differ off the plane: the wrong one leaves a mismatch on the
+  // objects that a weakly observed rotation absorbs).
+  double offset_as_scale_gain = 0.02;
   // Monotone acceptance: a solution whose robust cost (mean rho over the points matched at both
   // poses) exceeds the start's by at most equal_cost_relative of it plus
   // equal_cost_absolute_m^2 counts as equal to the start (0.05 % in RMS, 0.01 mm: far below

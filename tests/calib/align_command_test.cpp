@@ -117,6 +117,7 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   // The options that decide verdicts are recorded with the run (reproducibility).
   const auto& options = json["options"];
   EXPECT_EQ(options["depth"]["equal_cost_relative"].get<double>(), 1e-3);
+  EXPECT_EQ(options["depth"]["offset_as_scale_gain"].get<double>(), 0.02);
   EXPECT_EQ(options["edges"]["tukey_px"].get<double>(), 3.0);
   EXPECT_EQ(options["edges"]["min_cost_ratio"].get<double>(), 1.25);
   EXPECT_EQ(options["edges"]["min_line_support"].get<double>(), 0.05);

@@ -193,5 +193,30 @@ TEST(CalibSceneSweep, OffsetFixedByOneStraightRimIsAmbiguous) {
   }
 }
 
+// cleargrasp-real/1647/scale (0.972, one opaque box): the scale is not separable from the offset
+// along the table's normal; held at 1, the offset took the table's -17 mm and the box's mismatch
+// (a scale is no translation off the plane) went into a 0.18 deg rotation, the raw plane 2.6 mm
+// and 0.18 deg off. Solved with the scale free and the offset held instead, the fit is 26 %
+// better and exact; that one is kept.
+TEST(CalibSceneSweep, InseparableScaleIsSolvedWhereItFitsBetterThanAnOffset) {
+  const auto [c, g, a, v] = check_sweep_case(647);
+  std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
+  ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+  EXPECT_FALSE(a.depth.scale_separable);
+  EXPECT_NEAR(a.depth.fit_scale, g.injected.depth_scale, 0.002);
+  EXPECT_LT(a.depth.rotation_deg, 0.1);
+  EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);
+  EXPECT_EQ(a.status, CheckStatus::flagged);
+  EXPECT_TRUE(v.recovered) << v.detail;
+  // Without the second model (gain 1: never kept) the offset model's tilt is back.
+  AlignmentOptions off;
+  off.depth.offset_as_scale_gain = 1.0;
+  const FrameAlignment held = check_frame(g.frame, off);
+  ASSERT_EQ(held.depth.status, CheckStatus::ok) << held.depth.reason;
+  EXPECT_EQ(held.depth.fit_scale, 1.0);
+  EXPECT_GT(held.depth.rotation_deg, 0.1);
+  EXPECT_FALSE(judge(g, held).recovered);
+}
+
 }  // namespace
 }  // namespace hdc::calib
