@@ -209,7 +209,7 @@ LineSupport line_support(const std::vector<cv::Point2d>& points, const cv::Size&
                          double cy, double match_px, double min_share) {
   constexpr int kNeighbourhood = 5;      // px: the contour's direction from the points this close
   constexpr double kLineDistance = 1.5;  // px from the line
-  const double cos_limit = std::cos(20.0 * 3.14159265358979323846 / 180.0);
+  const double cos_limit = std::cos(20.0 * CV_PI / 180.0);
   const DistanceGrid grid(field.ptr<float>(0), 0, field.rows, 0, field.cols);
   const DistanceInterpolator interp(grid);
   cv::Mat index(size, CV_32SC1, cv::Scalar(-1));

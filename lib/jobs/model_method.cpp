@@ -46,9 +46,9 @@ class ModelPredictor final : public metrics::Predictor {
 
   void wait_until_ready() const override { std::shared_future<void>(prepared_).get(); }
 
+  // The preparation runs on the home thread before any pass handed over later, so predict()
+  // need not wait for it (were it to fail, the same pass at the same size fails there too).
   cv::Mat predict(const io::Frame& frame, const metrics::ScoringReference&) const override {
-    // A failed preparation fails every frame the same way (the same pass at the same size).
-    wait_until_ready();
     const ModelTensors input = model_tensors(metrics::model_input(frame, protocol_));
     // One frame at a time, always on the same thread (core/home_thread.h says why): the runner
     // uses every thread it was given. The calling pipeline thread blocks meanwhile instead of

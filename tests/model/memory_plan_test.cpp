@@ -195,6 +195,14 @@ bool bit_identical(const Tensor& a, const Tensor& b) {
   return a.shape() == b.shape() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
 }
 
+// A model on 2 threads (unless given), its memory planning on or off.
+Model load_model(const std::filesystem::path& path, bool planning, int threads = 2) {
+  Model m = Model::load(path);
+  m.set_threads(threads);
+  m.set_memory_planning(planning);
+  return m;
+}
+
 long minor_faults() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -206,14 +214,10 @@ TEST(MemoryPlan, PlannedPassAllocatesNothingAndMatchesTheUnplannedOutput) {
     const std::filesystem::path path = golden(name);
     ASSERT_TRUE(std::filesystem::exists(path)) << path;
     const auto g = read_tensor_group(path, "/golden");
-    Model plain = Model::load(path);
-    plain.set_threads(2);
-    plain.set_memory_planning(false);
+    Model plain = load_model(path, false);
     const Tensor want = plain.forward(g.at("rgb"), g.at("depth"));
 
-    Model m = Model::load(path);
-    m.set_threads(2);
-    m.set_memory_planning(true);
+    Model m = load_model(path, true);
     EXPECT_TRUE(bit_identical(m.forward(g.at("rgb"), g.at("depth")), want))
         << name << " (recording)";
     EXPECT_EQ(m.memory_stats().plans, 1u);
@@ -248,14 +252,10 @@ TEST(MemoryPlan, PreparedSizeRunsItsFirstPassFromThePlanWithTheSameOutput) {
   const auto g = read_tensor_group(path, "/golden");
   const std::int64_t h = g.at("depth").shape()[g.at("depth").shape().size() - 2];
   const std::int64_t w = g.at("depth").shape().back();
-  Model fresh = Model::load(path);
-  fresh.set_threads(2);
-  fresh.set_memory_planning(true);
+  Model fresh = load_model(path, true);
   const Tensor want = fresh.forward(g.at("rgb"), g.at("depth"));
 
-  Model m = Model::load(path);
-  m.set_threads(2);
-  m.set_memory_planning(true);
+  Model m = load_model(path, true);
   m.prepare(h, w);
   EXPECT_EQ(m.memory_stats().plans, 1u);
   const std::size_t system_allocs = buffer_pool().counters().system_allocs;
@@ -279,9 +279,7 @@ TEST(MemoryPlan, PreparedSizeRunsItsFirstPassFromThePlanWithTheSameOutput) {
 TEST(MemoryPlan, TwoInputSizesKeepTwoPlansAndConcurrentCallersGetArenasOfTheirOwn) {
   const auto a = read_tensor_group(golden("hdcnet-smfm0-btmfm0-240x320.h5"), "/golden");
   const auto b = read_tensor_group(golden("hdcnet-smfm0-btmfm0-250x333.h5"), "/golden");
-  Model m = Model::load(golden("hdcnet-smfm0-btmfm0-240x320.h5"));
-  m.set_threads(1);
-  m.set_memory_planning(true);
+  Model m = load_model(golden("hdcnet-smfm0-btmfm0-240x320.h5"), true, 1);
   const Tensor pa = m.forward(a.at("rgb"), a.at("depth"));
   const Tensor pb = m.forward(b.at("rgb"), b.at("depth"));
   EXPECT_EQ(m.memory_stats().plans, 2u);
