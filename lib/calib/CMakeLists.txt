@@ -3,6 +3,7 @@ add_library(hdc_calib STATIC
   check_status.cpp
   depth_units.cpp
   depth_alignment.cpp
+  local_planes.cpp
   edge_maps.cpp
   edge_alignment.cpp
   intrinsics_check.cpp

@@ -123,6 +123,8 @@ std::string summary_json(const AlignmentReport& r) {
           {"max_points", d.max_points},
           {"min_points", d.min_points},
           {"mask_dilation_px", d.mask_dilation_px},
+          {"plane_radius_px", d.plane_radius_px},
+          {"planar_rms_m", d.planar_rms_m},
           {"huber_m", d.huber_m},
           {"gate_m", d.gate_m},
           {"inlier_m", d.inlier_m},

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "calib/error.h"
+#include "calib/local_planes.h"
 #include "calib/solver_options.h"
 
 namespace hdc::calib {
@@ -647,6 +648,16 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
   std::vector<LevelData> levels(1);
   levels[0].level.raw = clean_depth(raw_in, result.units.factor * result.gt_unit_m);
   levels[0].level.gt = clean_depth(gt_in, result.gt_unit_m);
+  if (options.plane_radius_px > 0) {
+    // The GT without its quantisation, the raw depth without most of its noise, both where the
+    // GT says the surface is locally planar (calib/local_planes.h).
+    const LocalPlanes gt_planes = fit_local_planes(levels[0].level.gt, options.plane_radius_px);
+    const LocalPlanes raw_planes = fit_local_planes(levels[0].level.raw, options.plane_radius_px);
+    levels[0].level.raw = replace_by_planes_where_planar(levels[0].level.raw, raw_planes, gt_planes,
+                                                         options.planar_rms_m);
+    levels[0].level.gt = replace_by_planes_where_planar(levels[0].level.gt, gt_planes, gt_planes,
+                                                        options.planar_rms_m);
+  }
   levels[0].level.usable = usable_depth_region(mask, raw_in.size(), options.mask_dilation_px);
   levels[0].level.cam = cam;
   while (static_cast<int>(levels.size()) < std::max(options.pyramid_levels, 1) &&
@@ -687,6 +698,13 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
   Round last;
   std::array<double, 3> last_change{0.0, 0.0, 0.0};
   std::vector<Vector7> fine_path;  // the finest level's poses, round by round (internal coords)
+  // The finest level's round pose with the lowest robust cost relative to the start's, among
+  // those that lower it (see the safeguard before step 5).
+  struct Visited {
+    bool valid = false;
+    double ratio = 1.0;  // cost at the pose / cost at the start, over the points matched at both
+    Pose pose;
+  } best_visited;
   for (int li = static_cast<int>(levels.size()) - 1; li >= 0; --li) {
     const LevelData& d = levels[static_cast<std::size_t>(li)];
     const bool fine = li == 0;
@@ -724,6 +742,12 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
       converged = r.converged && change_rot < tight && change_t < tight && change_s < tight;
       if (fine) {
         fine_path.push_back(to_internal(pose, gauge));
+        const Comparison k = compare(at_start, residuals_at(finest, pose, options.gate_m),
+                                     options.huber_m, options.inlier_m);
+        if (k.matched_after >= 0.5 * k.matched_before && k.before > 0.0 && k.after < k.before &&
+            (!best_visited.valid || k.after / k.before < best_visited.ratio)) {
+          best_visited = {true, k.after / k.before, pose};
+        }
         if (!converged && r.converged) {
           // Convergence in what the data measure: the RMS motion of the residuals that a step
           // causes, sqrt(dy^T H dy) with H the round's information. A step along a direction the
@@ -789,6 +813,19 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
   // both at the start and at the solution must not rise, and the solution must keep at least
   // half the correspondences the start had (no "better" fit by losing the points).
   std::vector<double> at_solution = residuals_at(finest, pose, options.gate_m);
+  // Safeguard: the rounds are no descent method (each re-selects its correspondences), and along
+  // a weakly observed direction they can settle above a pose they passed (a bare table after a
+  // units correction: 0.62 mm at the start, 0.61 mm two rounds in, 0.62 mm at the end). Where
+  // the last pose raises the robust cost over the start's, the finest level's lowest-cost round
+  // pose that lowered it is taken instead; the acceptance test below then judges that one.
+  {
+    const Comparison end = compare(at_start, at_solution, options.huber_m, options.inlier_m);
+    if ((end.after > end.before || end.matched_after < 0.5 * end.matched_before) &&
+        best_visited.valid) {
+      pose = best_visited.pose;
+      at_solution = residuals_at(finest, pose, options.gate_m);
+    }
+  }
   // Gauge: the solve rotates about the points' centroid, so a rotation shows up with a
   // translation (c - R c) partly along unobserved directions (in-plane, on a bare table). Those
   // components carry no information; report the pose without them where that fits as well.

@@ -7,7 +7,10 @@
 // into the GT image and compared with the GT surface there along the GT normal.
 //
 // Steps: (1) the units check (calib/depth_units.h) on the whole frame; a units error is its
-// own finding and the raw depth is multiplied by its factor before anything else. (2) Points are
+// own finding and the raw depth is multiplied by its factor before anything else. Where the GT
+// is locally planar, both depths are replaced by local plane fits (calib/local_planes.h: the GT's
+// quantisation and the raw noise in the points' lever arms would otherwise bias the fit by more
+// than the tolerances). (2) Points are
 // chosen by normal-space sampling (Rusinkiewicz & Levoy 2001: equal shares per bin of GT normal
 // direction), so a few small objects on a large table carry as much weight as the table.
 // (3) Coarse to fine over an image pyramid; the finest level has converged when a round's step
@@ -36,9 +39,15 @@ namespace hdc::calib {
 
 struct DepthAlignmentOptions {
   bool estimate_scale = true;
-  int max_points = 4000;       // points per pyramid level (normal-space sampling)
-  int min_points = 200;        // fewer valid pixels or correspondences -> insufficient
-  int mask_dilation_px = 7;    // the object mask is grown by this much and excluded
+  int max_points = 4000;     // points per pyramid level (normal-space sampling)
+  int min_points = 200;      // fewer valid pixels or correspondences -> insufficient
+  int mask_dilation_px = 7;  // the object mask is grown by this much and excluded
+  // Local plane fits over (2 plane_radius_px + 1)^2 windows replace raw and GT depth wherever
+  // the GT's own fit has an RMS of at most planar_rms_m (a plane within the quantisation of a
+  // millimetre PNG, whose staircase is 0.29 mm RMS; curved outlines keep their pixels).
+  // 0 = off.
+  int plane_radius_px = 2;
+  double planar_rms_m = 4e-4;
   int pyramid_levels = 3;      // coarse-to-fine levels at most (each half the size of the next)
   int min_level_width = 240;   // a coarser level is used only while at least this wide
   int outer_iterations = 8;    // correspondence re-selection rounds per level ...

@@ -118,6 +118,8 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   const auto& options = json["options"];
   EXPECT_EQ(options["depth"]["equal_cost_relative"].get<double>(), 1e-3);
   EXPECT_EQ(options["depth"]["offset_as_scale_gain"].get<double>(), 0.02);
+  EXPECT_EQ(options["depth"]["plane_radius_px"].get<int>(), 2);
+  EXPECT_EQ(options["depth"]["planar_rms_m"].get<double>(), 4e-4);
   EXPECT_EQ(options["edges"]["tukey_px"].get<double>(), 3.0);
   EXPECT_EQ(options["edges"]["min_cost_ratio"].get<double>(), 1.25);
   EXPECT_EQ(options["edges"]["min_line_support"].get<double>(), 0.05);

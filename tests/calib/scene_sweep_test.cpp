@@ -218,5 +218,40 @@ TEST(CalibSceneSweep, InseparableScaleIsSolvedWhereItFitsBetterThanAnOffset) {
   EXPECT_FALSE(judge(g, held).recovered);
 }
 
+// Two frames whose depth fit the GT's millimetre staircase and the raw noise in the points'
+// lever arms biased beyond the tolerances: transcg/2085/aligned (two objects; scale 0.9983 and
+// 1.4 mm read on an aligned frame) and transcg/2046/scale (one object; 1.0252 for 1.0285). With
+// the local plane fits (calib/local_planes.h) both are within tolerance; without, both miss.
+TEST(CalibSceneSweep, LocalPlanesRemoveTheQuantisationAndNoiseBias) {
+  for (int i : {1085, 1046}) {
+    const auto [c, g, a, v] = check_sweep_case(i);
+    std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
+    ASSERT_EQ(a.depth.status, CheckStatus::ok) << g.frame.id << ": " << a.depth.reason;
+    EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
+    EXPECT_FALSE(v.false_alarm) << g.frame.id;
+    AlignmentOptions off;
+    off.depth.plane_radius_px = 0;
+    EXPECT_FALSE(judge(g, check_frame(g.frame, off)).recovered) << g.frame.id;
+  }
+}
+
+// Rounds that settle above a pose they passed: transcg/1893/units (bare table, x0.25, without
+// the local planes: 0.617 mm at the start, 0.613 mm two rounds in, 0.622 mm at the end) and
+// transcg/1207/units (x4, one object). Both were `not_converged` ("the fit raised the robust
+// RMS"); the lowest-cost round pose is reported now, and it is the injected one.
+TEST(CalibSceneSweep, RoundsThatSettleAboveAVisitedPoseReportTheLowerOne) {
+  for (int i : {893, 207}) {
+    const auto [c, g, a, v] = check_sweep_case(i);
+    AlignmentOptions options;
+    if (i == 893) options.depth.plane_radius_px = 0;
+    const FrameAlignment b = i == 893 ? check_frame(g.frame, options) : a;
+    const Verdict w = judge(g, b);
+    std::cout << g.frame.id << ": " << w.detail << "\n  " << b.depth.reason << "\n";
+    ASSERT_EQ(b.depth.status, CheckStatus::ok) << g.frame.id << ": " << b.depth.reason;
+    EXPECT_LE(b.depth.rms_after_mm, b.depth.rms_before_mm) << g.frame.id;
+    EXPECT_TRUE(w.recovered) << g.frame.id << ": " << w.detail;
+  }
+}
+
 }  // namespace
 }  // namespace hdc::calib
