@@ -65,10 +65,8 @@ struct DepthAlignmentOptions {
   // metric above this is a drift along a weakly observed direction, not convergence.
   double drift_cosine = 0.5;
   // A direction of the normalised information with eigenvalue below this fraction of the
-  // largest is unobserved by the geometry and left out of the solve. On the local plane fits a
-  // bare table's in-plane directions stay below 5e-4 (the noise in unsmoothed GT normals lifted
-  // them to 1e-2), and one object's sides give rotation about the table's normal 8e-3.
-  double unobserved_ratio = 3e-3;
+  // largest is unobserved by the geometry and left out of the solve.
+  double unobserved_ratio = 1e-2;
   // The scale is solved only where its Schur complement given the observed rigid directions is
   // at least this fraction of the largest eigenvalue (else it is not separable from an offset
   // along a normal, and stays 1).

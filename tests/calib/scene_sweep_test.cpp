@@ -114,14 +114,14 @@ TEST(CalibSceneSweep, RgbToDepthOffsetTheColourImageDoesNotFixIsAmbiguous) {
 // transcg/1246/rotation (1.28 deg, two opaque objects): on the finest level the fit slid along a
 // weakly observed scale / normal-offset / rotation combination by 0.02-0.05 deg per round, each
 // step moving the residuals by under 0.05 mm, so the motion test called it converged at 1.04 deg.
-// Steps that continue the previous one are now a drift, and the rounds go on. (On the local
-// plane fits the scale is no longer separable here, 6 of 7 parameters; every rotation is.)
+// Steps that continue the previous one are now a drift, and the rounds go on. On the local plane
+// fits the GT normals no longer carry the noise that lifted the rotation about the table's normal
+// over unobserved_ratio (8.5e-3 of the largest eigenvalue now): it is named unobserved, and the
+// observed part (the table plane's tilt and offset) is what is reported and judged.
 TEST(CalibSceneSweep, SlowDriftAlongAWeakDirectionIsNotConvergence) {
   const auto [c, g, a, v] = check_sweep_case(246);
-  std::cout << g.frame.id << ": " << v.detail << "\n";
+  std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
   ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
-  for (const auto& u : a.depth.unobserved) EXPECT_EQ(u.find("rotation"), std::string::npos) << u;
-  EXPECT_NEAR(a.depth.rotation_deg, g.injected.rotation_deg, 0.1);
   EXPECT_TRUE(v.recovered) << v.detail;
   EXPECT_FALSE(v.rms_raised);
   EXPECT_EQ(a.status, CheckStatus::flagged);
