@@ -622,12 +622,24 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
 
 namespace {
 
-DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv::Mat& mask,
-                          const io::Intrinsics& intrinsics, const DepthAlignmentOptions& options,
-                          bool offset_as_scale) {
+// What both fits of a frame share (steps 1 and 2): the units check, the pyramid with its
+// plane-fitted depths and sampled points, the gauge and the residuals at the start. `ready` is
+// false where the frame ends before any fit (units not ok, too few points); `result` says why.
+struct PreparedFrame {
+  DepthAlignment result;
+  std::vector<LevelData> levels;
+  Gauge gauge;
+  std::vector<double> at_start;  // finest level, identity pose
+  bool ready = false;
+};
+
+PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv::Mat& mask,
+                            const io::Intrinsics& intrinsics,
+                            const DepthAlignmentOptions& options) {
   check_inputs(raw_in, gt_in, mask);
   const Camera cam = camera_for(intrinsics, raw_in.size());
-  DepthAlignment result;
+  PreparedFrame frame;
+  DepthAlignment& result = frame.result;
 
   // (1) Units, before any geometry.
   DepthUnitsOptions units_options = options.units;
@@ -638,14 +650,15 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
   result.initial_scale = result.units.ratio;
   if (result.units.status != CheckStatus::ok) {
     result.reason = result.units.reason;
-    return result;
+    return frame;
   }
   // The fit works in metres: a GT whose median depth is beyond any depth camera's range in
   // metres is taken to be in millimetres.
   result.gt_unit_m = result.units.gt_median > 20.0 ? 0.001 : 1.0;
 
   // (2) Pyramid of the units-corrected depths.
-  std::vector<LevelData> levels(1);
+  std::vector<LevelData>& levels = frame.levels;
+  levels.resize(1);
   levels[0].level.raw = clean_depth(raw_in, result.units.factor * result.gt_unit_m);
   levels[0].level.gt = clean_depth(gt_in, result.gt_unit_m);
   if (options.plane_radius_px > 0) {
@@ -673,25 +686,38 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
     sample_points(d.level, std::max(options.max_points, 1), options.normal_bins, &d.points,
                   &d.normals);
   }
-  LevelData& finest = levels[0];
-  const int min_points = std::max(options.min_points, 8);
-  if (static_cast<int>(finest.points.size()) < min_points) {
+  const LevelData& finest = levels[0];
+  if (static_cast<int>(finest.points.size()) < std::max(options.min_points, 8)) {
     result.reason = "only " + std::to_string(finest.points.size()) +
                     " pixels with a GT normal have depth in both raw and GT outside the mask";
-    return result;
+    return frame;
   }
 
-  Gauge gauge;
+  Gauge& gauge = frame.gauge;
   for (const auto& p : finest.points) gauge.c += p;
   gauge.c /= static_cast<double>(finest.points.size());
   double spread = 0.0;
   for (const auto& p : finest.points) spread += (p - gauge.c).squaredNorm();
   gauge.rot_unit = std::max(std::sqrt(spread / finest.points.size()), 1e-3);
   gauge.scale_unit = std::max(gauge.c.norm(), 1e-3);
+  frame.at_start = residuals_at(finest, Pose{}, options.gate_m);
+  frame.ready = true;
+  return frame;
+}
+
+// Steps 3 to 5 on a prepared frame, with the scale held and the offset along the normal solved
+// where the two are not separable, or (offset_as_scale) the other way round.
+DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOptions& options,
+                            bool offset_as_scale) {
+  DepthAlignment result = frame.result;
+  const std::vector<LevelData>& levels = frame.levels;
+  const LevelData& finest = levels[0];
+  const Gauge& gauge = frame.gauge;
+  const std::vector<double>& at_start = frame.at_start;
+  const int min_points = std::max(options.min_points, 8);
 
   // (3) Coarse to fine from identity (the units factor is already applied).
   const Pose start;
-  const std::vector<double> at_start = residuals_at(finest, start, options.gate_m);
 
   Pose pose = start;
   bool converged = false;
@@ -933,7 +959,9 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
 DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
                                     const cv::Mat& mask, const io::Intrinsics& intrinsics,
                                     const DepthAlignmentOptions& options) {
-  DepthAlignment a = align_once(raw_in, gt_in, mask, intrinsics, options, false);
+  const PreparedFrame frame = prepare_frame(raw_in, gt_in, mask, intrinsics, options);
+  if (!frame.ready) return frame.result;
+  DepthAlignment a = fit_prepared(frame, options, false);
   if (a.status != CheckStatus::ok || a.scale_separable || !options.estimate_scale) return a;
   // Where the scale is not separable from the offset along the normal, the fit above held the
   // scale and solved the offset. On a bare plane the two are the same; off it (an object on the
@@ -941,7 +969,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   // weakly observed rotation absorbs (0.18 deg of tilt for a 2.8 % scale error). The other
   // model (the scale solved, the offset held) is solved too, and kept where it fits clearly
   // better.
-  DepthAlignment b = align_once(raw_in, gt_in, mask, intrinsics, options, true);
+  DepthAlignment b = fit_prepared(frame, options, true);
   if (b.status == CheckStatus::ok &&
       b.rms_after_mm < (1.0 - options.offset_as_scale_gain) * a.rms_after_mm) {
     return b;
