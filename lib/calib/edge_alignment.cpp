@@ -191,6 +191,9 @@ struct LineSupport {
   cv::Point2d observed{1, 0};     // where single: the direction the rest fixes ...
   cv::Point2d line_normal{0, 1};  // ... and the normal of the line that alone fixes the other
   int line_points = 0;
+  // The distinct straight lines through the matched points (indices into the points), largest
+  // first, each holding at least kMinLineShare of the matched points.
+  std::vector<std::vector<std::size_t>> lines;
 };
 
 // Eigenvalues of [[a, b], [b, c]], ascending; v: the unit eigenvector of the smaller.
@@ -262,12 +265,15 @@ LineSupport line_support(const std::vector<cv::Point2d>& points, const cv::Size&
   eigen_2x2(a, b, c, &lo, &hi, &weak);
   if (!(hi > 0.0)) return out;
   // Candidate lines through a spread of the matched points (a few hundred suffice).
+  constexpr double kMinLineShare = 0.05;
+  std::vector<std::pair<std::size_t, std::vector<std::size_t>>> candidates;  // (size, points)
   const std::size_t step = std::max<std::size_t>(1, matched.size() / 300);
   for (std::size_t k = 0; k < matched.size(); k += step) {
     const cv::Point2d& p0 = points[matched[k]];
     const cv::Point2d& n0 = normal[k];
     double ra = a, rb = b, rc = c;
     int count = 0;
+    std::vector<std::size_t> on_line;
     for (std::size_t m = 0; m < matched.size(); ++m) {
       const cv::Point2d& n = normal[m];
       if (std::abs(n.dot(n0)) >= cos_limit &&
@@ -276,7 +282,11 @@ LineSupport line_support(const std::vector<cv::Point2d>& points, const cv::Size&
         rb -= n.x * n.y;
         rc -= n.y * n.y;
         ++count;
+        on_line.push_back(matched[m]);
       }
+    }
+    if (count >= kMinLineShare * static_cast<double>(matched.size())) {
+      candidates.emplace_back(on_line.size(), std::move(on_line));
     }
     double rest_lo, rest_hi;
     cv::Point2d rest_weak;
@@ -290,6 +300,18 @@ LineSupport line_support(const std::vector<cv::Point2d>& points, const cv::Size&
     }
   }
   out.single = out.share < min_share;
+  // Distinct lines, largest first: a candidate sharing most of its points with a larger one is
+  // the same line seen from another seed.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const auto& x, const auto& y) { return x.first > y.first; });
+  std::vector<char> taken(points.size(), 0);
+  for (auto& [size, members] : candidates) {
+    std::size_t already = 0;
+    for (std::size_t i : members) already += taken[i];
+    if (2 * already > size) continue;
+    for (std::size_t i : members) taken[i] = 1;
+    out.lines.push_back(std::move(members));
+  }
   return out;
 }
 
@@ -354,7 +376,8 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
     std::string message;
   };
   const double bound = search.limit + 1.0;
-  auto refine = [&](double start_dx, double start_dy, double start_scale_minus_one, bool polish) {
+  auto refine_over = [&](const std::vector<cv::Point2d>& over, double start_dx, double start_dy,
+                         double start_scale_minus_one, bool polish) {
     Solution sol;
     sol.offset[0] = start_dx;
     sol.offset[1] = start_dy;
@@ -363,7 +386,7 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
     ceres::LossFunction* loss =
         polish ? static_cast<ceres::LossFunction*>(new ceres::TukeyLoss(options.tukey_px))
                : new ceres::HuberLoss(options.huber_px);
-    for (const auto& p : points) {
+    for (const auto& p : over) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeDistanceResidual, 1, 2, 1>(
                                    new EdgeDistanceResidual(interp, p.x, p.y, cx, cy)),
                                loss, sol.offset, &sol.scale_minus_one);
@@ -382,10 +405,13 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
     ceres::Solve(small_dense_solver_options(options.solver_iterations), &problem, &summary);
     sol.converged = summary.termination_type == ceres::CONVERGENCE;
     sol.message = summary.message;
-    const double rms = rms_distance(field, points, sol.offset[0], sol.offset[1],
+    const double rms = rms_distance(field, over, sol.offset[0], sol.offset[1],
                                     1.0 + sol.scale_minus_one, cx, cy, 1.5, nullptr);
-    sol.cost = rms * rms * static_cast<double>(points.size());
+    sol.cost = rms * rms * static_cast<double>(over.size());
     return sol;
+  };
+  auto refine = [&](double start_dx, double start_dy, double start_scale_minus_one, bool polish) {
+    return refine_over(points, start_dx, start_dy, start_scale_minus_one, polish);
   };
   Solution best = refine(search.dx, search.dy, 0.0, false);
 
@@ -441,6 +467,39 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   const LineSupport line = line_support(points, field.size(), field, result.dx_px, result.dy_px,
                                         result.scale, cx, cy, 1.5, options.min_line_support);
   result.line_support = line.share;
+  // Agreement: the offset without each straight line in turn (polished from the solution).
+  // Edges that agree give the same offset without any one of them; where one line's placement
+  // differs from the rest's and that line carries a direction, leaving it out moves the offset.
+  std::size_t worst_line = 0;
+  cv::Point2d worst_move(0, 0);
+  double worst_distance = 0.0;
+  double jack_sum = 0.0;
+  int jack_count = 0;
+  if (best.converged && line.lines.size() >= 2) {
+    for (std::size_t l = 0; l < line.lines.size(); ++l) {
+      std::vector<char> drop(points.size(), 0);
+      for (std::size_t i : line.lines[l]) drop[i] = 1;
+      std::vector<cv::Point2d> rest;
+      rest.reserve(points.size());
+      for (std::size_t i = 0; i < points.size(); ++i)
+        if (!drop[i]) rest.push_back(points[i]);
+      const Solution without =
+          refine_over(rest, best.offset[0], best.offset[1], best.scale_minus_one, true);
+      const cv::Point2d move(without.offset[0] - best.offset[0],
+                             without.offset[1] - best.offset[1]);
+      jack_sum += move.dot(move);
+      ++jack_count;
+      if (std::hypot(move.x, move.y) > worst_distance) {
+        worst_distance = std::hypot(move.x, move.y);
+        worst_line = line.lines[l].size();
+        worst_move = move;
+      }
+    }
+  }
+  // Jackknife standard error, with the full solution standing in for the mean of the
+  // leave-one-out solutions (each polished from it).
+  result.offset_error_px =
+      jack_count >= 2 ? std::sqrt((jack_count - 1.0) / jack_count * jack_sum) : 0.0;
   if (result.ambiguity < options.min_cost_ratio) {
     result.status = CheckStatus::insufficient;
     result.ambiguous = true;
@@ -461,6 +520,16 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
         "(the other edges fix it along (" +
         figure(line.observed.x) + ", " + figure(line.observed.y) + ") only; offset found (" +
         figure(result.dx_px) + ", " + figure(result.dy_px) + ") px)";
+  } else if (result.offset_error_px > options.max_offset_error_px) {
+    result.status = CheckStatus::insufficient;
+    result.ambiguous = true;
+    result.reason = "the edges disagree: the offset (" + figure(result.dx_px) + ", " +
+                    figure(result.dy_px) + ") px moves by up to (" + figure(worst_move.x) + ", " +
+                    figure(worst_move.y) + ") px without one straight edge (" +
+                    std::to_string(worst_line) + " points), a standard error of " +
+                    figure(result.offset_error_px) + " px over " + std::to_string(jack_count) +
+                    " edges (> " + figure(options.max_offset_error_px) +
+                    "; colour and depth edges of a rim seen at a grazing angle lie apart)";
   } else if (result.matched_share < options.min_matched_share) {
     result.status = CheckStatus::insufficient;
     result.reason = "only " + std::to_string(static_cast<int>(100.0 * result.matched_share)) +

@@ -50,6 +50,16 @@ struct EdgeAlignmentOptions {
   // and where the colour image does not show the boundary it fits the texture: `insufficient`,
   // ambiguous, with the component the other edges fix in the reason.
   double min_line_support = 0.05;
+  // Agreement between the edges: the offset is solved again without the matched points of each
+  // straight line in turn (a jackknife over lines: one line's placement is one measurement,
+  // however many points it has), and the offset's standard error estimated from those solutions
+  // must not exceed this (the 0.5 px a colour offset is judged to). A colour edge can lie up to
+  // a pixel off its depth edge (a box side seen at a grazing angle shows in the colour image,
+  // not as a depth step); where the offset rests on such a rim, the other edges disagree with it
+  // and the offset is not known to this precision: `insufficient`, ambiguous. (check_frame
+  // applies it to rgb-to-depth only: a mask is drawn on the colour image, so its edges that
+  // disagree are a distorted mask, a finding.)
+  double max_offset_error_px = 0.5;
 };
 
 struct EdgeAlignment {
@@ -71,6 +81,10 @@ struct EdgeAlignment {
   // min over the straight lines through the matched edges of the information left off the line
   // (EdgeAlignmentOptions::min_line_support), at the solution; 1 where too few edges matched.
   double line_support = 1.0;
+  // The offset's standard error from the jackknife over straight lines
+  // (EdgeAlignmentOptions::max_offset_error_px); 0 where fewer than two lines hold enough of the
+  // matched edges to be left out.
+  double offset_error_px = 0.0;
 };
 
 // reference (RGB) and moving (depth or mask) edge maps of one size (calib/edge_maps.h). The

@@ -1,6 +1,7 @@
 #include "calib/frame_alignment.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "calib/error.h"
@@ -132,8 +133,14 @@ FrameAlignment check_frame(const io::Frame& frame, const AlignmentOptions& optio
   if (frame.mask.empty()) {
     a.rgb_to_mask.reason = "frame has no mask";
   } else {
+    // The agreement test is for the depth boundary only: a depth step is another quantity than
+    // a colour edge, and where the two lie apart on one rim that is a limit of the comparison.
+    // The mask is drawn on (or projected into) the colour image: its boundary is meant to be the
+    // colour edge itself, and edges that disagree are a distorted mask, a finding to report.
+    EdgeAlignmentOptions mask_options = options.edges;
+    mask_options.max_offset_error_px = std::numeric_limits<double>::infinity();
     a.rgb_to_mask =
-        align_edge_maps(rgb_edge_map, mask_edges(frame.mask, options.edge_maps), options.edges);
+        align_edge_maps(rgb_edge_map, mask_edges(frame.mask, options.edge_maps), mask_options);
   }
   apply_thresholds(a, options.thresholds);
   return a;

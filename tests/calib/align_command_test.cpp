@@ -123,6 +123,7 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   EXPECT_EQ(options["edges"]["tukey_px"].get<double>(), 3.0);
   EXPECT_EQ(options["edges"]["min_cost_ratio"].get<double>(), 1.25);
   EXPECT_EQ(options["edges"]["min_line_support"].get<double>(), 0.05);
+  EXPECT_EQ(options["edges"]["max_offset_error_px"].get<double>(), 0.5);
   ASSERT_EQ(json["units_findings"].size(), 1u);
   EXPECT_EQ(json["units_findings"][0]["frame_id"], "scene1/0/d435");
   EXPECT_EQ(json["units_findings"][0]["cause"], "L515-vs-D435");

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "calib/edge_maps.h"
@@ -196,6 +197,41 @@ TEST(CalibEdgeAlignment, OffsetFixedByOneStraightLineAloneIsAmbiguous) {
   ASSERT_EQ(c.status, CheckStatus::ok) << c.reason;
   EXPECT_FALSE(c.ambiguous);
   EXPECT_GE(c.line_support, EdgeAlignmentOptions{}.min_line_support);
+  EXPECT_NEAR(c.dx_px, 3.0, 0.3);
+  EXPECT_NEAR(c.dy_px, -2.0, 0.3);
+}
+
+// Edges that disagree: a rectangle whose colour outline has its top side 2 px further out than
+// the other three (as a box rim seen at a grazing angle shows in colour a pixel or two off its
+// depth step). Top and bottom alone fix the vertical offset, and they say -2 and 0: the fit
+// lands somewhere between, and leaving out either moves it by about a pixel. The jackknife
+// over the straight edges measures that, and the offset is reported as not known to 0.5 px.
+// Outlines that agree (the whole rectangle shifted) keep their offset, with a small error.
+TEST(CalibEdgeAlignment, EdgesThatDisagreeLeaveTheOffsetUnknown) {
+  cv::Mat mask = cv::Mat::zeros(240, 320, CV_8UC1);
+  mask(cv::Rect(110, 80, 100, 80)).setTo(255);
+  cv::Mat rgb(240, 320, CV_8UC3, cv::Scalar(60, 60, 60));
+  rgb(cv::Rect(113, 76, 100, 82)).setTo(cv::Scalar(200, 200, 200));  // (3, -2), top at -4
+  const EdgeAlignment a = align_edge_maps(rgb_edges(rgb), mask_edges(mask));
+  print("top side 2 px off", a);
+  EXPECT_EQ(a.status, CheckStatus::insufficient);
+  EXPECT_TRUE(a.ambiguous);
+  EXPECT_GT(a.offset_error_px, EdgeAlignmentOptions{}.max_offset_error_px);
+  EXPECT_NE(a.reason.find("the edges disagree"), std::string::npos) << a.reason;
+  // With the test off the compromise is reported as if it were known.
+  EdgeAlignmentOptions off;
+  off.max_offset_error_px = std::numeric_limits<double>::infinity();
+  const EdgeAlignment b = align_edge_maps(rgb_edges(rgb), mask_edges(mask), off);
+  print("agreement test off", b);
+  EXPECT_EQ(b.status, CheckStatus::ok) << b.reason;
+  EXPECT_NEAR(b.dx_px, 3.0, 0.3);
+  // The same rectangle shifted whole: the edges agree.
+  cv::Mat shifted(240, 320, CV_8UC3, cv::Scalar(60, 60, 60));
+  shifted(cv::Rect(113, 78, 100, 80)).setTo(cv::Scalar(200, 200, 200));
+  const EdgeAlignment c = align_edge_maps(rgb_edges(shifted), mask_edges(mask));
+  print("whole outline shifted (3, -2)", c);
+  ASSERT_EQ(c.status, CheckStatus::ok) << c.reason;
+  EXPECT_LT(c.offset_error_px, 0.1);
   EXPECT_NEAR(c.dx_px, 3.0, 0.3);
   EXPECT_NEAR(c.dy_px, -2.0, 0.3);
 }

@@ -96,22 +96,28 @@ bool shift_matches(const EdgeAlignment& e, double dx, double dy, double tol, con
                    std::string* detail) {
   *detail += std::string(name) + " (" + fmt(e.dx_px, 2) + ", " + fmt(e.dy_px, 2) + ") vs (" +
              fmt(dx, 2) + ", " + fmt(dy, 2) + ") " + std::string(to_string(e.status)) +
-             " (cost ratio " + fmt(e.ambiguity, 2) + "); ";
+             " (cost ratio " + fmt(e.ambiguity, 2) + ", offset error " + fmt(e.offset_error_px, 2) +
+             " px); ";
   return e.status == CheckStatus::ok && std::abs(e.dx_px - dx) <= tol &&
          std::abs(e.dy_px - dy) <= tol;
 }
 
 // Both colour checks against the offsets the injection implies: rgb-to-mask must find its offset;
-// rgb-to-depth must find its offset, or rightly say it cannot: without opaque objects the raw
-// depth has no discontinuities to compare with the RGB edges (holes are not edges), and where the
+// rgb-to-depth must find its offset, or rightly say it cannot: without opaque objects (or with
+// fewer depth edge points than the check needs) the raw depth has no discontinuities to compare
+// with the RGB edges (holes are not edges), and where the
 // colour image shows too little of the depth boundary the check must say the offset is ambiguous
 // (`insufficient`) rather than report a texture match.
 bool colour_offsets_match(const GeneratedFrame& g, const FrameAlignment& a, double mask_dx,
                           double mask_dy, double depth_dx, double depth_dy, double tol,
                           Verdict* v) {
   const bool mask_ok = shift_matches(a.rgb_to_mask, mask_dx, mask_dy, tol, "mask", &v->detail);
-  const bool no_depth_edges =
-      g.spec.opaque_objects == 0 && a.rgb_to_depth.status == CheckStatus::insufficient;
+  // Without opaque objects, or where the few there are leave fewer depth edge points than the
+  // check needs (one small box whose only discontinuities are two short rims), the raw depth
+  // has no boundary to compare: `insufficient` is the right answer then.
+  const bool no_depth_edges = a.rgb_to_depth.status == CheckStatus::insufficient &&
+                              (g.spec.opaque_objects == 0 ||
+                               a.rgb_to_depth.moving_edges < EdgeAlignmentOptions{}.min_points);
   const bool depth_ambiguous =
       a.rgb_to_depth.status == CheckStatus::insufficient && a.rgb_to_depth.ambiguous;
   v->ambiguous = v->ambiguous || depth_ambiguous;

@@ -18,7 +18,17 @@ io::Intrinsics layout_intrinsics(Layout layout, int width, int height) {
   const io::Intrinsics full = layout == Layout::kClearGraspReal
                                   ? io::Intrinsics{921.0, 921.0, 642.0, 359.0, 1280, 720}
                                   : io::Intrinsics{927.17, 927.37, 651.32, 349.62, 1280, 720};
-  return width == 1280 && height == 720 ? full : full.scaled_to(width, height);
+  if (width == 1280 && height == 720) return full;
+  // Another image size is another sensor mode: the 16:9 sensor binned and cropped, with square
+  // pixels kept (a D435 at 640x480 has fx ~ 615 = 921 * 480 / 720), not the 1280x720 intrinsics
+  // stretched to the new aspect (which the intrinsics check rightly flags).
+  const double s = std::max(width / 1280.0, height / 720.0);
+  return {full.fx * s,
+          full.fy * s,
+          (full.cx + 0.5) * s - 0.5 - 0.5 * (1280.0 * s - width),
+          (full.cy + 0.5) * s - 0.5 - 0.5 * (720.0 * s - height),
+          width,
+          height};
 }
 
 // Table (large enough to fill the view), small opaque objects and transparent ones around the

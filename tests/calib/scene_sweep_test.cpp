@@ -3,7 +3,9 @@
 // >= 100-frame recovery table comes from bench_alignment_recovery).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <iostream>
+#include <limits>
 
 #include "calib/frame_alignment.h"
 #include "recovery.h"
@@ -251,6 +253,57 @@ TEST(CalibSceneSweep, RoundsThatSettleAboveAVisitedPoseReportTheLowerOne) {
     ASSERT_EQ(b.depth.status, CheckStatus::ok) << g.frame.id << ": " << b.depth.reason;
     EXPECT_LE(b.depth.rms_after_mm, b.depth.rms_before_mm) << g.frame.id;
     EXPECT_TRUE(w.recovered) << g.frame.id << ": " << w.detail;
+  }
+}
+
+// transcg/1875 (one box): its only depth discontinuities are the top face's two far rims, and on
+// one of them the colour edge lies a pixel off the depth step (the box side there is seen at a
+// grazing angle: it shows in colour, but its depth is the table's). The fit then read
+// (-0.66, -0.46) px on an aligned frame. Leaving out either rim moves the offset by more than a
+// pixel: the jackknife's standard error says the offset is not known to 0.5 px.
+TEST(CalibSceneSweep, RgbToDepthOffsetOnRimsThatDisagreeIsUnknown) {
+  const auto [c, g, a, v] = check_sweep_case(875);
+  std::cout << g.frame.id << ": " << v.detail << "\n  " << a.rgb_to_depth.reason << "\n";
+  EXPECT_EQ(a.rgb_to_depth.status, CheckStatus::insufficient);
+  EXPECT_TRUE(a.rgb_to_depth.ambiguous);
+  EXPECT_GT(a.rgb_to_depth.offset_error_px, EdgeAlignmentOptions{}.max_offset_error_px);
+  EXPECT_EQ(a.status, CheckStatus::ok);  // the mask check still gives the colour figure
+  EXPECT_TRUE(v.recovered) << v.detail;
+  AlignmentOptions off;
+  off.edges.max_offset_error_px = std::numeric_limits<double>::infinity();
+  const FrameAlignment b = check_frame(g.frame, off);
+  EXPECT_EQ(b.rgb_to_depth.status, CheckStatus::ok);
+  EXPECT_GT(std::abs(b.rgb_to_depth.dx_px), 0.5);
+  EXPECT_FALSE(judge(g, b).recovered);
+}
+
+// cleargrasp-real/2098 (one small box): fewer depth edge points than the colour check needs.
+// `insufficient` is the right answer there, as on a frame with no opaque object at all.
+TEST(CalibSceneSweep, TooFewDepthEdgesIsInsufficient) {
+  const auto [c, g, a, v] = check_sweep_case(1098);
+  std::cout << g.frame.id << ": " << v.detail << "\n  " << a.rgb_to_depth.reason << "\n";
+  ASSERT_GT(c.spec.opaque_objects, 0);
+  EXPECT_EQ(a.rgb_to_depth.status, CheckStatus::insufficient);
+  EXPECT_LT(a.rgb_to_depth.moving_edges, EdgeAlignmentOptions{}.min_points);
+  EXPECT_EQ(a.rgb_to_mask.status, CheckStatus::ok) << a.rgb_to_mask.reason;
+  EXPECT_TRUE(v.recovered) << v.detail;
+}
+
+// Another image size is another sensor mode with square pixels (the generator once stretched
+// the 1280x720 intrinsics to 640x480, and the intrinsics check rightly flagged every frame).
+TEST(CalibSceneSweep, OtherImageSizesKeepSquarePixels) {
+  for (int i : {0, 7}) {
+    const SweepCase c = sweep_case(i, 640, 480);
+    const GeneratedFrame g = generate_frame(c.spec, c.injection);
+    EXPECT_DOUBLE_EQ(g.frame.intrinsics.fx / g.frame.intrinsics.fy, i == 0 ? 1.0 : 927.17 / 927.37);
+    EXPECT_NEAR(g.frame.intrinsics.cx, 319.5, 10.0);  // TransCG's is 12 px off at 1280
+    EXPECT_NEAR(g.frame.intrinsics.cy, 239.5, 10.0);
+    const FrameAlignment a = check_frame(g.frame);
+    const Verdict v = judge(g, a);
+    std::cout << g.frame.id << ": " << v.detail << "\n";
+    EXPECT_TRUE(a.intrinsics.empty()) << g.frame.id;
+    EXPECT_FALSE(v.false_alarm) << g.frame.id;
+    EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
   }
 }
 
