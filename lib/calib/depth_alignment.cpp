@@ -469,6 +469,10 @@ Observability analyse(const Matrix7& h, bool estimate_scale, double ratio, doubl
   return o;
 }
 
+constexpr const char* kScaleNotSeparable =
+    "scale (not separable from an offset along the surface normal: the two are judged together, "
+    "as the depth change along the view ray)";
+
 std::string direction(const Eigen::Vector3d& v) {
   Eigen::Vector3d u = v.normalized();
   // Sign convention: largest component positive, so the same direction reads the same.
@@ -511,11 +515,7 @@ std::vector<std::string> describe_unobserved(const Observability& o) {
     out.push_back(std::to_string(o.unobserved_rigid.cols()) +
                   " coupled rotation/translation direction(s)");
   }
-  if (o.scale_inseparable) {
-    out.push_back(
-        "scale (not separable from an offset along the surface normal: the two are judged "
-        "together, as the depth change along the view ray)");
-  }
+  if (o.scale_inseparable) out.push_back(kScaleNotSeparable);
   return out;
 }
 
@@ -703,6 +703,15 @@ PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const c
   frame.at_start = residuals_at(finest, Pose{}, options.gate_m);
   frame.ready = true;
   return frame;
+}
+
+// Where only part of the motion was solved: which part, in words ("" where all was).
+std::string partial_solve_reason(const DepthAlignment& a, int parameters) {
+  if (a.unobserved.empty()) return "";
+  std::string list;
+  for (const auto& u : a.unobserved) list += (list.empty() ? "" : "; ") + u;
+  return "solved the observed part only (" + std::to_string(a.observed_parameters) + " of " +
+         std::to_string(parameters) + " parameters); unobserved: " + list;
 }
 
 // Steps 3 to 5 on a prepared frame, with the scale held and the offset along the normal solved
@@ -944,13 +953,7 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
     return result;
   }
   result.status = CheckStatus::ok;
-  if (!result.unobserved.empty()) {
-    std::string list;
-    for (const auto& u : result.unobserved) list += (list.empty() ? "" : "; ") + u;
-    result.reason = "solved the observed part only (" + std::to_string(result.observed_parameters) +
-                    " of " + std::to_string(options.estimate_scale ? 7 : 6) +
-                    " parameters); unobserved: " + list;
-  }
+  result.reason = partial_solve_reason(result, options.estimate_scale ? 7 : 6);
   return result;
 }
 
@@ -963,6 +966,23 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   if (!frame.ready) return frame.result;
   DepthAlignment a = fit_prepared(frame, options, false);
   if (a.status != CheckStatus::ok || a.scale_separable || !options.estimate_scale) return a;
+  if (std::abs(a.fit_scale - 1.0) > 1e-4) {
+    // The scale was solved in rounds where it was separable (a coarse level, or before the pose
+    // settled) and is held where the fit ended, at whatever it had drifted to: an early round
+    // can carry it into another basin (x1.035 and 24 mm for a pure 0.8 deg rotation, robust RMS
+    // 1.16 mm), which the held scale then never leaves. The fit with the scale held at 1
+    // throughout is the model this one stands for; it is taken where it fits at least as well.
+    DepthAlignmentOptions held = options;
+    held.estimate_scale = false;
+    DepthAlignment c = fit_prepared(frame, held, false);
+    if (c.status == CheckStatus::ok && c.rms_after_mm <= a.rms_after_mm) {
+      // Reported as what it is: the scale not separable, held.
+      c.scale_separable = false;
+      c.unobserved.push_back(kScaleNotSeparable);
+      c.reason = partial_solve_reason(c, 7);
+      a = std::move(c);
+    }
+  }
   // Where the scale is not separable from the offset along the normal, the fit above held the
   // scale and solved the offset. On a bare plane the two are the same; off it (an object on the
   // table) they differ slightly, and the wrong one leaves a mismatch on the object that the

@@ -256,6 +256,24 @@ TEST(CalibSceneSweep, RoundsThatSettleAboveAVisitedPoseReportTheLowerOne) {
   }
 }
 
+// transcg/2702 (a 0.8 deg rotation, two objects): the scale was solved in early rounds, drifted
+// to x1.035 with 24 mm of translation, and was then held there once the fit found it not
+// separable (robust RMS 1.16 mm; flagged, but with the wrong figures). The fit with the scale
+// held at 1 throughout fits far better and is reported; cleargrasp-real/2374 (a pure 8.9 mm
+// translation, one object) read x1.020 and 1.4 deg the same way.
+TEST(CalibSceneSweep, ScaleHeldWhereTheFitEndedIsRefittedAtOne) {
+  for (int i : {1702, 1374}) {
+    const auto [c, g, a, v] = check_sweep_case(i);
+    std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
+    ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+    EXPECT_FALSE(a.depth.scale_separable);
+    EXPECT_EQ(a.depth.fit_scale, 1.0);
+    EXPECT_NE(a.depth.reason.find("scale (not separable"), std::string::npos) << a.depth.reason;
+    EXPECT_LT(a.depth.rms_after_mm, 0.5);
+    EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
+  }
+}
+
 // transcg/1875 (one box): its only depth discontinuities are the top face's two far rims, and on
 // one of them the colour edge lies a pixel off the depth step (the box side there is seen at a
 // grazing angle: it shows in colour, but its depth is the table's). The fit then read
