@@ -21,7 +21,9 @@
 // rest stay at their start and are named (a bare plane observes its tilt and the offset along its
 // normal, not in-plane translation, rotation about the normal, or a scale apart from that offset).
 // Where the scale is not separable, the fit runs a second time with the scale solved instead of
-// the offset along the normal, and the better of the two is kept (offset_as_scale_gain).
+// the offset along the normal, and the better of the two is kept (offset_as_scale_gain); where
+// the scale had drifted in rounds that still observed it, the fit with it held at 1 throughout
+// is taken instead where that fits at least as well.
 // (5) Monotone acceptance: the solution is kept only if it does not raise the robust cost over the
 // evaluation points; otherwise the start is reported with `not_converged`.
 #pragma once
