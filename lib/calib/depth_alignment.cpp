@@ -469,6 +469,10 @@ Observability analyse(const Matrix7& h, bool estimate_scale, double ratio, doubl
   return o;
 }
 
+constexpr const char* kScaleNotSeparable =
+    "scale (not separable from an offset along the surface normal: the two are judged together, "
+    "as the depth change along the view ray)";
+
 std::string direction(const Eigen::Vector3d& v) {
   Eigen::Vector3d u = v.normalized();
   // Sign convention: largest component positive, so the same direction reads the same.
@@ -511,11 +515,7 @@ std::vector<std::string> describe_unobserved(const Observability& o) {
     out.push_back(std::to_string(o.unobserved_rigid.cols()) +
                   " coupled rotation/translation direction(s)");
   }
-  if (o.scale_inseparable) {
-    out.push_back(
-        "scale (not separable from an offset along the surface normal: the two are judged "
-        "together, as the depth change along the view ray)");
-  }
+  if (o.scale_inseparable) out.push_back(kScaleNotSeparable);
   return out;
 }
 
@@ -622,12 +622,24 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
 
 namespace {
 
-DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv::Mat& mask,
-                          const io::Intrinsics& intrinsics, const DepthAlignmentOptions& options,
-                          bool offset_as_scale) {
+// What both fits of a frame share (steps 1 and 2): the units check, the pyramid with its
+// plane-fitted depths and sampled points, the gauge and the residuals at the start. `ready` is
+// false where the frame ends before any fit (units not ok, too few points); `result` says why.
+struct PreparedFrame {
+  DepthAlignment result;
+  std::vector<LevelData> levels;
+  Gauge gauge;
+  std::vector<double> at_start;  // finest level, identity pose
+  bool ready = false;
+};
+
+PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv::Mat& mask,
+                            const io::Intrinsics& intrinsics,
+                            const DepthAlignmentOptions& options) {
   check_inputs(raw_in, gt_in, mask);
   const Camera cam = camera_for(intrinsics, raw_in.size());
-  DepthAlignment result;
+  PreparedFrame frame;
+  DepthAlignment& result = frame.result;
 
   // (1) Units, before any geometry.
   DepthUnitsOptions units_options = options.units;
@@ -638,14 +650,15 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
   result.initial_scale = result.units.ratio;
   if (result.units.status != CheckStatus::ok) {
     result.reason = result.units.reason;
-    return result;
+    return frame;
   }
   // The fit works in metres: a GT whose median depth is beyond any depth camera's range in
   // metres is taken to be in millimetres.
   result.gt_unit_m = result.units.gt_median > 20.0 ? 0.001 : 1.0;
 
   // (2) Pyramid of the units-corrected depths.
-  std::vector<LevelData> levels(1);
+  std::vector<LevelData>& levels = frame.levels;
+  levels.resize(1);
   levels[0].level.raw = clean_depth(raw_in, result.units.factor * result.gt_unit_m);
   levels[0].level.gt = clean_depth(gt_in, result.gt_unit_m);
   if (options.plane_radius_px > 0) {
@@ -673,25 +686,47 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
     sample_points(d.level, std::max(options.max_points, 1), options.normal_bins, &d.points,
                   &d.normals);
   }
-  LevelData& finest = levels[0];
-  const int min_points = std::max(options.min_points, 8);
-  if (static_cast<int>(finest.points.size()) < min_points) {
+  const LevelData& finest = levels[0];
+  if (static_cast<int>(finest.points.size()) < std::max(options.min_points, 8)) {
     result.reason = "only " + std::to_string(finest.points.size()) +
                     " pixels with a GT normal have depth in both raw and GT outside the mask";
-    return result;
+    return frame;
   }
 
-  Gauge gauge;
+  Gauge& gauge = frame.gauge;
   for (const auto& p : finest.points) gauge.c += p;
   gauge.c /= static_cast<double>(finest.points.size());
   double spread = 0.0;
   for (const auto& p : finest.points) spread += (p - gauge.c).squaredNorm();
   gauge.rot_unit = std::max(std::sqrt(spread / finest.points.size()), 1e-3);
   gauge.scale_unit = std::max(gauge.c.norm(), 1e-3);
+  frame.at_start = residuals_at(finest, Pose{}, options.gate_m);
+  frame.ready = true;
+  return frame;
+}
+
+// Where only part of the motion was solved: which part, in words ("" where all was).
+std::string partial_solve_reason(const DepthAlignment& a, int parameters) {
+  if (a.unobserved.empty()) return "";
+  std::string list;
+  for (const auto& u : a.unobserved) list += (list.empty() ? "" : "; ") + u;
+  return "solved the observed part only (" + std::to_string(a.observed_parameters) + " of " +
+         std::to_string(parameters) + " parameters); unobserved: " + list;
+}
+
+// Steps 3 to 5 on a prepared frame, with the scale held and the offset along the normal solved
+// where the two are not separable, or (offset_as_scale) the other way round.
+DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOptions& options,
+                            bool offset_as_scale) {
+  DepthAlignment result = frame.result;
+  const std::vector<LevelData>& levels = frame.levels;
+  const LevelData& finest = levels[0];
+  const Gauge& gauge = frame.gauge;
+  const std::vector<double>& at_start = frame.at_start;
+  const int min_points = std::max(options.min_points, 8);
 
   // (3) Coarse to fine from identity (the units factor is already applied).
   const Pose start;
-  const std::vector<double> at_start = residuals_at(finest, start, options.gate_m);
 
   Pose pose = start;
   bool converged = false;
@@ -918,13 +953,7 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
     return result;
   }
   result.status = CheckStatus::ok;
-  if (!result.unobserved.empty()) {
-    std::string list;
-    for (const auto& u : result.unobserved) list += (list.empty() ? "" : "; ") + u;
-    result.reason = "solved the observed part only (" + std::to_string(result.observed_parameters) +
-                    " of " + std::to_string(options.estimate_scale ? 7 : 6) +
-                    " parameters); unobserved: " + list;
-  }
+  result.reason = partial_solve_reason(result, options.estimate_scale ? 7 : 6);
   return result;
 }
 
@@ -933,15 +962,34 @@ DepthAlignment align_once(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv:
 DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
                                     const cv::Mat& mask, const io::Intrinsics& intrinsics,
                                     const DepthAlignmentOptions& options) {
-  DepthAlignment a = align_once(raw_in, gt_in, mask, intrinsics, options, false);
+  const PreparedFrame frame = prepare_frame(raw_in, gt_in, mask, intrinsics, options);
+  if (!frame.ready) return frame.result;
+  DepthAlignment a = fit_prepared(frame, options, false);
   if (a.status != CheckStatus::ok || a.scale_separable || !options.estimate_scale) return a;
+  if (std::abs(a.fit_scale - 1.0) > 1e-4) {
+    // The scale was solved in rounds where it was separable (a coarse level, or before the pose
+    // settled) and is held where the fit ended, at whatever it had drifted to: an early round
+    // can carry it into another basin (x1.035 and 24 mm for a pure 0.8 deg rotation, robust RMS
+    // 1.16 mm), which the held scale then never leaves. The fit with the scale held at 1
+    // throughout is the model this one stands for; it is taken where it fits at least as well.
+    DepthAlignmentOptions held = options;
+    held.estimate_scale = false;
+    DepthAlignment c = fit_prepared(frame, held, false);
+    if (c.status == CheckStatus::ok && c.rms_after_mm <= a.rms_after_mm) {
+      // Reported as what it is: the scale not separable, held.
+      c.scale_separable = false;
+      c.unobserved.push_back(kScaleNotSeparable);
+      c.reason = partial_solve_reason(c, 7);
+      a = std::move(c);
+    }
+  }
   // Where the scale is not separable from the offset along the normal, the fit above held the
   // scale and solved the offset. On a bare plane the two are the same; off it (an object on the
   // table) they differ slightly, and the wrong one leaves a mismatch on the object that the
   // weakly observed rotation absorbs (0.18 deg of tilt for a 2.8 % scale error). The other
   // model (the scale solved, the offset held) is solved too, and kept where it fits clearly
   // better.
-  DepthAlignment b = align_once(raw_in, gt_in, mask, intrinsics, options, true);
+  DepthAlignment b = fit_prepared(frame, options, true);
   if (b.status == CheckStatus::ok &&
       b.rms_after_mm < (1.0 - options.offset_as_scale_gain) * a.rms_after_mm) {
     return b;
