@@ -135,6 +135,7 @@ std::string summary_json(const AlignmentReport& r) {
           {"offset_as_scale_gain", d.offset_as_scale_gain},
           {"equal_cost_relative", d.equal_cost_relative},
           {"equal_cost_absolute_m", d.equal_cost_absolute_m},
+          {"equal_cost_standard_errors", d.equal_cost_standard_errors},
           {"units_ratio", d.units.units_ratio}}},
         {"edges",
          {{"estimate_scale", e.estimate_scale},

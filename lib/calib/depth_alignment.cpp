@@ -352,24 +352,30 @@ struct Comparison {
   int matched_before = 0;
   int matched_after = 0;
   int inliers_after = 0;
+  double change_se = 0.0;  // standard error of the mean per-point change of rho
 };
 
 Comparison compare(const std::vector<double>& a, const std::vector<double>& b, double huber_m,
                    double inlier_m) {
   Comparison c;
-  double sum_a = 0.0, sum_b = 0.0;
+  double sum_a = 0.0, sum_b = 0.0, sum_change2 = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     c.matched_before += std::isfinite(a[i]);
     c.matched_after += std::isfinite(b[i]);
     c.inliers_after += std::isfinite(b[i]) && std::abs(b[i]) < inlier_m;
     if (!std::isfinite(a[i]) || !std::isfinite(b[i])) continue;
     ++c.common;
-    sum_a += huber(a[i], huber_m);
-    sum_b += huber(b[i], huber_m);
+    const double rho_a = huber(a[i], huber_m), rho_b = huber(b[i], huber_m);
+    sum_a += rho_a;
+    sum_b += rho_b;
+    sum_change2 += (rho_b - rho_a) * (rho_b - rho_a);
   }
   if (c.common > 0) {
     c.before = sum_a / c.common;
     c.after = sum_b / c.common;
+    const double mean = c.after - c.before;
+    const double variance = std::max(sum_change2 / c.common - mean * mean, 0.0);
+    c.change_se = std::sqrt(variance / c.common);
   }
   return c;
 }
@@ -717,7 +723,8 @@ std::string partial_solve_reason(const DepthAlignment& a, int parameters) {
 // Steps 3 to 5 on a prepared frame, with the scale held and the offset along the normal solved
 // where the two are not separable, or (offset_as_scale) the other way round.
 DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOptions& options,
-                            bool offset_as_scale) {
+                            bool offset_as_scale, const Pose& start = Pose{},
+                            Pose* solved = nullptr) {
   DepthAlignment result = frame.result;
   const std::vector<LevelData>& levels = frame.levels;
   const LevelData& finest = levels[0];
@@ -725,8 +732,8 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
   const std::vector<double>& at_start = frame.at_start;
   const int min_points = std::max(options.min_points, 8);
 
-  // (3) Coarse to fine from identity (the units factor is already applied).
-  const Pose start;
+  // (3) Coarse to fine from `start` (identity unless seeded; the units factor is already
+  // applied).
 
   Pose pose = start;
   bool converged = false;
@@ -898,8 +905,10 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
     // comparison runs over the evaluation points matched at both poses, so a fit that changed
     // nothing meaningful can end a hair above the start): the start is as good, and is what is
     // reported, with rms_after = rms_before. Only a real rise is a rejected fit.
-    const double tolerance = options.equal_cost_relative * c.before +
-                             options.equal_cost_absolute_m * options.equal_cost_absolute_m;
+    const double tolerance =
+        std::max(options.equal_cost_relative * c.before +
+                     options.equal_cost_absolute_m * options.equal_cost_absolute_m,
+                 options.equal_cost_standard_errors * c.change_se);
     rejected = c.after > c.before + tolerance || c.matched_after < 0.5 * c.matched_before;
     if (rejected) {
       result.status = CheckStatus::not_converged;
@@ -910,10 +919,11 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
                                 " -> " + std::to_string(c.matched_after) +
                                 "); no correction is reported";
     }
-    pose = start;
+    pose = Pose{};
     c = compare(at_start, at_start, options.huber_m, options.inlier_m);
   }
 
+  if (solved) *solved = pose;
   result.angle_axis = {pose.angle_axis[0], pose.angle_axis[1], pose.angle_axis[2]};
   result.translation_m = {pose.t[0], pose.t[1], pose.t[2]};
   result.fit_scale = pose.scale;
@@ -964,7 +974,8 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
                                     const DepthAlignmentOptions& options) {
   const PreparedFrame frame = prepare_frame(raw_in, gt_in, mask, intrinsics, options);
   if (!frame.ready) return frame.result;
-  DepthAlignment a = fit_prepared(frame, options, false);
+  Pose a_pose;
+  DepthAlignment a = fit_prepared(frame, options, false, Pose{}, &a_pose);
   if (a.status != CheckStatus::ok || a.scale_separable || !options.estimate_scale) return a;
   if (std::abs(a.fit_scale - 1.0) > 1e-4) {
     // The scale was solved in rounds where it was separable (a coarse level, or before the pose
@@ -975,6 +986,21 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
     DepthAlignmentOptions held = options;
     held.estimate_scale = false;
     DepthAlignment c = fit_prepared(frame, held, false);
+    {
+      // From identity the held fit can settle in another basin (1.98 mm against 0.44 mm for a
+      // pure 1.9 deg rotation); it is also solved from the first fit's pose with the drifted
+      // scale traded for the offset it is confounded with: R (s P) + t = R P + t' at the
+      // points' centroid c, t' = t + (s - 1) R c, which on the table plane changes only its
+      // unobserved in-plane position.
+      Pose seed = a_pose;
+      seed.t += (a_pose.scale - 1.0) * (rotation(a_pose.angle_axis) * frame.gauge.c);
+      seed.scale = 1.0;
+      DepthAlignment seeded = fit_prepared(frame, held, false, seed);
+      if (seeded.status == CheckStatus::ok &&
+          (c.status != CheckStatus::ok || seeded.rms_after_mm < c.rms_after_mm)) {
+        c = std::move(seeded);
+      }
+    }
     if (c.status == CheckStatus::ok && c.rms_after_mm <= a.rms_after_mm) {
       // Reported as what it is: the scale not separable, held.
       c.scale_separable = false;

@@ -23,9 +23,11 @@
 // Where the scale is not separable, the fit runs a second time with the scale solved instead of
 // the offset along the normal, and the better of the two is kept (offset_as_scale_gain); where
 // the scale had drifted in rounds that still observed it, the fit with it held at 1 throughout
-// is taken instead where that fits at least as well.
+// (from identity, and from the first fit's pose with the drifted scale traded for its offset) is
+// taken instead where that fits at least as well.
 // (5) Monotone acceptance: the solution is kept only if it does not raise the robust cost over the
-// evaluation points; otherwise the start is reported with `not_converged`.
+// evaluation points (beyond the cost's own scatter, equal_cost_*); otherwise the start is
+// reported with `not_converged`.
 #pragma once
 
 #include <array>
@@ -80,10 +82,16 @@ struct DepthAlignmentOptions {
   double offset_as_scale_gain = 0.02;
   // Monotone acceptance: a solution whose robust cost (mean rho over the points matched at both
   // poses) exceeds the start's by at most equal_cost_relative of it plus
-  // equal_cost_absolute_m^2 counts as equal to the start (0.05 % in RMS, 0.01 mm: far below
-  // any sensor's noise); the start is reported then. A larger rise is `not_converged`.
-  double equal_cost_relative = 1e-3;
+  // equal_cost_absolute_m^2, or by at most equal_cost_standard_errors standard errors of the
+  // mean per-point change, counts as equal to the start, and the start is reported (no
+  // correction, rms_after = rms_before). A larger rise is `not_converged`. The solve minimises
+  // over its own rounds' matches, not this comparison's points, so a fit that changed nothing
+  // meaningful ends a little above the start: 0.4 % in cost (0.2 % in RMS) for 0.002 deg and
+  // 0.07 mm on a camera looking straight down. 0.5 % in cost is 0.25 % in RMS, far below any
+  // sensor's noise; a fit that made things worse (the 23.6 -> 24.3 mm) is well above.
+  double equal_cost_relative = 5e-3;
   double equal_cost_absolute_m = 1e-5;
+  double equal_cost_standard_errors = 2.0;
   DepthUnitsOptions units;  // mask_dilation_px is taken from above
 };
 

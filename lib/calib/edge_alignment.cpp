@@ -453,9 +453,13 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   const double floor = 0.05 * static_cast<double>(points.size());
   result.ambiguity = rival ? (rival->cost + floor) / (best.cost + floor) : 1e9;
   // The basin is settled: polish within it, without the pull of the edges that match nothing.
-  if (best.converged) {
+  // The basin-wide solve need not have converged for that: under the Huber loss the edges that
+  // match nothing pull along the distance field's kinks, and it can creep in sub-pixel steps
+  // until the iteration limit (seen with a camera looking nearly straight down); its point is
+  // still in the basin, and the polish from there decides convergence.
+  {
     const Solution polished = refine(best.offset[0], best.offset[1], best.scale_minus_one, true);
-    if (polished.converged) best = polished;
+    if (polished.converged || !best.converged) best = polished;
   }
 
   result.dx_px = best.offset[0];

@@ -116,7 +116,8 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   EXPECT_TRUE(json["intrinsics"].contains("consistency_findings"));
   // The options that decide verdicts are recorded with the run (reproducibility).
   const auto& options = json["options"];
-  EXPECT_EQ(options["depth"]["equal_cost_relative"].get<double>(), 1e-3);
+  EXPECT_EQ(options["depth"]["equal_cost_relative"].get<double>(), 5e-3);
+  EXPECT_EQ(options["depth"]["equal_cost_standard_errors"].get<double>(), 2.0);
   EXPECT_EQ(options["depth"]["offset_as_scale_gain"].get<double>(), 0.02);
   EXPECT_EQ(options["depth"]["plane_radius_px"].get<int>(), 2);
   EXPECT_EQ(options["depth"]["planar_rms_m"].get<double>(), 4e-4);

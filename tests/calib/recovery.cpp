@@ -184,14 +184,13 @@ Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances
   return v;
 }
 
-SweepCase sweep_case(int index, int width, int height) {
+SweepCase sweep_case(int index, const SceneSpec& base) {
   constexpr int kinds = static_cast<int>(std::size(kErrorKinds));
   SweepCase c;
+  c.spec = base;
   c.spec.seed = 1000 + static_cast<std::uint64_t>(index);
   c.spec.layout = (index / kinds) % 2 == 0 ? Layout::kClearGraspReal : Layout::kTransCG;
   c.spec.opaque_objects = 3 - (index / (2 * kinds)) % 4;
-  c.spec.width = width;
-  c.spec.height = height;
   c.injection = random_injection(kErrorKinds[index % kinds], c.spec.seed);
   return c;
 }

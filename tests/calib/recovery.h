@@ -31,12 +31,13 @@ struct Verdict {
 Verdict judge(const GeneratedFrame& g, const FrameAlignment& a, const Tolerances& t = {});
 
 // The index-th frame of the sweep: error kinds in turn, then the two layouts, then 0..3 opaque
-// objects (every combination within 56 frames), each with its own seed and magnitudes.
+// objects (every combination within 56 frames), each with its own seed and magnitudes. The
+// rest of the scene (image size, viewpoint ranges, noise) comes from `base`.
 struct SweepCase {
   SceneSpec spec;
   Injection injection;
 };
-SweepCase sweep_case(int index, int width = 1280, int height = 720);
+SweepCase sweep_case(int index, const SceneSpec& base = {});
 
 // Recovered / total per error kind, false alarms on aligned frames, rms violations.
 class RecoveryTable {

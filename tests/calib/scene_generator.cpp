@@ -88,8 +88,8 @@ synth::Scene make_scene(const SceneSpec& spec) {
 synth::Camera make_camera(const SceneSpec& spec) {
   synth::detail::Sequence rng(synth::detail::hash(spec.seed, 0xca3e));
   const double azimuth = rng.uniform(0, 2 * kPi);
-  const double elevation = rng.uniform(40, 65) * kPi / 180;
-  const double distance = rng.uniform(0.55, 0.8);
+  const double elevation = rng.uniform(spec.min_elevation_deg, spec.max_elevation_deg) * kPi / 180;
+  const double distance = rng.uniform(spec.min_distance_m, spec.max_distance_m);
   const Eigen::Vector3d target(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 0.02);
   const Eigen::Vector3d eye =
       target + distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
@@ -99,8 +99,9 @@ synth::Camera make_camera(const SceneSpec& spec) {
                                 target);
 }
 
-synth::SensorModel sensor() {
+synth::SensorModel sensor(const SceneSpec& spec) {
   synth::SensorModel s;
+  s.noise_sigma_at_1m = spec.noise_sigma_at_1m;
   s.transparent_hole_fraction = 0.5;  // the rest sees through: "behind" depth
   s.dropout_fraction = 0.02;
   return s;
@@ -208,7 +209,7 @@ GeneratedFrame generate_frame(const SceneSpec& spec, const Injection& e) {
   const synth::Scene scene = make_scene(spec);
   const synth::Camera camera = make_camera(spec);
   const std::uint64_t noise = synth::detail::hash(spec.seed, 0x5e45);
-  const synth::RenderedView view = render_view(scene, camera, sensor(), noise);
+  const synth::RenderedView view = render_view(scene, camera, sensor(spec), noise);
 
   io::Frame& f = g.frame;
   f = view.frame;
@@ -236,13 +237,13 @@ GeneratedFrame generate_frame(const SceneSpec& spec, const Injection& e) {
     motion.translation() = e.translation_m;
     synth::Camera raw_camera = camera;
     raw_camera.world_from_camera = camera.world_from_camera * motion;
-    raw = render_view(scene, raw_camera, sensor(), noise).frame.raw_depth;
+    raw = render_view(scene, raw_camera, sensor(spec), noise).frame.raw_depth;
   }
   if (e.kind == ErrorKind::kRgbShift || e.kind == ErrorKind::kMaskShift) {
     synth::Camera shifted = camera;
     shifted.intrinsics.cx += e.dx_px;
     shifted.intrinsics.cy += e.dy_px;
-    const synth::RenderedView moved = render_view(scene, shifted, sensor(), noise);
+    const synth::RenderedView moved = render_view(scene, shifted, sensor(spec), noise);
     if (e.kind == ErrorKind::kRgbShift) {
       f.rgb = visible_glass(moved.frame);
     } else {

@@ -32,6 +32,11 @@ struct SceneSpec {
   int transparent_objects = 2;
   int width = 1280;
   int height = 720;
+  // Where the camera stands: distance to the point it looks at and elevation above the table,
+  // drawn uniformly in these ranges (the defaults are a person holding a D435 over a table).
+  double min_distance_m = 0.55, max_distance_m = 0.8;
+  double min_elevation_deg = 40.0, max_elevation_deg = 65.0;
+  double noise_sigma_at_1m = 0.0015;  // raw depth noise, grows with Z^2 (io::synth::SensorModel)
 };
 
 struct Injection {

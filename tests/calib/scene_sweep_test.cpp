@@ -24,9 +24,9 @@ struct Checked {
   Verdict v;
 };
 
-Checked check_sweep_case(int index) {
+Checked check_sweep_case(int index, const SceneSpec& base = {}) {
   Checked k;
-  k.c = sweep_case(index);
+  k.c = sweep_case(index, base);
   k.g = generate_frame(k.c.spec, k.c.injection);
   k.a = check_frame(k.g.frame);
   k.v = judge(k.g, k.a);
@@ -274,6 +274,40 @@ TEST(CalibSceneSweep, ScaleHeldWhereTheFitEndedIsRefittedAtOne) {
   }
 }
 
+// transcg/1120 (a pure 1.88 deg rotation, three objects): the first fit ended with the scale not
+// separable and drifted to x0.972, traded for 22.6 mm of translation (robust RMS 0.44 mm); the
+// fit with the scale held at 1 from identity settled in another basin (1.98 mm), so the drifted
+// figures were reported and a spurious "depth scale 0.9723" finding with them. Solved from the
+// first fit's pose with the drifted scale traded for its offset, the held fit finds the rotation
+// alone at 0.18 mm.
+TEST(CalibSceneSweep, HeldScaleRefitStartsFromTheFirstFitsPose) {
+  const auto [c, g, a, v] = check_sweep_case(120);
+  std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
+  ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+  EXPECT_EQ(a.depth.fit_scale, 1.0);
+  EXPECT_LT(a.depth.translation_mm, 1.0);
+  EXPECT_NEAR(a.depth.rotation_deg, c.injection.rotation_deg, 0.1);
+  EXPECT_LT(a.depth.rms_after_mm, 0.3);
+  for (const auto& r : a.reasons) EXPECT_EQ(r.find("depth scale"), std::string::npos) << r;
+  EXPECT_TRUE(v.recovered) << v.detail;
+}
+
+// transcg/1175 seen from nearly straight above (aligned): the fit moved 0.002 deg and 0.07 mm
+// and its cost over the comparison points rose 0.4 % (0.22 mm either way), which the old 0.1 %
+// tolerance took for a rise and reported as `not_converged`. Equal within 0.5 %: the start is
+// reported, `ok`.
+TEST(CalibSceneSweep, CostEqualWithinItsScatterIsNoRise) {
+  SceneSpec steep;
+  steep.min_elevation_deg = 70.0;
+  steep.max_elevation_deg = 88.0;
+  const auto [c, g, a, v] = check_sweep_case(175, steep);
+  std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
+  EXPECT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+  EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);
+  EXPECT_EQ(a.status, CheckStatus::ok);
+  EXPECT_TRUE(v.recovered) << v.detail;
+}
+
 // transcg/1875 (one box): its only depth discontinuities are the top face's two far rims, and on
 // one of them the colour edge lies a pixel off the depth step (the box side there is seen at a
 // grazing angle: it shows in colour, but its depth is the table's). The fit then read
@@ -311,7 +345,10 @@ TEST(CalibSceneSweep, TooFewDepthEdgesIsInsufficient) {
 // the 1280x720 intrinsics to 640x480, and the intrinsics check rightly flagged every frame).
 TEST(CalibSceneSweep, OtherImageSizesKeepSquarePixels) {
   for (int i : {0, 7}) {
-    const SweepCase c = sweep_case(i, 640, 480);
+    SceneSpec vga;
+    vga.width = 640;
+    vga.height = 480;
+    const SweepCase c = sweep_case(i, vga);
     const GeneratedFrame g = generate_frame(c.spec, c.injection);
     EXPECT_DOUBLE_EQ(g.frame.intrinsics.fx / g.frame.intrinsics.fy, i == 0 ? 1.0 : 927.17 / 927.37);
     EXPECT_NEAR(g.frame.intrinsics.cx, 319.5, 10.0);  // TransCG's is 12 px off at 1280
@@ -323,6 +360,20 @@ TEST(CalibSceneSweep, OtherImageSizesKeepSquarePixels) {
     EXPECT_FALSE(v.false_alarm) << g.frame.id;
     EXPECT_TRUE(v.recovered) << g.frame.id << ": " << v.detail;
   }
+}
+
+// A camera looking nearly straight down (elevation 70-88 deg): the RGB-to-depth offset's
+// basin-wide solve (Huber) crept in sub-pixel steps to its iteration limit on frame 1005, which
+// made the frame `not_converged`; the polish from where it stopped converges and recovers the
+// (0.82, 1.38) px shift.
+TEST(CalibSceneSweep, ColourOffsetSolveThatCreepsIsPolishedFromWhereItStopped) {
+  SceneSpec steep;
+  steep.min_elevation_deg = 70.0;
+  steep.max_elevation_deg = 88.0;
+  const auto [c, g, a, v] = check_sweep_case(5, steep);
+  std::cout << g.frame.id << ": " << v.detail << "\n";
+  EXPECT_EQ(a.rgb_to_depth.status, CheckStatus::ok) << a.rgb_to_depth.reason;
+  EXPECT_TRUE(v.recovered) << v.detail;
 }
 
 }  // namespace
