@@ -11,8 +11,9 @@ add_library(hdc_calib STATIC
   alignment_overlay.cpp
   alignment_report.cpp
   solver_options.cpp
+  surface_index.cpp
 )
 hdc_include_root(hdc_calib calib)
 target_link_libraries(hdc_calib
   PUBLIC hdc_io Ceres::ceres opencv_core opencv_imgproc
-  PRIVATE hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json)
+  PRIVATE hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json opencv_flann)

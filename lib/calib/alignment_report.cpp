@@ -136,6 +136,7 @@ std::string summary_json(const AlignmentReport& r) {
           {"equal_cost_relative", d.equal_cost_relative},
           {"equal_cost_absolute_m", d.equal_cost_absolute_m},
           {"equal_cost_standard_errors", d.equal_cost_standard_errors},
+          {"second_fit_reach_m", d.second_fit_reach_m},
           {"units_ratio", d.units.units_ratio}}},
         {"edges",
          {{"estimate_scale", e.estimate_scale},

@@ -16,6 +16,7 @@
 #include "calib/error.h"
 #include "calib/local_planes.h"
 #include "calib/solver_options.h"
+#include "calib/surface_index.h"
 
 namespace hdc::calib {
 namespace {
@@ -247,6 +248,8 @@ struct LevelData {
   std::unique_ptr<DepthInterpolator> interp;
   std::vector<Eigen::Vector3d> points;   // normal-space sample, raw points in metres
   std::vector<Eigen::Vector3d> normals;  // their raw-depth normals (raw camera frame)
+  // The GT surface for closest-point correspondences (the second fit); null: projective ones.
+  std::unique_ptr<SurfaceIndex> surface;
 };
 
 // Residual of one raw point under `p` with a fresh correspondence; false where the projection
@@ -274,12 +277,84 @@ bool evaluate_point(const LevelData& d, const Pose& p, const Eigen::Vector3d& ra
   return true;
 }
 
-// Normal-space sampling: valid pixels (with raw and GT normals that agree) are binned by their
-// GT normal's (nx, ny); bins are visited
-// in turn, each giving its next pixel (in a fixed pseudo-random order), until `count` points.
-void sample_points(const Level& l, int count, int bins, std::vector<Eigen::Vector3d>* points,
-                   std::vector<Eigen::Vector3d>* normals) {
+// Which normal bins the GT has within `reach_px` of each pixel, on a grid of kCell-pixel cells
+// (a bitset of bins per cell, grown by the reach in x and then in y).
+class NearbyGtNormals {
+ public:
+  static constexpr int kCell = 4;
+
+  NearbyGtNormals(const Level& l, int bins, double reach_px)
+      : bins_(bins),
+        words_((bins * bins + 63) / 64),
+        cols_((l.gt.cols + kCell - 1) / kCell),
+        rows_((l.gt.rows + kCell - 1) / kCell),
+        bits_(static_cast<std::size_t>(cols_) * rows_ * words_, 0) {
+    for (int y = 0; y < l.gt.rows; ++y) {
+      for (int x = 0; x < l.gt.cols; ++x) {
+        Eigen::Vector3d n;
+        if (!gt_normal(l.gt, l.cam, x, y, &n)) continue;
+        const int k = bin_index(n);
+        cell(bits_, x / kCell, y / kCell)[k / 64] |= std::uint64_t{1} << (k % 64);
+      }
+    }
+    const int reach = static_cast<int>(std::ceil(std::max(reach_px, 0.0) / kCell));
+    if (reach == 0) return;
+    std::vector<std::uint64_t> grown(bits_.size(), 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int cy = 0; cy < rows_; ++cy) {
+        for (int cx = 0; cx < cols_; ++cx) {
+          std::uint64_t* out = cell(grown, cx, cy);
+          const int lo = (pass == 0 ? cx : cy) - reach, hi = (pass == 0 ? cx : cy) + reach;
+          for (int j = std::max(lo, 0); j <= std::min(hi, (pass == 0 ? cols_ : rows_) - 1); ++j) {
+            const std::uint64_t* in = pass == 0 ? cell(bits_, j, cy) : cell(bits_, cx, j);
+            for (int w = 0; w < words_; ++w) out[w] |= in[w];
+          }
+        }
+      }
+      bits_.swap(grown);
+      std::fill(grown.begin(), grown.end(), 0);
+    }
+  }
+
+  int bin_index(const Eigen::Vector3d& n) const {
+    const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins_), 0, bins_ - 1);
+    const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins_), 0, bins_ - 1);
+    return by * bins_ + bx;
+  }
+
+  // Whether a GT normal in the bin of `n` or a neighbouring one lies within the reach of (x, y).
+  bool near(int x, int y, const Eigen::Vector3d& n) const {
+    const int k0 = bin_index(n), bx = k0 % bins_, by = k0 / bins_;
+    const std::uint64_t* bits =
+        bits_.data() + (static_cast<std::size_t>(y / kCell) * cols_ + x / kCell) * words_;
+    for (int j = std::max(by - 1, 0); j <= std::min(by + 1, bins_ - 1); ++j) {
+      for (int i = std::max(bx - 1, 0); i <= std::min(bx + 1, bins_ - 1); ++i) {
+        const int k = j * bins_ + i;
+        if (bits[k / 64] >> (k % 64) & 1) return true;
+      }
+    }
+    return false;
+  }
+
+ private:
+  std::uint64_t* cell(std::vector<std::uint64_t>& v, int cx, int cy) const {
+    return v.data() + (static_cast<std::size_t>(cy) * cols_ + cx) * words_;
+  }
+
+  int bins_, words_, cols_, rows_;
+  std::vector<std::uint64_t> bits_;
+};
+
+// Normal-space sampling: valid pixels whose raw normal has a GT counterpart are binned by that
+// normal's (nx, ny); bins are visited in turn, each giving its next pixel (in a fixed
+// pseudo-random order), until `count` points. The counterpart is the GT normal at the same pixel
+// (within 0.9 in cosine) or, with reach_px > 0, a GT normal of a neighbouring bin anywhere within
+// reach_px (the second fit's sample, see align_depth_to_depth).
+void sample_points(const Level& l, int count, int bins, double reach_px, const Pose* at,
+                   std::vector<Eigen::Vector3d>* points, std::vector<Eigen::Vector3d>* normals) {
   bins = std::max(bins, 1);
+  std::unique_ptr<NearbyGtNormals> nearby;
+  if (reach_px > 0.0) nearby = std::make_unique<NearbyGtNormals>(l, bins, reach_px);
   struct Candidate {
     std::uint64_t order;
     cv::Point px;
@@ -293,11 +368,30 @@ void sample_points(const Level& l, int count, int bins, std::vector<Eigen::Vecto
     for (int x = 0; x < l.raw.cols; ++x) {
       if (!(r[x] > 0.0f && g[x] > 0.0f && u[x])) continue;
       Eigen::Vector3d n, raw_n;
-      if (!gt_normal(l.gt, l.cam, x, y, &n) || !gt_normal(l.raw, l.cam, x, y, &raw_n)) continue;
-      // Raw and GT must see the same kind of surface here: on real sensors the rare normal
-      // directions are otherwise mostly noise and flying pixels, which normal-space sampling
-      // would over-sample.
-      if (n.dot(raw_n) < 0.9) continue;
+      if (!gt_normal(l.raw, l.cam, x, y, &raw_n)) continue;
+      if (nearby) {
+        if (!nearby->near(x, y, raw_n)) continue;
+        n = raw_n;
+      } else if (at) {
+        // The same test where the pixel lands under the pose `at`.
+        const double d = r[x];
+        const Eigen::Vector3d q = transform(
+            *at, Eigen::Vector3d((x - l.cam.cx) / l.cam.fx * d, (y - l.cam.cy) / l.cam.fy * d, d));
+        if (q.z() < 1e-3) continue;
+        const long u = std::lround(l.cam.fx * q.x() / q.z() + l.cam.cx);
+        const long v = std::lround(l.cam.fy * q.y() / q.z() + l.cam.cy);
+        if (u < 0 || v < 0 || u >= l.gt.cols || v >= l.gt.rows) continue;
+        const int ui = static_cast<int>(u), vi = static_cast<int>(v);
+        if (!(l.gt.at<float>(vi, ui) > 0.0f && l.usable.at<unsigned char>(vi, ui))) continue;
+        if (!gt_normal(l.gt, l.cam, ui, vi, &n) || n.dot(rotation(at->angle_axis) * raw_n) < 0.9) {
+          continue;
+        }
+      } else {
+        // Raw and GT must see the same kind of surface here: on real sensors the rare normal
+        // directions are otherwise mostly noise and flying pixels, which normal-space sampling
+        // would over-sample.
+        if (!gt_normal(l.gt, l.cam, x, y, &n) || n.dot(raw_n) < 0.9) continue;
+      }
       const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins), 0, bins - 1);
       const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins), 0, bins - 1);
       std::uint64_t h = (static_cast<std::uint64_t>(y) << 32) ^ static_cast<std::uint64_t>(x);
@@ -325,6 +419,22 @@ void sample_points(const Level& l, int count, int bins, std::vector<Eigen::Vecto
     }
     if (!any) break;
   }
+}
+
+// A distance in metres as pixels at the level's median raw depth.
+double pixels_at_median_depth(const Level& l, double metres) {
+  std::vector<float> z;
+  for (int y = 0; y < l.raw.rows; y += 4) {
+    const float* r = l.raw.ptr<float>(y);
+    const unsigned char* u = l.usable.ptr<unsigned char>(y);
+    for (int x = 0; x < l.raw.cols; x += 4) {
+      if (r[x] > 0.0f && u[x]) z.push_back(r[x]);
+    }
+  }
+  if (z.empty()) return 0.0;
+  const auto mid = z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2);
+  std::nth_element(z.begin(), mid, z.end());
+  return l.cam.fx * metres / *mid;
 }
 
 double huber(double r, double delta) {
@@ -558,8 +668,9 @@ struct Round {
   std::string message;
 };
 
+// closest_points: correspondences from d.surface (the second fit) instead of by projection.
 Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
-                  const DepthAlignmentOptions& o, bool offset_as_scale) {
+                  const DepthAlignmentOptions& o, bool offset_as_scale, bool closest_points) {
   Round round;
   struct Match {
     Eigen::Vector3d point, gt, normal;
@@ -568,12 +679,31 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
   // Normal compatibility: a raw point is matched only to GT surface facing the same way (within
   // 30 deg), so a box side is never pulled onto the table next to it.
   const Eigen::Matrix3d r_now = rotation(pose.angle_axis);
-  for (std::size_t i = 0; i < d.points.size(); ++i) {
-    Eigen::Vector3d n, g;
-    double r;
-    if (evaluate_point(d, pose, d.points[i], &n, &r, &g) && std::abs(r) < gate &&
-        n.dot(r_now * d.normals[i]) > 0.866) {
-      matches.push_back({d.points[i], g, n});
+  if (closest_points && d.surface) {
+    // Closest points: the GT sample nearest to the corrected raw point (facing its way), within
+    // the gate.
+    std::vector<Eigen::Vector3d> q(d.points.size()), m(d.points.size());
+    for (std::size_t i = 0; i < d.points.size(); ++i) {
+      q[i] = transform(pose, d.points[i]);
+      m[i] = r_now * d.normals[i];
+    }
+    const std::vector<int> nearest = d.surface->nearest(q, m);
+    for (std::size_t i = 0; i < d.points.size(); ++i) {
+      if (nearest[i] < 0) continue;
+      const Eigen::Vector3d& g = d.surface->point(nearest[i]);
+      const Eigen::Vector3d& n = d.surface->normal(nearest[i]);
+      if ((q[i] - g).norm() < gate && n.dot(m[i]) > 0.866) {
+        matches.push_back({d.points[i], g, n});
+      }
+    }
+  } else {
+    for (std::size_t i = 0; i < d.points.size(); ++i) {
+      Eigen::Vector3d n, g;
+      double r;
+      if (evaluate_point(d, pose, d.points[i], &n, &r, &g) && std::abs(r) < gate &&
+          n.dot(r_now * d.normals[i]) > 0.866) {
+        matches.push_back({d.points[i], g, n});
+      }
     }
   }
   round.matches = static_cast<int>(matches.size());
@@ -639,9 +769,52 @@ struct PreparedFrame {
   bool ready = false;
 };
 
+// The GT's planes as a guide for the raw depth's where each raw pixel lands under `pose` (at
+// the same pixel, after a motion, the GT says whether a different surface is planar).
+LocalPlanes guide_where_raw_lands(const LocalPlanes& gt, const cv::Mat& raw, const Camera& cam,
+                                  const Pose& pose) {
+  LocalPlanes guide{cv::Mat::zeros(raw.size(), CV_32FC1), cv::Mat::zeros(raw.size(), CV_32FC1)};
+  for (int y = 0; y < raw.rows; ++y) {
+    const float* r = raw.ptr<float>(y);
+    for (int x = 0; x < raw.cols; ++x) {
+      if (!(r[x] > 0.0f)) continue;
+      const double d = r[x];
+      const Eigen::Vector3d q =
+          transform(pose, Eigen::Vector3d((x - cam.cx) / cam.fx * d, (y - cam.cy) / cam.fy * d, d));
+      if (q.z() < 1e-3) continue;
+      const long u = std::lround(cam.fx * q.x() / q.z() + cam.cx);
+      const long v = std::lround(cam.fy * q.y() / q.z() + cam.cy);
+      if (u < 0 || v < 0 || u >= gt.value.cols || v >= gt.value.rows) continue;
+      guide.value.at<float>(y, x) = gt.value.at<float>(static_cast<int>(v), static_cast<int>(u));
+      guide.rms.at<float>(y, x) = gt.rms.at<float>(static_cast<int>(v), static_cast<int>(u));
+    }
+  }
+  return guide;
+}
+
+// The GT surface outside the mask, every `stride`-th pixel with a normal, indexed for
+// closest-point correspondences; a normal difference of 90 deg weighs as 14 cm.
+std::unique_ptr<SurfaceIndex> gt_surface(const Level& l, int stride) {
+  std::vector<Eigen::Vector3d> points, normals;
+  for (int y = 0; y < l.gt.rows; y += stride) {
+    const float* g = l.gt.ptr<float>(y);
+    const unsigned char* u = l.usable.ptr<unsigned char>(y);
+    for (int x = 0; x < l.gt.cols; x += stride) {
+      Eigen::Vector3d n;
+      if (!(g[x] > 0.0f && u[x]) || !gt_normal(l.gt, l.cam, x, y, &n)) continue;
+      const double d = g[x];
+      points.emplace_back((x - l.cam.cx) / l.cam.fx * d, (y - l.cam.cy) / l.cam.fy * d, d);
+      normals.push_back(n);
+    }
+  }
+  return std::make_unique<SurfaceIndex>(points, normals, 0.1);
+}
+
+// reach_m > 0: the points are sampled with that reach (see sample_points), and the GT surface
+// is indexed for closest-point correspondences.
 PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv::Mat& mask,
-                            const io::Intrinsics& intrinsics,
-                            const DepthAlignmentOptions& options) {
+                            const io::Intrinsics& intrinsics, const DepthAlignmentOptions& options,
+                            double reach_m = 0.0, const Pose* sample_pose = nullptr) {
   check_inputs(raw_in, gt_in, mask);
   const Camera cam = camera_for(intrinsics, raw_in.size());
   PreparedFrame frame;
@@ -672,8 +845,11 @@ PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const c
     // GT says the surface is locally planar (calib/local_planes.h).
     const LocalPlanes gt_planes = fit_local_planes(levels[0].level.gt, options.plane_radius_px);
     const LocalPlanes raw_planes = fit_local_planes(levels[0].level.raw, options.plane_radius_px);
-    levels[0].level.raw = replace_by_planes_where_planar(levels[0].level.raw, raw_planes, gt_planes,
-                                                         options.planar_rms_m);
+    levels[0].level.raw = replace_by_planes_where_planar(
+        levels[0].level.raw, raw_planes,
+        sample_pose ? guide_where_raw_lands(gt_planes, levels[0].level.raw, cam, *sample_pose)
+                    : gt_planes,
+        options.planar_rms_m);
     levels[0].level.gt = replace_by_planes_where_planar(levels[0].level.gt, gt_planes, gt_planes,
                                                         options.planar_rms_m);
   }
@@ -689,8 +865,10 @@ PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const c
     d.grid = std::make_unique<DepthGrid>(d.level.gt.ptr<float>(0), 0, d.level.gt.rows, 0,
                                          d.level.gt.cols);
     d.interp = std::make_unique<DepthInterpolator>(*d.grid);
-    sample_points(d.level, std::max(options.max_points, 1), options.normal_bins, &d.points,
-                  &d.normals);
+    const double reach_px = reach_m > 0.0 ? pixels_at_median_depth(d.level, reach_m) : 0.0;
+    sample_points(d.level, std::max(options.max_points, 1), options.normal_bins, reach_px,
+                  sample_pose, &d.points, &d.normals);
+    if (reach_m > 0.0) d.surface = gt_surface(d.level, &d == &levels.front() ? 2 : 1);
   }
   const LevelData& finest = levels[0];
   if (static_cast<int>(finest.points.size()) < std::max(options.min_points, 8)) {
@@ -724,7 +902,7 @@ std::string partial_solve_reason(const DepthAlignment& a, int parameters) {
 // where the two are not separable, or (offset_as_scale) the other way round.
 DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOptions& options,
                             bool offset_as_scale, const Pose& start = Pose{},
-                            Pose* solved = nullptr) {
+                            Pose* solved = nullptr, bool closest_points = false) {
   DepthAlignment result = frame.result;
   const std::vector<LevelData>& levels = frame.levels;
   const LevelData& finest = levels[0];
@@ -759,7 +937,7 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
     for (int round = 0; round < budget && !converged; ++round) {
       ++result.rounds;
       const Pose previous = pose;
-      Round r = solve_round(d, pose, gauge, gate, options, offset_as_scale);
+      Round r = solve_round(d, pose, gauge, gate, options, offset_as_scale, closest_points);
       if (r.failed) {
         result.status = CheckStatus::not_converged;
         result.reason = r.message;
@@ -967,15 +1145,13 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
   return result;
 }
 
-}  // namespace
-
-DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
-                                    const cv::Mat& mask, const io::Intrinsics& intrinsics,
-                                    const DepthAlignmentOptions& options) {
-  const PreparedFrame frame = prepare_frame(raw_in, gt_in, mask, intrinsics, options);
-  if (!frame.ready) return frame.result;
+// The fit of a prepared frame, with its scale/offset variants (see the header's step 3); the
+// reported pose in `solved`.
+DepthAlignment fit_frame(const PreparedFrame& frame, const DepthAlignmentOptions& options,
+                         Pose* solved) {
   Pose a_pose;
   DepthAlignment a = fit_prepared(frame, options, false, Pose{}, &a_pose);
+  *solved = a_pose;
   if (a.status != CheckStatus::ok || a.scale_separable || !options.estimate_scale) return a;
   if (std::abs(a.fit_scale - 1.0) > 1e-4) {
     // The scale was solved in rounds where it was separable (a coarse level, or before the pose
@@ -985,7 +1161,8 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
     // throughout is the model this one stands for; it is taken where it fits at least as well.
     DepthAlignmentOptions held = options;
     held.estimate_scale = false;
-    DepthAlignment c = fit_prepared(frame, held, false);
+    Pose c_pose;
+    DepthAlignment c = fit_prepared(frame, held, false, Pose{}, &c_pose);
     {
       // From identity the held fit can settle in another basin (1.98 mm against 0.44 mm for a
       // pure 1.9 deg rotation); it is also solved from the first fit's pose with the drifted
@@ -995,10 +1172,12 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
       Pose seed = a_pose;
       seed.t += (a_pose.scale - 1.0) * (rotation(a_pose.angle_axis) * frame.gauge.c);
       seed.scale = 1.0;
-      DepthAlignment seeded = fit_prepared(frame, held, false, seed);
+      Pose seeded_pose;
+      DepthAlignment seeded = fit_prepared(frame, held, false, seed, &seeded_pose);
       if (seeded.status == CheckStatus::ok &&
           (c.status != CheckStatus::ok || seeded.rms_after_mm < c.rms_after_mm)) {
         c = std::move(seeded);
+        c_pose = seeded_pose;
       }
     }
     if (c.status == CheckStatus::ok && c.rms_after_mm <= a.rms_after_mm) {
@@ -1007,6 +1186,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
       c.unobserved.push_back(kScaleNotSeparable);
       c.reason = partial_solve_reason(c, 7);
       a = std::move(c);
+      *solved = c_pose;
     }
   }
   // Where the scale is not separable from the offset along the normal, the fit above held the
@@ -1015,12 +1195,100 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   // weakly observed rotation absorbs (0.18 deg of tilt for a 2.8 % scale error). The other
   // model (the scale solved, the offset held) is solved too, and kept where it fits clearly
   // better.
-  DepthAlignment b = fit_prepared(frame, options, true);
+  Pose b_pose;
+  DepthAlignment b = fit_prepared(frame, options, true, Pose{}, &b_pose);
   if (b.status == CheckStatus::ok &&
       b.rms_after_mm < (1.0 - options.offset_as_scale_gain) * a.rms_after_mm) {
+    *solved = b_pose;
     return b;
   }
   return a;
+}
+
+// Observed parameters less a solved scale (where the scale stood in for the offset along the
+// normal, it counts for that offset).
+int rigid_parameters_observed(const DepthAlignment& a, bool scale_estimated) {
+  return a.observed_parameters - (scale_estimated && a.scale_separable ? 1 : 0);
+}
+
+}  // namespace
+
+DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
+                                    const cv::Mat& mask, const io::Intrinsics& intrinsics,
+                                    const DepthAlignmentOptions& options) {
+  const PreparedFrame frame = prepare_frame(raw_in, gt_in, mask, intrinsics, options);
+  if (!frame.ready) return frame.result;
+  Pose pose;
+  DepthAlignment first = fit_frame(frame, options, &pose);
+  const int rigid = rigid_parameters_observed(first, options.estimate_scale);
+  if (first.status != CheckStatus::ok || rigid >= 6 || !(options.second_fit_reach_m > 0.0)) {
+    return first;
+  }
+  // Directions left unobserved may be so only for want of correspondences: the first sample
+  // keeps a pixel only where raw and GT see the same kind of surface at that same pixel, and a
+  // projected correspondence lands on the table beside a small object's side, so where the
+  // motion is wider than the sides (25 mm is 38 px at 0.6 m) none of them is matched and the
+  // in-plane motion is unobserved though the objects fix it. The second fit samples pixels
+  // whose normal the GT has anywhere within the reach and matches each to the nearest GT point
+  // facing its way (closest points, as in ICP), starting from the first fit's pose, which has
+  // the observed part right.
+  const PreparedFrame wide =
+      prepare_frame(raw_in, gt_in, mask, intrinsics, options, options.second_fit_reach_m);
+  if (!wide.ready) return first;
+  // The scale is held at 1 through it (traded for the offset it is confounded with, as for the
+  // held-scale refit in fit_frame): on a table with a few objects it is barely separable from
+  // the offset along the view rays, and solved while the sides are still being found it wanders
+  // off (x0.955 with 18 mm of translation traded for it, on one object).
+  Pose seed = pose;
+  seed.t += (seed.scale - 1.0) * (rotation(seed.angle_axis) * frame.gauge.c);
+  seed.scale = 1.0;
+  DepthAlignmentOptions held = options;
+  held.estimate_scale = false;
+  Pose second_pose;
+  DepthAlignment second = fit_prepared(wide, held, false, seed, &second_pose, true);
+  if (second.status != CheckStatus::ok || rigid_parameters_observed(second, false) <= rigid) {
+    return first;
+  }
+  // Closest points on a sampled surface carry the sampling's own error into the residual (a
+  // curved side's samples are chords of it). From this pose the first fit's rules find the
+  // sides: a pixel is sampled where raw and GT are alike where it lands, the raw depth is
+  // replaced by its local planes where the GT is planar where it lands (at the same pixel, after
+  // a motion, that is another surface, and the raw noise left on the sides biased the scale by
+  // +0.2 %), and projected correspondences onto the interpolated GT hold on the sides. That fit,
+  // with the scale solved again, gives the figures where it observes as much.
+  bool scale_solved = false;
+  const PreparedFrame at_pose =
+      prepare_frame(raw_in, gt_in, mask, intrinsics, options, 0.0, &second_pose);
+  if (at_pose.ready) {
+    Pose polished_pose;
+    DepthAlignment polished = fit_prepared(at_pose, options, false, second_pose, &polished_pose);
+    if (polished.status == CheckStatus::ok &&
+        rigid_parameters_observed(polished, options.estimate_scale) >=
+            rigid_parameters_observed(second, false)) {
+      scale_solved = options.estimate_scale && polished.scale_separable;
+      second = std::move(polished);
+      second_pose = polished_pose;
+    }
+  }
+  // Taken only where it also fits the first sample as well as the first fit does (within the
+  // cost's scatter, as in the monotone acceptance): the wider sample admits more mismatched
+  // points, and a fit they pulled elsewhere shows on the points the first fit trusted.
+  const LevelData& finest = frame.levels[0];
+  const Comparison k =
+      compare(residuals_at(finest, pose, options.gate_m),
+              residuals_at(finest, second_pose, options.gate_m), options.huber_m, options.inlier_m);
+  const double tolerance =
+      std::max(options.equal_cost_relative * k.before +
+                   options.equal_cost_absolute_m * options.equal_cost_absolute_m,
+               options.equal_cost_standard_errors * k.change_se);
+  if (k.after > k.before + tolerance || k.matched_after < 0.5 * k.matched_before) return first;
+  if (options.estimate_scale && !scale_solved) {
+    // Held at 1 (the closest-point fit's, or the polish found it not separable).
+    second.scale_separable = false;
+    second.unobserved.push_back(kScaleNotSeparable);
+  }
+  second.reason = partial_solve_reason(second, options.estimate_scale ? 7 : 6);
+  return second;
 }
 
 cv::Mat apply_depth_alignment(const cv::Mat& raw, const io::Intrinsics& intrinsics,

@@ -28,6 +28,12 @@
 // (5) Monotone acceptance: the solution is kept only if it does not raise the robust cost over the
 // evaluation points (beyond the cost's own scatter, equal_cost_*); otherwise the start is
 // reported with `not_converged`.
+// (6) Where rigid directions stay unobserved, a second fit from the first one's pose: a sample
+// and closest-point correspondences that reach the sides of small objects after a motion wider
+// than they are (second_fit_reach_m; surface_index.h), the scale held at 1; then the first
+// fit's sampling, local planes and projected correspondences applied where the raw pixels land
+// under that pose, with the scale solved again. It is reported where it observes more and fits
+// the first fit's points as well.
 #pragma once
 
 #include <array>
@@ -92,6 +98,13 @@ struct DepthAlignmentOptions {
   double equal_cost_relative = 5e-3;
   double equal_cost_absolute_m = 1e-5;
   double equal_cost_standard_errors = 2.0;
+  // Where the fit leaves rigid directions unobserved, a second fit from its pose samples pixels
+  // whose raw normal the GT has anywhere within this distance (as pixels at the median depth)
+  // instead of at the same pixel, and matches them to the closest GT points facing their way
+  // instead of by projection; a motion wider than a small object's sides otherwise leaves the
+  // sides unmatched. It is reported where it observes more rigid directions and fits the first
+  // fit's points as well as the first fit (equal_cost_*). 0 = off.
+  double second_fit_reach_m = 0.05;
   DepthUnitsOptions units;  // mask_dilation_px is taken from above
 };
 

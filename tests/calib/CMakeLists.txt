@@ -5,6 +5,7 @@ target_link_libraries(hdc_calib_test_frames PUBLIC hdc_calib hdc_io Eigen3::Eige
 hdc_add_gtest(calib_depth_alignment_test SOURCES depth_alignment_test.cpp
   LIBS hdc_calib hdc_calib_test_frames)
 hdc_add_gtest(calib_local_planes_test SOURCES local_planes_test.cpp LIBS hdc_calib)
+hdc_add_gtest(calib_surface_index_test SOURCES surface_index_test.cpp LIBS hdc_calib Eigen3::Eigen)
 hdc_add_gtest(calib_depth_units_test SOURCES depth_units_test.cpp
   LIBS hdc_calib hdc_calib_test_frames)
 hdc_add_gtest(calib_edge_alignment_test SOURCES edge_alignment_test.cpp

@@ -118,6 +118,7 @@ TEST(CalibAlignCommand, ReportsEveryFrameAndFlagsAUnitError) {
   const auto& options = json["options"];
   EXPECT_EQ(options["depth"]["equal_cost_relative"].get<double>(), 5e-3);
   EXPECT_EQ(options["depth"]["equal_cost_standard_errors"].get<double>(), 2.0);
+  EXPECT_EQ(options["depth"]["second_fit_reach_m"].get<double>(), 0.05);
   EXPECT_EQ(options["depth"]["offset_as_scale_gain"].get<double>(), 0.02);
   EXPECT_EQ(options["depth"]["plane_radius_px"].get<int>(), 2);
   EXPECT_EQ(options["depth"]["planar_rms_m"].get<double>(), 4e-4);

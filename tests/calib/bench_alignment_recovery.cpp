@@ -2,8 +2,9 @@
 // recovered / total per injected error kind, false alarms on aligned frames.
 //   bench_alignment_recovery [--frames N] [--first K] [--width W --height H]
 //                            [--distance MIN MAX] [--elevation MIN MAX] [--noise SIGMA_AT_1M]
-//                            [--verbose [--reasons]] [--dump DIR]
-// The viewpoint and noise options draw scenes other than the default ones (scene_generator.h).
+//                            [--second-fit-reach M] [--verbose [--reasons]] [--dump DIR]
+// The viewpoint and noise options draw scenes other than the default ones (scene_generator.h);
+// --second-fit-reach sets DepthAlignmentOptions::second_fit_reach_m (0 = the first fit only).
 // Frames are checked in parallel (TBB); the table is printed in frame order.
 #include <tbb/parallel_for.h>
 
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   using namespace hdc::calib::testing;
   int frames = 112, first = 0;
   SceneSpec base;
+  AlignmentOptions options;
   bool verbose = false;
   bool reasons = false;  // every frame's reasons, not only those of the frames not recovered
   std::string dump;      // folder for overlay pictures of the frames not recovered
@@ -59,6 +61,8 @@ int main(int argc, char** argv) {
       base.max_elevation_deg = real();
     } else if (arg == "--noise") {
       base.noise_sigma_at_1m = real();
+    } else if (arg == "--second-fit-reach") {
+      options.depth.second_fit_reach_m = real();
     } else if (arg == "--dump" && i + 1 < argc) {
       dump = argv[++i];
     } else if (arg == "--verbose") {
@@ -68,7 +72,7 @@ int main(int argc, char** argv) {
     } else {
       std::cerr << "usage: bench_alignment_recovery [--frames N] [--first K] [--width W "
                    "--height H] [--distance MIN MAX] [--elevation MIN MAX] [--noise SIGMA] "
-                   "[--verbose [--reasons]] [--dump DIR]\n";
+                   "[--second-fit-reach M] [--verbose [--reasons]] [--dump DIR]\n";
       return 2;
     }
   }
@@ -76,9 +80,10 @@ int main(int argc, char** argv) {
       !(base.min_distance_m > 0.1 && base.min_distance_m <= base.max_distance_m) ||
       !(base.min_elevation_deg > 5 && base.min_elevation_deg <= base.max_elevation_deg &&
         base.max_elevation_deg <= 90) ||
-      !(base.noise_sigma_at_1m >= 0)) {
+      !(base.noise_sigma_at_1m >= 0) || !(options.depth.second_fit_reach_m >= 0)) {
     std::cerr << "bench_alignment_recovery: --frames >= 1, --width/--height >= 64, "
-                 "0.1 < distance MIN <= MAX, 5 < elevation MIN <= MAX <= 90, noise >= 0\n";
+                 "0.1 < distance MIN <= MAX, 5 < elevation MIN <= MAX <= 90, noise >= 0, "
+                 "second fit reach >= 0\n";
     return 2;
   }
   const auto started = std::chrono::steady_clock::now();
@@ -88,7 +93,7 @@ int main(int argc, char** argv) {
   tbb::parallel_for(0, frames, [&](int i) {
     const SweepCase c = sweep_case(first + i, base);
     const GeneratedFrame g = generate_frame(c.spec, c.injection);
-    const FrameAlignment a = check_frame(g.frame);
+    const FrameAlignment a = check_frame(g.frame, options);
     verdicts[static_cast<std::size_t>(i)] = judge(g, a);
     if (reasons && verdicts[static_cast<std::size_t>(i)].recovered) {
       for (const auto& r : a.reasons)

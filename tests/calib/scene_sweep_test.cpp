@@ -376,5 +376,30 @@ TEST(CalibSceneSweep, ColourOffsetSolveThatCreepsIsPolishedFromWhereItStopped) {
   EXPECT_TRUE(v.recovered) << v.detail;
 }
 
+// Three small objects and a motion wider than their sides: cleargrasp-real/1954 (25.7 mm
+// translation) and transcg/1288 (2.68 deg rotation, mostly about the table normal). The first
+// fit matched no side (its sample wants raw and GT alike at the same pixel, and a projected side
+// point lands on the table beside the side), solved the plane only and named the in-plane
+// motion unobserved: 6.4 mm for 25.7 mm, 0.97 deg for 2.68 deg. The second fit (reach-sampled,
+// closest points, then the first fit's rules where the pixels land) solves the whole motion.
+TEST(CalibSceneSweep, InPlaneMotionWiderThanTheObjectsSidesIsSolved) {
+  for (int i : {954, 288}) {
+    const auto [c, g, a, v] = check_sweep_case(i);
+    std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
+    ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+    EXPECT_TRUE(a.depth.unobserved.empty()) << a.depth.reason;
+    EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);
+    EXPECT_TRUE(v.recovered) << v.detail;
+  }
+  // Without the second fit the in-plane part of 1954's translation is unobserved.
+  const auto [c, g, a, v] = check_sweep_case(954);
+  AlignmentOptions first_only;
+  first_only.depth.second_fit_reach_m = 0.0;
+  const FrameAlignment one = check_frame(g.frame, first_only);
+  ASSERT_EQ(one.depth.status, CheckStatus::ok) << one.depth.reason;
+  EXPECT_FALSE(one.depth.unobserved.empty());
+  EXPECT_LT(one.depth.translation_mm, 0.5 * c.injection.translation_m.norm() * 1000.0);
+}
+
 }  // namespace
 }  // namespace hdc::calib
