@@ -173,6 +173,19 @@ Eigen::Vector3d transform(const Pose& p, const Eigen::Vector3d& raw_point) {
   return rotation(p.angle_axis) * (p.scale * raw_point) + p.t;
 }
 
+// The GT pixel that raw pixel (x, y) with depth d lands on under `p` (nearest); false where it
+// leaves the image or comes to lie behind the camera.
+bool lands_at(const Camera& cam, const Pose& p, int x, int y, double d, cv::Point* gt_pixel) {
+  const Eigen::Vector3d q =
+      transform(p, Eigen::Vector3d((x - cam.cx) / cam.fx * d, (y - cam.cy) / cam.fy * d, d));
+  if (q.z() < 1e-3) return false;
+  const long u = std::lround(cam.fx * q.x() / q.z() + cam.cx);
+  const long v = std::lround(cam.fy * q.y() / q.z() + cam.cy);
+  if (u < 0 || v < 0 || u >= cam.width || v >= cam.height) return false;
+  *gt_pixel = {static_cast<int>(u), static_cast<int>(v)};
+  return true;
+}
+
 // Internal, normalised coordinates in which the information is analysed and the solve runs:
 // y = [w * rot_unit, tau, (s - 1) * scale_unit] with Q = R(w) (s P - c) + c + tau; c is the
 // centroid of the points, rot_unit their RMS distance from it and scale_unit their mean depth, so
@@ -348,13 +361,15 @@ class NearbyGtNormals {
 // Normal-space sampling: valid pixels whose raw normal has a GT counterpart are binned by that
 // normal's (nx, ny); bins are visited in turn, each giving its next pixel (in a fixed
 // pseudo-random order), until `count` points. The counterpart is the GT normal at the same pixel
-// (within 0.9 in cosine) or, with reach_px > 0, a GT normal of a neighbouring bin anywhere within
-// reach_px (the second fit's sample, see align_depth_to_depth).
+// (within 0.9 in cosine), or where the pixel lands under the pose `at`, or, with reach_px > 0, a
+// GT normal of a neighbouring bin anywhere within reach_px (the second fit's samples, see
+// align_depth_to_depth).
 void sample_points(const Level& l, int count, int bins, double reach_px, const Pose* at,
                    std::vector<Eigen::Vector3d>* points, std::vector<Eigen::Vector3d>* normals) {
   bins = std::max(bins, 1);
   std::unique_ptr<NearbyGtNormals> nearby;
   if (reach_px > 0.0) nearby = std::make_unique<NearbyGtNormals>(l, bins, reach_px);
+  const Eigen::Matrix3d at_rotation = at ? rotation(at->angle_axis) : Eigen::Matrix3d::Identity();
   struct Candidate {
     std::uint64_t order;
     cv::Point px;
@@ -374,16 +389,10 @@ void sample_points(const Level& l, int count, int bins, double reach_px, const P
         n = raw_n;
       } else if (at) {
         // The same test where the pixel lands under the pose `at`.
-        const double d = r[x];
-        const Eigen::Vector3d q = transform(
-            *at, Eigen::Vector3d((x - l.cam.cx) / l.cam.fx * d, (y - l.cam.cy) / l.cam.fy * d, d));
-        if (q.z() < 1e-3) continue;
-        const long u = std::lround(l.cam.fx * q.x() / q.z() + l.cam.cx);
-        const long v = std::lround(l.cam.fy * q.y() / q.z() + l.cam.cy);
-        if (u < 0 || v < 0 || u >= l.gt.cols || v >= l.gt.rows) continue;
-        const int ui = static_cast<int>(u), vi = static_cast<int>(v);
-        if (!(l.gt.at<float>(vi, ui) > 0.0f && l.usable.at<unsigned char>(vi, ui))) continue;
-        if (!gt_normal(l.gt, l.cam, ui, vi, &n) || n.dot(rotation(at->angle_axis) * raw_n) < 0.9) {
+        cv::Point g_px;
+        if (!lands_at(l.cam, *at, x, y, r[x], &g_px)) continue;
+        if (!(l.gt.at<float>(g_px) > 0.0f && l.usable.at<unsigned char>(g_px))) continue;
+        if (!gt_normal(l.gt, l.cam, g_px.x, g_px.y, &n) || n.dot(at_rotation * raw_n) < 0.9) {
           continue;
         }
       } else {
@@ -777,16 +786,10 @@ LocalPlanes guide_where_raw_lands(const LocalPlanes& gt, const cv::Mat& raw, con
   for (int y = 0; y < raw.rows; ++y) {
     const float* r = raw.ptr<float>(y);
     for (int x = 0; x < raw.cols; ++x) {
-      if (!(r[x] > 0.0f)) continue;
-      const double d = r[x];
-      const Eigen::Vector3d q =
-          transform(pose, Eigen::Vector3d((x - cam.cx) / cam.fx * d, (y - cam.cy) / cam.fy * d, d));
-      if (q.z() < 1e-3) continue;
-      const long u = std::lround(cam.fx * q.x() / q.z() + cam.cx);
-      const long v = std::lround(cam.fy * q.y() / q.z() + cam.cy);
-      if (u < 0 || v < 0 || u >= gt.value.cols || v >= gt.value.rows) continue;
-      guide.value.at<float>(y, x) = gt.value.at<float>(static_cast<int>(v), static_cast<int>(u));
-      guide.rms.at<float>(y, x) = gt.rms.at<float>(static_cast<int>(v), static_cast<int>(u));
+      cv::Point g_px;
+      if (!(r[x] > 0.0f) || !lands_at(cam, pose, x, y, r[x], &g_px)) continue;
+      guide.value.at<float>(y, x) = gt.value.at<float>(g_px);
+      guide.rms.at<float>(y, x) = gt.rms.at<float>(g_px);
     }
   }
   return guide;
