@@ -290,6 +290,13 @@ bool evaluate_point(const LevelData& d, const Pose& p, const Eigen::Vector3d& ra
   return true;
 }
 
+// The normal-space bin of a unit normal: its (nx, ny) on a bins x bins grid.
+int normal_bin(const Eigen::Vector3d& n, int bins) {
+  const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins), 0, bins - 1);
+  const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins), 0, bins - 1);
+  return by * bins + bx;
+}
+
 // Which normal bins the GT has within `reach_px` of each pixel, on a grid of kCell-pixel cells
 // (a bitset of bins per cell, grown by the reach in x and then in y).
 class NearbyGtNormals {
@@ -329,11 +336,7 @@ class NearbyGtNormals {
     }
   }
 
-  int bin_index(const Eigen::Vector3d& n) const {
-    const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins_), 0, bins_ - 1);
-    const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins_), 0, bins_ - 1);
-    return by * bins_ + bx;
-  }
+  int bin_index(const Eigen::Vector3d& n) const { return normal_bin(n, bins_); }
 
   // Whether a GT normal in the bin of `n` or a neighbouring one lies within the reach of (x, y).
   bool near(int x, int y, const Eigen::Vector3d& n) const {
@@ -401,12 +404,11 @@ void sample_points(const Level& l, int count, int bins, double reach_px, const P
         // would over-sample.
         if (!gt_normal(l.gt, l.cam, x, y, &n) || n.dot(raw_n) < 0.9) continue;
       }
-      const int bx = std::clamp(static_cast<int>((n.x() + 1.0) * 0.5 * bins), 0, bins - 1);
-      const int by = std::clamp(static_cast<int>((n.y() + 1.0) * 0.5 * bins), 0, bins - 1);
       std::uint64_t h = (static_cast<std::uint64_t>(y) << 32) ^ static_cast<std::uint64_t>(x);
       h = (h ^ (h >> 33)) * 0xff51afd7ed558ccdULL;
       h = (h ^ (h >> 33)) * 0xc4ceb9fe1a85ec53ULL;
-      by_bin[static_cast<std::size_t>(by * bins + bx)].push_back({h ^ (h >> 33), {x, y}, raw_n});
+      by_bin[static_cast<std::size_t>(normal_bin(n, bins))].push_back(
+          {h ^ (h >> 33), {x, y}, raw_n});
     }
   }
   for (auto& bin : by_bin) {
@@ -497,6 +499,15 @@ Comparison compare(const std::vector<double>& a, const std::vector<double>& b, d
     c.change_se = std::sqrt(variance / c.common);
   }
   return c;
+}
+
+// Whether the second pose of `c` really raises the robust cost, beyond the cost's own scatter
+// (equal_cost_*), or keeps fewer than half the correspondences the first had.
+bool raises_cost(const Comparison& c, const DepthAlignmentOptions& o) {
+  const double tolerance =
+      std::max(o.equal_cost_relative * c.before + o.equal_cost_absolute_m * o.equal_cost_absolute_m,
+               o.equal_cost_standard_errors * c.change_se);
+  return c.after > c.before + tolerance || c.matched_after < 0.5 * c.matched_before;
 }
 
 // J^T J / N of the robustified residuals in the internal coordinates, at z = 0.
@@ -1086,11 +1097,7 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
     // comparison runs over the evaluation points matched at both poses, so a fit that changed
     // nothing meaningful can end a hair above the start): the start is as good, and is what is
     // reported, with rms_after = rms_before. Only a real rise is a rejected fit.
-    const double tolerance =
-        std::max(options.equal_cost_relative * c.before +
-                     options.equal_cost_absolute_m * options.equal_cost_absolute_m,
-                 options.equal_cost_standard_errors * c.change_se);
-    rejected = c.after > c.before + tolerance || c.matched_after < 0.5 * c.matched_before;
+    rejected = raises_cost(c, options);
     if (rejected) {
       result.status = CheckStatus::not_converged;
       result.reason = c.after > c.before
@@ -1280,11 +1287,7 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   const Comparison k =
       compare(residuals_at(finest, pose, options.gate_m),
               residuals_at(finest, second_pose, options.gate_m), options.huber_m, options.inlier_m);
-  const double tolerance =
-      std::max(options.equal_cost_relative * k.before +
-                   options.equal_cost_absolute_m * options.equal_cost_absolute_m,
-               options.equal_cost_standard_errors * k.change_se);
-  if (k.after > k.before + tolerance || k.matched_after < 0.5 * k.matched_before) return first;
+  if (raises_cost(k, options)) return first;
   if (options.estimate_scale && !scale_solved) {
     // Held at 1 (the closest-point fit's, or the polish found it not separable).
     second.scale_separable = false;
