@@ -1244,7 +1244,10 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   // the observed part right.
   const PreparedFrame wide =
       prepare_frame(raw_in, gt_in, mask, intrinsics, options, options.second_fit_reach_m);
-  if (!wide.ready) return first;
+  if (!wide.ready) {
+    first.second_fit = "not taken: " + wide.result.reason;
+    return first;
+  }
   // The scale is held at 1 through it (traded for the offset it is confounded with, as for the
   // held-scale refit in fit_frame): on a table with a few objects it is barely separable from
   // the offset along the view rays, and solved while the sides are still being found it wanders
@@ -1256,7 +1259,14 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   held.estimate_scale = false;
   Pose second_pose;
   DepthAlignment second = fit_prepared(wide, held, false, seed, &second_pose, true);
-  if (second.status != CheckStatus::ok || rigid_parameters_observed(second, false) <= rigid) {
+  if (second.status != CheckStatus::ok) {
+    first.second_fit =
+        "not taken: " + std::string(to_string(second.status)) + " (" + second.reason + ")";
+    return first;
+  }
+  if (rigid_parameters_observed(second, false) <= rigid) {
+    first.second_fit = "not taken: observes no more rigid directions (" +
+                       std::to_string(rigid_parameters_observed(second, false)) + ")";
     return first;
   }
   // Closest points on a sampled surface carry the sampling's own error into the residual (a
@@ -1287,13 +1297,20 @@ DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
   const Comparison k =
       compare(residuals_at(finest, pose, options.gate_m),
               residuals_at(finest, second_pose, options.gate_m), options.huber_m, options.inlier_m);
-  if (raises_cost(k, options)) return first;
+  if (raises_cost(k, options)) {
+    first.second_fit = "not taken: raises the robust RMS over the first fit's points from " +
+                       mm(std::sqrt(k.before)) + " to " + mm(std::sqrt(k.after)) + " (" +
+                       std::to_string(k.matched_before) + " -> " +
+                       std::to_string(k.matched_after) + " matched)";
+    return first;
+  }
   if (options.estimate_scale && !scale_solved) {
     // Held at 1 (the closest-point fit's, or the polish found it not separable).
     second.scale_separable = false;
     second.unobserved.push_back(kScaleNotSeparable);
   }
   second.reason = partial_solve_reason(second, options.estimate_scale ? 7 : 6);
+  second.second_fit = "taken";
   return second;
 }
 

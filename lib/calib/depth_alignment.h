@@ -146,6 +146,9 @@ struct DepthAlignment {
   // (z(Q) - z(P), millimetres, over the evaluation points matched at the start): a 1.2 % scale
   // error at 1 m reads -12 mm whether the fit put it into the scale or the translation.
   double depth_change_mm = 0.0;
+  // Where the fit left rigid directions unobserved, what became of the second fit
+  // (second_fit_reach_m): "taken", or "not taken: " and why; "" where none ran.
+  std::string second_fit;
 };
 
 // raw, gt: CV_32FC1 metres (0 or NaN = no depth); mask: CV_8UC1 (nonzero = object) or empty;

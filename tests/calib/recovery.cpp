@@ -73,6 +73,7 @@ bool depth_matches(const GeneratedFrame& g, const FrameAlignment& a, const Toler
              fmt(d.translation_mm, 2) + " (inj " + fmt(t_inj.norm() * 1000, 2) + ") mm, scale " +
              fmt(d.scale, 5) + " (inj " + fmt(s_inj, 5) + "), units " + fmt(d.units.factor, 4) +
              ", observed " + std::to_string(d.observed_parameters);
+  if (!d.second_fit.empty()) *detail += ", second fit " + d.second_fit;
   const bool full = d.unobserved.empty();
   if (full) {
     ok = ok && angle_deg(r_rec.transpose() * r_inj) <= t.rot_deg &&
