@@ -388,6 +388,7 @@ TEST(CalibSceneSweep, InPlaneMotionWiderThanTheObjectsSidesIsSolved) {
     std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
     ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
     EXPECT_TRUE(a.depth.unobserved.empty()) << a.depth.reason;
+    EXPECT_EQ(a.depth.second_fit, "taken");
     EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);
     EXPECT_TRUE(v.recovered) << v.detail;
   }
@@ -399,6 +400,22 @@ TEST(CalibSceneSweep, InPlaneMotionWiderThanTheObjectsSidesIsSolved) {
   ASSERT_EQ(one.depth.status, CheckStatus::ok) << one.depth.reason;
   EXPECT_FALSE(one.depth.unobserved.empty());
   EXPECT_LT(one.depth.translation_mm, 0.5 * c.injection.translation_m.norm() * 1000.0);
+}
+
+// The second fit's guard: its result is taken only where it also fits the first fit's own
+// points as well as the first fit does. cleargrasp-real/1464 (18.7 mm translation, two objects):
+// the reach sample there admits enough mismatched points to pull the fit to 15.4 deg and 151 mm
+// (plane tilt off by 0.38 deg), which raises the robust RMS over the first fit's points from
+// 2.50 to 4.04 mm. Without the guard that fit was reported.
+TEST(CalibSceneSweep, SecondFitThatRaisesTheFirstFitsCostIsNotTaken) {
+  const auto [c, g, a, v] = check_sweep_case(464);
+  std::cout << g.frame.id << ": " << v.detail << "\n";
+  ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
+  EXPECT_EQ(a.depth.second_fit.rfind("not taken: raises the robust RMS", 0), 0u)
+      << a.depth.second_fit;
+  EXPECT_LT(a.depth.rotation_deg, 1.0);
+  EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);
+  EXPECT_TRUE(v.recovered) << v.detail;
 }
 
 }  // namespace
