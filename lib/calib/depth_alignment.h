@@ -32,8 +32,9 @@
 // and closest-point correspondences that reach the sides of small objects after a motion wider
 // than they are (second_fit_reach_m; surface_index.h), the scale held at 1; then the first
 // fit's sampling, local planes and projected correspondences applied where the raw pixels land
-// under that pose, with the scale solved again. It is reported where it observes more and fits
-// the first fit's points as well.
+// under that pose, with the scale solved again. It is reported where it observes more and does
+// not contradict the first fit: it may not both raise the robust cost over the first fit's
+// points and move them by more than huber_m RMS within the directions they observe.
 #pragma once
 
 #include <array>
@@ -102,8 +103,9 @@ struct DepthAlignmentOptions {
   // whose raw normal the GT has anywhere within this distance (as pixels at the median depth)
   // instead of at the same pixel, and matches them to the closest GT points facing their way
   // instead of by projection; a motion wider than a small object's sides otherwise leaves the
-  // sides unmatched. It is reported where it observes more rigid directions and fits the first
-  // fit's points as well as the first fit (equal_cost_*). 0 = off.
+  // sides unmatched. It is reported where it observes more rigid directions, unless it both
+  // raises the robust cost over the first fit's points (equal_cost_*) and moves them by more
+  // than huber_m RMS within the directions they observe. 0 = off.
   double second_fit_reach_m = 0.05;
   DepthUnitsOptions units;  // mask_dilation_px is taken from above
 };

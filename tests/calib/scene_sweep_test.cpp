@@ -382,8 +382,11 @@ TEST(CalibSceneSweep, ColourOffsetSolveThatCreepsIsPolishedFromWhereItStopped) {
 // point lands on the table beside the side), solved the plane only and named the in-plane
 // motion unobserved: 6.4 mm for 25.7 mm, 0.97 deg for 2.68 deg. The second fit (reach-sampled,
 // closest points, then the first fit's rules where the pixels land) solves the whole motion.
+// transcg/2086 (1.89 deg rotation, two objects): the second fit's 1.901 deg fits the first fit's
+// own points a little worse than the first fit (0.17 -> 0.18 mm) while agreeing with it in what
+// it observed (0.13 mm); a guard on the cost rise alone kept the partial first fit.
 TEST(CalibSceneSweep, InPlaneMotionWiderThanTheObjectsSidesIsSolved) {
-  for (int i : {954, 288}) {
+  for (int i : {954, 288, 1086}) {
     const auto [c, g, a, v] = check_sweep_case(i);
     std::cout << g.frame.id << ": " << v.detail << "\n  " << a.depth.reason << "\n";
     ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
@@ -402,16 +405,16 @@ TEST(CalibSceneSweep, InPlaneMotionWiderThanTheObjectsSidesIsSolved) {
   EXPECT_LT(one.depth.translation_mm, 0.5 * c.injection.translation_m.norm() * 1000.0);
 }
 
-// The second fit's guard: its result is taken only where it also fits the first fit's own
-// points as well as the first fit does. cleargrasp-real/1464 (18.7 mm translation, two objects):
-// the reach sample there admits enough mismatched points to pull the fit to 15.4 deg and 151 mm
-// (plane tilt off by 0.38 deg), which raises the robust RMS over the first fit's points from
-// 2.50 to 4.04 mm. Without the guard that fit was reported.
-TEST(CalibSceneSweep, SecondFitThatRaisesTheFirstFitsCostIsNotTaken) {
+// The second fit's guard: its result is not taken where it contradicts what the first fit
+// observed. cleargrasp-real/1464 (18.7 mm translation, two objects): the reach sample there
+// admits enough mismatched points to pull the fit to 15.4 deg and 151 mm (plane tilt off by
+// 0.38 deg); that moves the first fit's points by 83 mm RMS within the directions they observe
+// and raises their robust RMS from 2.50 to 4.04 mm. Without the guard that fit was reported.
+TEST(CalibSceneSweep, SecondFitThatContradictsTheFirstIsNotTaken) {
   const auto [c, g, a, v] = check_sweep_case(464);
   std::cout << g.frame.id << ": " << v.detail << "\n";
   ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
-  EXPECT_EQ(a.depth.second_fit.rfind("not taken: raises the robust RMS", 0), 0u)
+  EXPECT_EQ(a.depth.second_fit.rfind("not taken: moves what the first fit observed", 0), 0u)
       << a.depth.second_fit;
   EXPECT_LT(a.depth.rotation_deg, 1.0);
   EXPECT_LE(a.depth.rms_after_mm, a.depth.rms_before_mm);

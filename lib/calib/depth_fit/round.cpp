@@ -56,8 +56,12 @@ struct PointToPlaneResidual {
 
 }  // namespace
 
-Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
-                  const DepthAlignmentOptions& o, bool offset_as_scale, bool closest_points) {
+namespace {
+
+// The round up to its solve (solve = false: matches and information only, `pose` unchanged).
+Round run_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
+                const DepthAlignmentOptions& o, bool offset_as_scale, bool closest_points,
+                bool solve) {
   Round round;
   struct Match {
     Eigen::Vector3d point, gt, normal;
@@ -116,7 +120,7 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
     round.observability = analyse(round.information, o.estimate_scale, o.unobserved_ratio,
                                   o.scale_separable_ratio, offset_as_scale);
   }
-  if (round.observability.observed == 0) return round;
+  if (round.observability.observed == 0 || !solve) return round;
   space.basis = round.observability.basis;
 
   ceres::Problem problem;
@@ -139,6 +143,19 @@ Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gat
   round.ok = true;
   round.converged = summary.termination_type == ceres::CONVERGENCE;
   return round;
+}
+
+}  // namespace
+
+Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
+                  const DepthAlignmentOptions& o, bool offset_as_scale, bool closest_points) {
+  return run_round(d, pose, gauge, gate, o, offset_as_scale, closest_points, true);
+}
+
+Round analyse_round(const LevelData& d, const Pose& pose, const Gauge& gauge, double gate,
+                    const DepthAlignmentOptions& o) {
+  Pose at = pose;
+  return run_round(d, at, gauge, gate, o, false, false, false);
 }
 
 }  // namespace hdc::calib::depth_fit

@@ -27,4 +27,9 @@ struct Round {
 Round solve_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
                   const DepthAlignmentOptions& o, bool offset_as_scale, bool closest_points);
 
+// The round's projective matches at `pose` and the information and observable subspace there,
+// without a solve (`ok` false): what a fit's own correspondences measure at its solution.
+Round analyse_round(const LevelData& d, const Pose& pose, const Gauge& gauge, double gate,
+                    const DepthAlignmentOptions& o);
+
 }  // namespace hdc::calib::depth_fit

@@ -1,5 +1,7 @@
 #include "depth_fit/second_fit.h"
 
+#include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -8,8 +10,25 @@
 #include "depth_fit/cost_comparison.h"
 #include "depth_fit/fit.h"
 #include "depth_fit/observability.h"
+#include "depth_fit/round.h"
 
 namespace hdc::calib::depth_fit {
+namespace {
+
+// How far `to` moves the points of `d` against `from` within the directions those points observe
+// at `from`: the RMS residual motion sqrt(c^T (B^T H B) c), c = B^T dy the step in the observed
+// subspace B (internal coordinates), H the information there.
+double observed_part_motion(const LevelData& d, const Gauge& gauge, const Pose& from,
+                            const Pose& to, const DepthAlignmentOptions& options) {
+  const Round r = analyse_round(d, from, gauge, options.gate_m, options);
+  const int m = r.observability.observed;
+  if (m == 0) return 0.0;
+  const Eigen::MatrixXd basis = r.observability.basis.leftCols(m);
+  const Eigen::VectorXd c = basis.transpose() * (to_internal(to, gauge) - to_internal(from, gauge));
+  return std::sqrt(std::max(0.0, c.dot(basis.transpose() * r.information * basis * c)));
+}
+
+}  // namespace
 
 DepthAlignment try_second_fit(const cv::Mat& raw_in, const cv::Mat& gt_in, const cv::Mat& mask,
                               const io::Intrinsics& intrinsics,
@@ -72,19 +91,29 @@ DepthAlignment try_second_fit(const cv::Mat& raw_in, const cv::Mat& gt_in, const
       second_pose = polished_pose;
     }
   }
-  // Taken only where it also fits the first sample as well as the first fit does (within the
-  // cost's scatter, as in the monotone acceptance): the wider sample admits more mismatched
-  // points, and a fit they pulled elsewhere shows on the points the first fit trusted.
+  // Guard: the wider sample admits more mismatched points, and a fit they pulled elsewhere
+  // contradicts what the first fit measured. It is not taken where it both raises the robust
+  // cost over the first fit's points (beyond the cost's scatter, as in the monotone acceptance)
+  // and moves those points by more than huber_m RMS within the directions they observe. A rise
+  // alone is no evidence: those points were sampled and matched as if nothing had moved in the
+  // plane, so the first fit's pose is their optimum and the true one fits them a little worse
+  // (0.17 -> 0.18 mm for a 1.9 deg rotation solved to 0.008 deg) while agreeing with the first
+  // fit in what it observed (0.13 mm there); the fit the guard exists for moved them 83 mm there
+  // (and raised their RMS from 2.5 to 4.0 mm).
   const LevelData& finest = frame.levels[0];
   const Comparison k =
       compare(residuals_at(finest, pose, options.gate_m),
               residuals_at(finest, second_pose, options.gate_m), options.huber_m, options.inlier_m);
   if (raises_cost(k, options)) {
-    first.second_fit = "not taken: raises the robust RMS over the first fit's points from " +
-                       mm(std::sqrt(k.before)) + " to " + mm(std::sqrt(k.after)) + " (" +
-                       std::to_string(k.matched_before) + " -> " + std::to_string(k.matched_after) +
-                       " matched)";
-    return first;
+    const double moved = observed_part_motion(finest, frame.gauge, pose, second_pose, options);
+    if (moved > options.huber_m) {
+      first.second_fit = "not taken: moves what the first fit observed by " + mm(moved) +
+                         " RMS and raises the robust RMS over its points from " +
+                         mm(std::sqrt(k.before)) + " to " + mm(std::sqrt(k.after)) + " (" +
+                         std::to_string(k.matched_before) + " -> " +
+                         std::to_string(k.matched_after) + " matched)";
+      return first;
+    }
   }
   if (options.estimate_scale && !scale_solved) {
     // Held at 1 (the closest-point fit's, or the polish found it not separable).
