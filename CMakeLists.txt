@@ -95,6 +95,8 @@ endif()
 # Libraries include each other as "io/...", "metrics/...", "model/...", "calib/...",
 # "reports/...", each visible only to the targets that link it (cmake/HdcIncludeRoot.cmake).
 include(cmake/HdcIncludeRoot.cmake)
+# Linker choice and precompiled headers (hdc_precompile_headers).
+include(cmake/HdcBuildSpeed.cmake)
 
 add_subdirectory(lib/core)
 add_subdirectory(lib/io)

@@ -15,8 +15,7 @@ add_executable(hdc-eval
   protocols_command.cpp
 )
 hdc_include_root(hdc-eval cli PRIVATE)
-target_compile_definitions(hdc-eval PRIVATE
-  HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
+hdc_precompile_headers(hdc-eval cli)
 target_link_libraries(hdc-eval PRIVATE hdc_io CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(hdc-eval PRIVATE hdc_model)
 target_link_libraries(hdc-eval PRIVATE hdc_reports)

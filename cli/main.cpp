@@ -8,6 +8,7 @@
 #endif
 
 #include "cli/commands.h"
+#include "core/build_info.h"
 
 int main(int argc, char** argv) {
 #if defined(__GLIBC__)
@@ -20,7 +21,8 @@ int main(int argc, char** argv) {
 #endif
   CLI::App app{
       "hdc-eval: dataset tooling and evaluation for depth completion of transparent objects"};
-  app.set_version_flag("--version", std::string(HDC_EVAL_VERSION) + " (" + HDC_GIT_COMMIT + ")");
+  app.set_version_flag("--version", std::string(hdc::core::hdc_eval_version()) + " (" +
+                                        hdc::core::git_commit() + ")");
   app.require_subcommand(0, 1);
 
   // Each command module registers itself here (one line per module).

@@ -13,8 +13,7 @@ pybind11_add_module(hdc_eval_native MODULE NO_EXTRAS
   src/evaluator.cpp
   src/model_runner.cpp
 )
-target_compile_definitions(hdc_eval_native PRIVATE
-  HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
+hdc_precompile_headers(hdc_eval_native python)
 target_link_libraries(hdc_eval_native PRIVATE hdc_io hdc_metrics hdc_model hdc_jobs
   nlohmann_json::nlohmann_json)
 set(HDC_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/hdc_eval)

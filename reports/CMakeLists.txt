@@ -30,5 +30,6 @@ add_library(hdc_reports STATIC
 # Reports read the OUTDIR formats, whose types live in lib/metrics (metrics/summary.h,
 # metrics/provenance.h, metrics/metric_keys.h); its error-map panels take an io::Frame.
 hdc_include_root(hdc_reports reports)
+hdc_precompile_headers(hdc_reports base)
 target_link_libraries(hdc_reports
   PUBLIC hdc_core hdc_metrics hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json)

@@ -13,8 +13,6 @@
 namespace hdc::reports {
 namespace {
 
-std::string e(const std::string& t) { return html_escape(t); }
-
 std::string num(const nlohmann::json& v, int decimals) {
   if (!v.is_number()) return "";
   const double x = v.get<double>();
@@ -87,17 +85,17 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
   std::string& h = t.html;
   h += "<h2 id=\"accounting\">Frame accounting</h2>\n";
   for (const auto& run : runs) {
-    h += "<table class=\"accounting\"><caption>" + e(run.name()) +
+    h += "<table class=\"accounting\"><caption>" + html_escape(run.name()) +
          ": every frame of the selection accounted for</caption><thead><tr><th>method</th>"
          "<th>frames in the selection</th><th>scored</th><th>empty mask</th><th>skipped</th>"
          "<th>skip reasons</th><th>invalid prediction pixels</th></tr></thead><tbody>\n";
     for (const auto& m : run.methods) {
       const auto a = accounting(run.summary, run.summary.methods.at(m.name));
-      h += "<tr><td>" + e(m.name) + "</td><td class=\"num\">" + std::to_string(a.selected) +
-           "</td><td class=\"num\">" + std::to_string(a.scored) + "</td><td class=\"num\">" +
-           std::to_string(a.empty) + "</td><td class=\"num\">" + std::to_string(a.skipped) +
-           "</td><td>" + e(a.skipped_reasons) + "</td><td class=\"num\">" +
-           std::to_string(a.invalid) + "</td></tr>\n";
+      h += "<tr><td>" + html_escape(m.name) + "</td><td class=\"num\">" +
+           std::to_string(a.selected) + "</td><td class=\"num\">" + std::to_string(a.scored) +
+           "</td><td class=\"num\">" + std::to_string(a.empty) + "</td><td class=\"num\">" +
+           std::to_string(a.skipped) + "</td><td>" + html_escape(a.skipped_reasons) +
+           "</td><td class=\"num\">" + std::to_string(a.invalid) + "</td></tr>\n";
       t.accounting_csv +=
           csv_row({run.name(), m.name, std::to_string(a.selected), std::to_string(a.scored),
                    std::to_string(a.empty), std::to_string(a.skipped), a.skipped_reasons,
@@ -113,7 +111,7 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
     for (const auto& [name, m] : run.summary.methods) run_extra = run_extra || !m.extra.is_null();
     if (!run_extra) continue;
     any_extra = true;
-    h += "<table class=\"extra-metrics\"><caption>" + e(run.name()) +
+    h += "<table class=\"extra-metrics\"><caption>" + html_escape(run.name()) +
          ": object pixels; bias = mean (d - g), negative = towards the camera; Chamfer = "
          "symmetric mean nearest-neighbour distance of the back-projected object points; "
          "normals from the predicted depth vs the GT normals; boundary = depth-edge "
@@ -139,9 +137,11 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
         if (!a.empty()) absent += (absent.empty() ? "" : " | ") + std::string(name) + ": " + a;
       }
       auto cell = [](const std::string& v) {
-        return "<td class=\"num\">" + (v.empty() ? std::string("absent") : e(v)) + "</td>";
+        return "<td class=\"num\">" + (v.empty() ? std::string("absent") : html_escape(v)) +
+               "</td>";
       };
-      h += "<tr><td>" + e(m.name) + "</td>" + cell(num(g.value("bias_mm", nlohmann::json()), 2)) +
+      h += "<tr><td>" + html_escape(m.name) + "</td>" +
+           cell(num(g.value("bias_mm", nlohmann::json()), 2)) +
            cell(num(g.value("chamfer_mm", nlohmann::json()), 2)) +
            cell(num(n.value("mean_deg", nlohmann::json()), 2)) +
            cell(num(n.value("median_deg", nlohmann::json()), 2)) +
@@ -150,9 +150,11 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
            cell(num(n.value("within_30", nlohmann::json()), 2)) +
            cell(num(b.value("precision", nlohmann::json()), 2)) +
            cell(num(b.value("recall", nlohmann::json()), 2)) +
-           cell(num(b.value("f1", nlohmann::json()), 2)) + "<td>" + e(absent) + "</td></tr>\n";
+           cell(num(b.value("f1", nlohmann::json()), 2)) + "<td>" + html_escape(absent) +
+           "</td></tr>\n";
       const auto a = accounting(run.summary, method);
-      notes += "<p class=\"note\">" + e(m.name) + ": " + e(accounting_note(a)) + ".</p>\n";
+      notes += "<p class=\"note\">" + html_escape(m.name) + ": " + html_escape(accounting_note(a)) +
+               ".</p>\n";
       t.extra_csv += csv_row({run.name(),
                               m.name,
                               "absolute",
@@ -176,34 +178,36 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
                               absent});
       if (x.contains("aligned")) {
         const auto& al = x.at("aligned");
-        std::string row = "<tr><td>" + e(m.name) + "</td><td>absolute</td>";
+        std::string row = "<tr><td>" + html_escape(m.name) + "</td><td>absolute</td>";
         for (std::size_t k = 0; k < kMetricCount; ++k)
-          row += "<td class=\"num\">" + e(format_metric(m.metrics[k], k)) + "</td>";
+          row += "<td class=\"num\">" + html_escape(format_metric(m.metrics[k], k)) + "</td>";
         aligned_rows += row + "<td></td></tr>\n";
-        row = "<tr class=\"aligned\"><td>" + e(m.name) + "</td><td>scale/shift-aligned</td>";
+        row = "<tr class=\"aligned\"><td>" + html_escape(m.name) +
+              "</td><td>scale/shift-aligned</td>";
         std::vector<std::string> cells = {run.name(), m.name, "scale/shift-aligned",
                                           std::to_string(count(al, "frames"))};
         for (int k = 0; k < 10; ++k) cells.push_back("");
         for (std::size_t k = 0; k < kMetricCount; ++k) {
           const auto v = al.value(metric_infos()[k].key, nlohmann::json());
           row += "<td class=\"num\">" +
-                 e(v.is_number() ? format_metric(v.get<double>(), k) : std::string("absent")) +
+                 html_escape(v.is_number() ? format_metric(v.get<double>(), k)
+                                           : std::string("absent")) +
                  "</td>";
           cells.push_back(full(v));
         }
         cells.push_back(absent_text(al));
-        aligned_rows += row + "<td>" + e(absent_text(al)) + "</td></tr>\n";
+        aligned_rows += row + "<td>" + html_escape(absent_text(al)) + "</td></tr>\n";
         t.extra_csv += csv_row(cells);
       }
     }
     h += "</tbody></table>\n" + notes;
     if (!aligned_rows.empty()) {
-      h += "<table class=\"aligned-metrics\"><caption>" + e(run.name()) +
+      h += "<table class=\"aligned-metrics\"><caption>" + html_escape(run.name()) +
            ": absolute and scale/shift-ALIGNED metrics (aligned = per frame, s&middot;d + t "
            "fitted by least squares to the GT on the valid-GT pixels, then the usual metrics "
            "on the object pixels; shape only, not comparable with the papers' absolute "
            "numbers)</caption><thead><tr><th>method</th><th>variant</th>";
-      for (const auto& info : metric_infos()) h += "<th>" + e(info.markdown) + "</th>";
+      for (const auto& info : metric_infos()) h += "<th>" + html_escape(info.markdown) + "</th>";
       h += "<th>absent</th></tr></thead><tbody>\n" + aligned_rows + "</tbody></table>\n";
     }
   }
@@ -225,20 +229,20 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
     }
     if (groups.empty()) continue;
     any_novelty = true;
-    h += "<table class=\"known-novel\"><caption>" + e(run.name()) +
+    h += "<table class=\"known-novel\"><caption>" + html_escape(run.name()) +
          ": mean per-frame metrics by object set (ClearGrasp: real-test and synthetic-val = "
          "known, real-val and synthetic-test = novel; frames with an empty mask left "
          "out)</caption><thead><tr><th>method</th><th>objects</th><th>frames</th>";
-    for (const auto& info : metric_infos()) h += "<th>" + e(info.markdown) + "</th>";
+    for (const auto& info : metric_infos()) h += "<th>" + html_escape(info.markdown) + "</th>";
     h += "</tr></thead><tbody>\n";
     for (const auto& [key, value] : groups) {
       const auto& [n, sums] = value;
-      h += "<tr><td>" + e(key.first) + "</td><td>" + e(key.second) + "</td><td class=\"num\">" +
-           std::to_string(n) + "</td>";
+      h += "<tr><td>" + html_escape(key.first) + "</td><td>" + html_escape(key.second) +
+           "</td><td class=\"num\">" + std::to_string(n) + "</td>";
       std::vector<std::string> cells = {run.name(), key.first, key.second, std::to_string(n)};
       for (std::size_t k = 0; k < kMetricCount; ++k) {
         const double mean = sums[k] / static_cast<double>(n);
-        h += "<td class=\"num\">" + e(format_metric(mean, k)) + "</td>";
+        h += "<td class=\"num\">" + html_escape(format_metric(mean, k)) + "</td>";
         cells.push_back(full(nlohmann::json(mean)));
       }
       h += "</tr>\n";

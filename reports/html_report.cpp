@@ -94,8 +94,6 @@ document.querySelectorAll('table.per-frame tr[data-panel]').forEach(function (ro
 })();
 )js";
 
-std::string e(const std::string& text) { return html_escape(text); }
-
 std::string with_decimals(double value, int decimals) {
   if (!std::isfinite(value)) return "n/a";
   char buffer[48];
@@ -118,15 +116,15 @@ std::string interval_cell(const Interval& i, std::size_t metric) {
 
 std::string metric_header_cells() {
   std::string out;
-  for (const auto& info : metric_infos()) out += "<th>" + e(info.markdown) + "</th>";
+  for (const auto& info : metric_infos()) out += "<th>" + html_escape(info.markdown) + "</th>";
   return out;
 }
 
 std::string provenance_section(const EvalRun& run) {
   const metrics::Provenance& p = run.summary.provenance;
-  std::string out = "<h3>Run " + e(run.name()) + "</h3>\n<table class=\"provenance\">\n";
+  std::string out = "<h3>Run " + html_escape(run.name()) + "</h3>\n<table class=\"provenance\">\n";
   auto row = [&](const std::string& k, const std::string& v) {
-    out += "<tr><th>" + e(k) + "</th><td>" + e(v) + "</td></tr>\n";
+    out += "<tr><th>" + html_escape(k) + "</th><td>" + html_escape(v) + "</td></tr>\n";
   };
   row("evaluation folder", run.dir.string());
   row("dataset", run.dataset());
@@ -143,13 +141,13 @@ std::string provenance_section(const EvalRun& run) {
       "<th>BTMFM</th></tr></thead><tbody>\n";
   auto flag = [](bool f) { return f ? "yes" : "no"; };
   for (const auto& m : run.methods) {
-    out += "<tr><td>" + e(m.name) + "</td><td class=\"num\">" + std::to_string(m.frames) +
+    out += "<tr><td>" + html_escape(m.name) + "</td><td class=\"num\">" + std::to_string(m.frames) +
            "</td><td class=\"num\">" + std::to_string(m.skipped) + "</td><td class=\"num\">" +
            std::to_string(m.empty_mask) + "</td>";
     if (m.weights)
-      out += "<td>" + e(m.weights->file) + "</td><td><code>" + e(m.weights->sha256) +
-             "</code></td><td>" + e(m.weights->arch) + "</td><td>" + flag(m.weights->smfm) +
-             "</td><td>" + flag(m.weights->btmfm) + "</td>";
+      out += "<td>" + html_escape(m.weights->file) + "</td><td><code>" +
+             html_escape(m.weights->sha256) + "</code></td><td>" + html_escape(m.weights->arch) +
+             "</td><td>" + flag(m.weights->smfm) + "</td><td>" + flag(m.weights->btmfm) + "</td>";
     else
       out += "<td colspan=\"5\">no weights provenance recorded</td>";
     out += "</tr>\n";
@@ -159,14 +157,15 @@ std::string provenance_section(const EvalRun& run) {
 
 std::string summary_csv_section(const EvalRun& run) {
   if (run.summary_csv.header.empty())
-    return "<p>" + e(run.name()) + ": no summary.csv in the evaluation folder.</p>\n";
-  std::string out = "<table class=\"summary-csv\" data-run=\"" + e(run.name()) + "\">\n<caption>" +
-                    e(run.name()) + "/summary.csv</caption>\n<thead><tr>";
-  for (const auto& h : run.summary_csv.header) out += "<th>" + e(h) + "</th>";
+    return "<p>" + html_escape(run.name()) + ": no summary.csv in the evaluation folder.</p>\n";
+  std::string out = "<table class=\"summary-csv\" data-run=\"" + html_escape(run.name()) +
+                    "\">\n<caption>" + html_escape(run.name()) +
+                    "/summary.csv</caption>\n<thead><tr>";
+  for (const auto& h : run.summary_csv.header) out += "<th>" + html_escape(h) + "</th>";
   out += "</tr></thead>\n<tbody>\n";
   for (const auto& cells : run.summary_csv.rows) {
     out += "<tr>";
-    for (const auto& c : cells) out += "<td>" + e(c) + "</td>";
+    for (const auto& c : cells) out += "<td>" + html_escape(c) + "</td>";
     out += "</tr>\n";
   }
   return out + "</tbody></table>\n";
@@ -174,15 +173,15 @@ std::string summary_csv_section(const EvalRun& run) {
 
 std::string intervals_section(const EvalRun& run, const std::vector<MethodIntervals>& intervals,
                               const BootstrapOptions& b) {
-  std::string out = "<table class=\"intervals\"><caption>" + e(run.name()) + ": mean with " +
-                    with_decimals(100 * b.level, 0) +
+  std::string out = "<table class=\"intervals\"><caption>" + html_escape(run.name()) +
+                    ": mean with " + with_decimals(100 * b.level, 0) +
                     "% bootstrap interval</caption><thead><tr><th>method</th><th>frames</th>" +
                     metric_header_cells() + "</tr></thead><tbody>\n";
   for (const auto& mi : intervals) {
-    out +=
-        "<tr><td>" + e(mi.method) + "</td><td class=\"num\">" + std::to_string(mi.frames) + "</td>";
+    out += "<tr><td>" + html_escape(mi.method) + "</td><td class=\"num\">" +
+           std::to_string(mi.frames) + "</td>";
     for (std::size_t m = 0; m < kMetricCount; ++m)
-      out += "<td class=\"num\">" + e(interval_cell(mi.metrics[m], m)) + "</td>";
+      out += "<td class=\"num\">" + html_escape(interval_cell(mi.metrics[m], m)) + "</td>";
     out += "</tr>\n";
   }
   return out + "</tbody></table>\n";
@@ -190,17 +189,17 @@ std::string intervals_section(const EvalRun& run, const std::vector<MethodInterv
 
 std::string paired_section(const EvalRun& run, const std::vector<PairedDifference>& paired) {
   if (paired.empty()) return "";
-  std::string out = "<table class=\"paired\"><caption>" + e(run.name()) +
+  std::string out = "<table class=\"paired\"><caption>" + html_escape(run.name()) +
                     ": paired difference A &minus; B on the frames both scored</caption><thead><tr>"
                     "<th>A</th><th>B</th><th>frames</th>" +
                     metric_header_cells() + "</tr></thead><tbody>\n";
   for (const auto& p : paired) {
-    out += "<tr><td>" + e(p.method_a) + "</td><td>" + e(p.method_b) + "</td><td class=\"num\">" +
-           std::to_string(p.frames) + "</td>";
+    out += "<tr><td>" + html_escape(p.method_a) + "</td><td>" + html_escape(p.method_b) +
+           "</td><td class=\"num\">" + std::to_string(p.frames) + "</td>";
     for (std::size_t m = 0; m < kMetricCount; ++m) {
       const auto& d = p.difference[m];
       const bool clear = std::isfinite(d.lo) && (d.lo > 0 || d.hi < 0);
-      const std::string text = e(interval_cell(d, m));
+      const std::string text = html_escape(interval_cell(d, m));
       out += "<td class=\"num\">" + (clear ? "<strong>" + text + "</strong>" : text) + "</td>";
     }
     out += "</tr>\n";
@@ -210,15 +209,15 @@ std::string paired_section(const EvalRun& run, const std::vector<PairedDifferenc
 
 std::string group_section(const EvalRun& run, const std::vector<GroupMetrics>& groups,
                           const std::string& what) {
-  std::string out = "<table class=\"breakdown\"><caption>" + e(run.name()) + ": by " + e(what) +
-                    " (mean of per-frame values)</caption><thead><tr><th>method</th><th>" +
-                    e(what) + "</th><th>frames</th>" + metric_header_cells() +
-                    "</tr></thead><tbody>\n";
+  std::string out =
+      "<table class=\"breakdown\"><caption>" + html_escape(run.name()) + ": by " +
+      html_escape(what) + " (mean of per-frame values)</caption><thead><tr><th>method</th><th>" +
+      html_escape(what) + "</th><th>frames</th>" + metric_header_cells() + "</tr></thead><tbody>\n";
   for (const auto& g : groups) {
-    out += "<tr><td>" + e(g.method) + "</td><td>" + e(g.group) + "</td><td class=\"num\">" +
-           std::to_string(g.frames) + "</td>";
+    out += "<tr><td>" + html_escape(g.method) + "</td><td>" + html_escape(g.group) +
+           "</td><td class=\"num\">" + std::to_string(g.frames) + "</td>";
     for (std::size_t m = 0; m < kMetricCount; ++m)
-      out += "<td class=\"num\">" + e(format_metric(g.values[m], m)) + "</td>";
+      out += "<td class=\"num\">" + html_escape(format_metric(g.values[m], m)) + "</td>";
     out += "</tr>\n";
   }
   return out + "</tbody></table>\n";
@@ -228,17 +227,17 @@ std::string depth_bin_section(const EvalRun& run) {
   bool any = false;
   for (const auto& m : run.methods) any = any || !m.depth_bins.empty();
   if (!any) return "";
-  std::string out = "<table class=\"depth-bins\"><caption>" + e(run.name()) +
+  std::string out = "<table class=\"depth-bins\"><caption>" + html_escape(run.name()) +
                     ": by GT depth (pixel-pooled over the masked set)</caption><thead><tr>"
                     "<th>method</th><th>GT depth [m]</th><th>pixels</th>" +
                     metric_header_cells() + "</tr></thead><tbody>\n";
   for (const auto& m : run.methods)
     for (const auto& bin : m.depth_bins) {
-      out += "<tr><td>" + e(m.name) + "</td><td>" + with_decimals(bin.lo, 2) + " &ndash; " +
-             with_decimals(bin.hi, 2) + "</td><td class=\"num\">" + std::to_string(bin.pixels) +
-             "</td>";
+      out += "<tr><td>" + html_escape(m.name) + "</td><td>" + with_decimals(bin.lo, 2) +
+             " &ndash; " + with_decimals(bin.hi, 2) + "</td><td class=\"num\">" +
+             std::to_string(bin.pixels) + "</td>";
       for (std::size_t k = 0; k < kMetricCount; ++k)
-        out += "<td class=\"num\">" + e(format_metric(bin.values[k], k)) + "</td>";
+        out += "<td class=\"num\">" + html_escape(format_metric(bin.values[k], k)) + "</td>";
       out += "</tr>\n";
     }
   return out + "</tbody></table>\n";
@@ -289,10 +288,10 @@ std::string gallery_section(const std::vector<EvalRun>& runs, std::size_t limit)
       if (!in) throw ReportsError(image.string(), "cannot read error-map image");
       std::stringstream bytes;
       bytes << in.rdbuf();
-      out += "<figure id=\"" + e(panel_id(run, image.stem().string())) + "\"><img alt=\"" +
-             e(image.filename().string()) + "\" src=\"data:image/png;base64," +
-             base64_encode(bytes.str()) + "\"><figcaption>" +
-             e(run.name() + "/error_maps/" + image.filename().string()) +
+      out += "<figure id=\"" + html_escape(panel_id(run, image.stem().string())) +
+             "\"><img alt=\"" + html_escape(image.filename().string()) +
+             "\" src=\"data:image/png;base64," + base64_encode(bytes.str()) + "\"><figcaption>" +
+             html_escape(run.name() + "/error_maps/" + image.filename().string()) +
              "</figcaption></figure>\n";
       ++shown;
     }
@@ -306,23 +305,24 @@ std::string gallery_section(const std::vector<EvalRun>& runs, std::size_t limit)
 }
 
 std::string per_frame_section(const EvalRun& run, const std::set<std::string>& panels) {
-  std::string out = "<table class=\"per-frame sortable\" data-run=\"" + e(run.name()) +
-                    "\"><caption>" + e(run.name()) +
+  std::string out = "<table class=\"per-frame sortable\" data-run=\"" + html_escape(run.name()) +
+                    "\"><caption>" + html_escape(run.name()) +
                     "/per_frame.csv (click a header to sort)</caption><thead><tr><th>method</th>"
                     "<th>frame_id</th><th>camera</th><th>scene_type</th><th>pixels</th>";
-  for (const auto& info : metric_infos()) out += "<th>" + e(info.key) + "</th>";
+  for (const auto& info : metric_infos()) out += "<th>" + html_escape(info.key) + "</th>";
   out += "</tr></thead><tbody>\n";
   for (const auto& row : run.per_frame) {
     const auto info = run.frames.find(row.frame_id);
     const std::string stem = error_map_file_name(row.method, row.frame_id);
     const std::string id = panel_id(run, stem.substr(0, stem.size() - 4));  // without ".png"
     const bool linked = panels.count(id) > 0;
-    out += std::string(linked ? "<tr data-panel=\"" + e(id) + "\">" : "<tr>") + "<td>" +
-           e(row.method) + "</td><td>" +
-           (linked ? "<a class=\"panel-link\" href=\"#" + e(id) + "\">" + e(row.frame_id) + "</a>"
-                   : e(row.frame_id)) +
-           "</td><td>" + (info != run.frames.end() ? e(info->second.camera) : "") + "</td><td>" +
-           (info != run.frames.end() ? e(info->second.scene_type) : "") +
+    out += std::string(linked ? "<tr data-panel=\"" + html_escape(id) + "\">" : "<tr>") + "<td>" +
+           html_escape(row.method) + "</td><td>" +
+           (linked ? "<a class=\"panel-link\" href=\"#" + html_escape(id) + "\">" +
+                         html_escape(row.frame_id) + "</a>"
+                   : html_escape(row.frame_id)) +
+           "</td><td>" + (info != run.frames.end() ? html_escape(info->second.camera) : "") +
+           "</td><td>" + (info != run.frames.end() ? html_escape(info->second.scene_type) : "") +
            "</td><td class=\"num\">" + std::to_string(row.pixels) + "</td>";
     for (double v : row.values) out += "<td class=\"num\">" + raw_number(v) + "</td>";
     out += "</tr>\n";
@@ -339,7 +339,7 @@ std::string render_report_html(const ReportData& data) {
   out += kStyle;
   out += "</style>\n</head>\n<body>\n<h1>hdc-eval report</h1>\n";
   out += "<p>Evaluation folders:";
-  for (const auto& run : data.runs) out += " <code>" + e(run.name()) + "</code>";
+  for (const auto& run : data.runs) out += " <code>" + html_escape(run.name()) + "</code>";
   out +=
       ". RMSE and MAE in metres, REL unitless, &delta; in percent; &darr; lower is better, "
       "&uarr; higher is better.</p>\n";
@@ -350,8 +350,9 @@ std::string render_report_html(const ReportData& data) {
   if (!data.plots.empty()) {
     out += "<h2 id=\"plots\">Plots</h2>\n";
     for (const auto& plot : data.plots)
-      out += "<figure class=\"plot-figure\">" + plot.svg + "<figcaption>" + e(plot.title) +
-             " (also <code>" + e(plot.file) + "</code>)</figcaption></figure>\n";
+      out += "<figure class=\"plot-figure\">" + plot.svg + "<figcaption>" +
+             html_escape(plot.title) + " (also <code>" + html_escape(plot.file) +
+             "</code>)</figcaption></figure>\n";
   }
 
   out += "<h2 id=\"protocol\">Protocol and provenance</h2>\n";

@@ -14,8 +14,6 @@ constexpr double kWidth = 760, kHeight = 380;
 constexpr double kLeft = 78, kRight = 190, kTop = 44, kBottom = 64;
 constexpr double kPlotW = kWidth - kLeft - kRight, kPlotH = kHeight - kTop - kBottom;
 
-std::string e(const std::string& text) { return html_escape(text); }
-
 std::string num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.2f", v);
@@ -42,20 +40,20 @@ std::string dash(std::size_t i) {
 std::string open_svg(const std::string& title, const std::string& kind) {
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot " + kind + "\" width=\"" +
          num(kWidth) + "\" height=\"" + num(kHeight) + "\" viewBox=\"0 0 " + num(kWidth) + " " +
-         num(kHeight) + "\" role=\"img\" aria-label=\"" + e(title) +
-         "\" font-family=\"sans-serif\">" + "<title>" + e(title) +
+         num(kHeight) + "\" role=\"img\" aria-label=\"" + html_escape(title) +
+         "\" font-family=\"sans-serif\">" + "<title>" + html_escape(title) +
          "</title><rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>" + "<text x=\"" +
          num(kWidth / 2) +
          "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\" "
          "font-weight=\"bold\">" +
-         e(title) + "</text>";
+         html_escape(title) + "</text>";
 }
 
 std::string close_svg(const std::string& note) {
   std::string out;
   if (!note.empty())
     out += "<text x=\"" + num(kLeft) + "\" y=\"" + num(kHeight - 8) +
-           "\" font-size=\"11\" fill=\"#444\">" + e(note) + "</text>";
+           "\" font-size=\"11\" fill=\"#444\">" + html_escape(note) + "</text>";
   return out + "</svg>";
 }
 
@@ -88,7 +86,8 @@ std::string y_axis(const Axis& a, const std::string& label) {
   out += "<line class=\"axis\" x1=\"" + num(kLeft) + "\" x2=\"" + num(kLeft) + "\" y1=\"" +
          num(kTop) + "\" y2=\"" + num(kTop + kPlotH) + "\" stroke=\"#000\"/>";
   out += "<text class=\"axis-label\" transform=\"translate(18," + num(kTop + kPlotH / 2) +
-         ") rotate(-90)\" text-anchor=\"middle\" font-size=\"12\">" + e(label) + "</text>";
+         ") rotate(-90)\" text-anchor=\"middle\" font-size=\"12\">" + html_escape(label) +
+         "</text>";
   return out;
 }
 
@@ -96,7 +95,8 @@ std::string x_label(const std::string& label) {
   return "<line class=\"axis\" x1=\"" + num(kLeft) + "\" x2=\"" + num(kLeft + kPlotW) + "\" y1=\"" +
          num(kTop + kPlotH) + "\" y2=\"" + num(kTop + kPlotH) + "\" stroke=\"#000\"/>" +
          "<text class=\"axis-label\" x=\"" + num(kLeft + kPlotW / 2) + "\" y=\"" +
-         num(kHeight - 24) + "\" text-anchor=\"middle\" font-size=\"12\">" + e(label) + "</text>";
+         num(kHeight - 24) + "\" text-anchor=\"middle\" font-size=\"12\">" + html_escape(label) +
+         "</text>";
 }
 
 std::string legend(const std::vector<std::string>& names, bool lines) {
@@ -111,7 +111,7 @@ std::string legend(const std::vector<std::string>& names, bool lines) {
       out += "<rect x=\"" + num(x) + "\" y=\"" + num(y - 6) +
              "\" width=\"14\" height=\"12\" fill=\"" + colour(i) + "\"/>";
     out += "<text x=\"" + num(x + 24) + "\" y=\"" + num(y + 4) + "\" font-size=\"11\">" +
-           e(names[i]) + "</text>";
+           html_escape(names[i]) + "</text>";
   }
   return out + "</g>";
 }
@@ -181,11 +181,12 @@ std::string render_bar_chart(const BarChart& chart) {
       out += "<rect class=\"bar\" x=\"" + num(x) + "\" y=\"" + num(std::min(y0, y1)) +
              "\" width=\"" + num(bar * 0.92) + "\" height=\"" + num(std::fabs(y1 - y0)) +
              "\" fill=\"" + colour(s) + "\"><title>" +
-             e(chart.series[s].name + ", " + chart.categories[c] + ": ") + tick_label(v, 1e-4) +
-             "</title></rect>";
+             html_escape(chart.series[s].name + ", " + chart.categories[c] + ": ") +
+             tick_label(v, 1e-4) + "</title></rect>";
     }
     out += "<text x=\"" + num(gx + group * 0.4) + "\" y=\"" + num(kTop + kPlotH + 16) +
-           "\" text-anchor=\"middle\" font-size=\"11\">" + e(chart.categories[c]) + "</text>";
+           "\" text-anchor=\"middle\" font-size=\"11\">" + html_escape(chart.categories[c]) +
+           "</text>";
   }
   std::vector<std::string> names;
   for (const auto& s : chart.series) names.push_back(s.name);
@@ -208,7 +209,7 @@ std::string render_line_chart(const LineChart& chart) {
         points += num(ax.x(line.x[i])) + "," + num(ay.y(line.y[i])) + " ";
     out += "<polyline class=\"series\" fill=\"none\" stroke=\"" + std::string(colour(s)) +
            "\" stroke-width=\"2.5\"" + dash(s) + " points=\"" + points + "\"><title>" +
-           e(line.name) + "</title></polyline>";
+           html_escape(line.name) + "</title></polyline>";
   }
   std::vector<std::string> names;
   for (const auto& s : chart.series) names.push_back(s.name);
@@ -247,7 +248,7 @@ std::string render_distribution_chart(const DistributionChart& chart) {
     for (double x : v) mean += x;
     mean /= static_cast<double>(v.size());
     const std::string c = colour(g);
-    out += "<g class=\"box\"><title>" + e(chart.groups[g].name) + ": min " +
+    out += "<g class=\"box\"><title>" + html_escape(chart.groups[g].name) + ": min " +
            tick_label(v.front(), 1e-4) + ", q1 " + tick_label(q1, 1e-4) + ", median " +
            tick_label(q2, 1e-4) + ", q3 " + tick_label(q3, 1e-4) + ", max " +
            tick_label(v.back(), 1e-4) + ", mean " + tick_label(mean, 1e-4) + "</title>";

@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config git ccache
+  build-essential cmake ninja-build pkg-config git ccache mold
   libopencv-dev libopenimageio-dev openimageio-tools libopenexr-dev libhdf5-dev libeigen3-dev
   libceres-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev libtbb-dev libdeflate-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev

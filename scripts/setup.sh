@@ -5,16 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() {
-  local name=$1; shift
-  local start=$SECONDS
-  echo "== $name"
-  "$@"
-  echo "== $name: $((SECONDS - start)) s"
-}
+source scripts/phase.sh
 
 total=$SECONDS
-step "install packages" bash scripts/install-deps.sh
-step "configure and build hdc-eval" env HDC_TARGET=hdc-eval bash scripts/build.sh build
-step "demo (main job on the bundled data)" bash scripts/demo.sh build
+phase "install packages" bash scripts/install-deps.sh
+phase "configure and build hdc-eval" env HDC_TARGET=hdc-eval bash scripts/build.sh build
+phase "demo (main job on the bundled data)" bash scripts/demo.sh build
 echo "== setup done in $((SECONDS - total)) s"

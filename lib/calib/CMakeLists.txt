@@ -27,6 +27,7 @@ add_library(hdc_calib STATIC
 # Public: "calib/..." (cmake/HdcIncludeRoot.cmake); private: this folder, for "depth_fit/...",
 # the depth-to-depth fit's parts behind calib/depth_alignment.h.
 hdc_include_root(hdc_calib calib)
+hdc_precompile_headers(hdc_calib calib)
 target_include_directories(hdc_calib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hdc_calib
   PUBLIC hdc_io Ceres::ceres opencv_core opencv_imgproc

@@ -35,7 +35,7 @@ double median_of(std::vector<double>& v) {
   return *mid;
 }
 
-std::string figure(double v) {
+std::string four_significant(double v) {
   std::ostringstream s;
   s.precision(4);
   s << v;
@@ -95,14 +95,14 @@ DepthUnits check_depth_units(const cv::Mat& raw, const cv::Mat& gt, const cv::Ma
   result.finding = true;
   result.factor = result.ratio;
   result.cause = "other";
-  result.description = "x" + figure(result.ratio) + ": GT / raw depth ratio far from 1 (not a " +
-                       "known units mix-up)";
+  result.description = "x" + four_significant(result.ratio) +
+                       ": GT / raw depth ratio far from 1 (not a " + "known units mix-up)";
   for (const KnownCause& known : kKnownCauses) {
     if (std::abs(centre - std::log(known.factor)) <= std::log(options.snap_ratio)) {
       result.factor = known.factor;
       result.cause = known.cause;
-      result.description =
-          "x" + figure(known.factor) + " (measured " + figure(result.ratio) + "): " + known.text;
+      result.description = "x" + four_significant(known.factor) + " (measured " +
+                           four_significant(result.ratio) + "): " + known.text;
       break;
     }
   }

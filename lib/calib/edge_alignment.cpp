@@ -315,7 +315,7 @@ LineSupport line_support(const std::vector<cv::Point2d>& points, const cv::Size&
   return out;
 }
 
-std::string figure(double v) {
+std::string two_decimals(double v) {
   std::ostringstream s;
   s.precision(2);
   s << std::fixed << v;
@@ -507,32 +507,35 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   if (result.ambiguity < options.min_cost_ratio) {
     result.status = CheckStatus::insufficient;
     result.ambiguous = true;
-    result.reason = "the edges do not fix the offset: (" + figure(best.offset[0]) + ", " +
-                    figure(best.offset[1]) + ") and (" + figure(rival->offset[0]) + ", " +
-                    figure(rival->offset[1]) + ") px fit about equally well (cost ratio " +
-                    figure(result.ambiguity) + " < " + figure(options.min_cost_ratio) +
+    result.reason = "the edges do not fix the offset: (" + two_decimals(best.offset[0]) + ", " +
+                    two_decimals(best.offset[1]) + ") and (" + two_decimals(rival->offset[0]) +
+                    ", " + two_decimals(rival->offset[1]) +
+                    ") px fit about equally well (cost ratio " + two_decimals(result.ambiguity) +
+                    " < " + two_decimals(options.min_cost_ratio) +
                     "; the colour image shows too little of the depth/mask boundary)";
   } else if (line.single) {
     // The observable part: the offset along the direction the other matched edges fix.
     result.status = CheckStatus::insufficient;
     result.ambiguous = true;
-    result.reason =
-        "one straight edge (" + std::to_string(line.line_points) + " matched points, normal (" +
-        figure(line.line_normal.x) + ", " + figure(line.line_normal.y) +
-        ")) alone fixes the offset along its normal; a straight edge fits any parallel "
-        "RGB edge (texture) as well as its own, so the offset is ambiguous along it "
-        "(the other edges fix it along (" +
-        figure(line.observed.x) + ", " + figure(line.observed.y) + ") only; offset found (" +
-        figure(result.dx_px) + ", " + figure(result.dy_px) + ") px)";
+    result.reason = "one straight edge (" + std::to_string(line.line_points) +
+                    " matched points, normal (" + two_decimals(line.line_normal.x) + ", " +
+                    two_decimals(line.line_normal.y) +
+                    ")) alone fixes the offset along its normal; a straight edge fits any parallel "
+                    "RGB edge (texture) as well as its own, so the offset is ambiguous along it "
+                    "(the other edges fix it along (" +
+                    two_decimals(line.observed.x) + ", " + two_decimals(line.observed.y) +
+                    ") only; offset found (" + two_decimals(result.dx_px) + ", " +
+                    two_decimals(result.dy_px) + ") px)";
   } else if (result.offset_error_px > options.max_offset_error_px) {
     result.status = CheckStatus::insufficient;
     result.ambiguous = true;
-    result.reason = "the edges disagree: the offset (" + figure(result.dx_px) + ", " +
-                    figure(result.dy_px) + ") px moves by up to (" + figure(worst_move.x) + ", " +
-                    figure(worst_move.y) + ") px without one straight edge (" +
-                    std::to_string(worst_line) + " points), a standard error of " +
-                    figure(result.offset_error_px) + " px over " + std::to_string(jack_count) +
-                    " edges (> " + figure(options.max_offset_error_px) +
+    result.reason = "the edges disagree: the offset (" + two_decimals(result.dx_px) + ", " +
+                    two_decimals(result.dy_px) + ") px moves by up to (" +
+                    two_decimals(worst_move.x) + ", " + two_decimals(worst_move.y) +
+                    ") px without one straight edge (" + std::to_string(worst_line) +
+                    " points), a standard error of " + two_decimals(result.offset_error_px) +
+                    " px over " + std::to_string(jack_count) + " edges (> " +
+                    two_decimals(options.max_offset_error_px) +
                     "; colour and depth edges of a rim seen at a grazing angle lie apart)";
   } else if (result.matched_share < options.min_matched_share) {
     result.status = CheckStatus::insufficient;

@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 
 namespace hdc::calib {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::string describe(const io::Intrinsics& k) {
   std::ostringstream s;
@@ -61,7 +60,7 @@ std::vector<IntrinsicsFinding> check_frame_intrinsics(const std::string& frame_i
   if (std::abs(aspect - 1.0) > options.max_aspect_deviation) {
     add("aspect", "fx/fy = " + std::to_string(aspect) + " (square pixels expected)");
   }
-  const double fov = 2.0 * std::atan(0.5 * width / at.fx) * 180.0 / kPi;
+  const double fov = 2.0 * std::atan(0.5 * width / at.fx) * 180.0 / std::numbers::pi;
   if (fov < options.min_fov_deg || fov > options.max_fov_deg) {
     add("fov", "horizontal field of view " + std::to_string(fov) + " deg is implausible for fx " +
                    std::to_string(at.fx) + " at width " + std::to_string(width));

@@ -1,7 +1,10 @@
 # hdc_core: small building blocks shared by the other libraries: recycled buffers, atomic file
 # writing, CSV field quoting and HTML escaping, the advisory folder lock, the parallel frame
-# loop (TBB, private), the home thread for OpenMP work handed over from a thread pool.
+# loop (TBB, private), the home thread for OpenMP work handed over from a thread pool, and the
+# version and commit (build_info.h).
+configure_file(build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONLY)
 add_library(hdc_core STATIC
+  ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
   atomic_file.cpp
   buffer_pool.cpp
   csv.cpp

@@ -21,6 +21,7 @@ add_library(hdc_io STATIC
   normals_reader.cpp
 )
 hdc_include_root(hdc_io io)
+hdc_precompile_headers(hdc_io base)
 target_link_libraries(hdc_io PUBLIC hdc_core opencv_core opencv_imgproc Eigen3::Eigen
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json hdc_hdf5 TBB::tbb
   PkgConfig::LIBDEFLATE PNG::PNG ${CMAKE_DL_LIBS})
@@ -35,7 +36,9 @@ target_link_libraries(hdc_io_oiio PRIVATE OpenImageIO::OpenImageIO)
 set_target_properties(hdc_io_oiio PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/io CXX_VISIBILITY_PRESET hidden)
 add_dependencies(hdc_io hdc_io_oiio)
-target_compile_definitions(hdc_io PRIVATE
+# On the one file that uses it, not the target: a target-wide definition would also be baked
+# into hdc_io's precompiled header, which the targets reusing it do not define.
+set_source_files_properties(image_codec.cpp PROPERTIES COMPILE_DEFINITIONS
   HDC_IO_CODEC_MODULE_BUILD_PATH="$<TARGET_FILE:hdc_io_oiio>")
 # Sanitizer builds link the module into every program, so that it is loaded at start: GCC 12's
 # LeakSanitizer crashes at exit ("Tracer caught signal 11") scanning the thread-local storage of

@@ -140,7 +140,7 @@ Intrinsics read_fov_intrinsics(const fs::path& path) {
   return k;
 }
 
-struct Entry {
+struct ClearGraspEntry {
   FrameRecord record;
   bool real;
   Intrinsics intrinsics;  // real folders: from the YAML (read at open); synthetic: per frame
@@ -148,7 +148,7 @@ struct Entry {
 
 class ClearGraspDataset final : public Dataset {
  public:
-  explicit ClearGraspDataset(std::vector<Entry> entries) : entries_(std::move(entries)) {}
+  explicit ClearGraspDataset(std::vector<ClearGraspEntry> entries) : entries_(std::move(entries)) {}
 
   std::string name() const override { return "cleargrasp"; }
   std::size_t size() const override { return entries_.size(); }
@@ -158,7 +158,7 @@ class ClearGraspDataset final : public Dataset {
 
  protected:
   void decode_pixels(std::size_t index, const LoadParts& parts, Frame& frame) const override {
-    const Entry& entry = entries_.at(index);
+    const ClearGraspEntry& entry = entries_.at(index);
     if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
     frame.gt_depth = read_depth(frame.sources.gt_depth, DepthUnits(1.0), &frame.gt_non_finite);
     frame.mask = read_mask(frame.sources.mask);
@@ -179,11 +179,11 @@ class ClearGraspDataset final : public Dataset {
   }
 
  private:
-  std::vector<Entry> entries_;
+  std::vector<ClearGraspEntry> entries_;
 };
 
 void add_real_folder(const fs::path& root, const std::string& top, const fs::path& dir,
-                     std::vector<Entry>& entries) {
+                     std::vector<ClearGraspEntry>& entries) {
   const std::string camera = dir.filename().string();
   const fs::path yaml = dir / "camera_intrinsics.yaml";
   const Intrinsics k = read_yaml_intrinsics(yaml);
@@ -191,7 +191,7 @@ void add_real_folder(const fs::path& root, const std::string& top, const fs::pat
                                                     {dir, "-transparent-depth-img.exr"},
                                                     {dir, "-opaque-depth-img.exr"},
                                                     {dir, "-mask.png"}})) {
-    Entry e;
+    ClearGraspEntry e;
     e.real = true;
     e.intrinsics = k;
     e.record.id = top + "/" + camera + "/" + n;
@@ -210,7 +210,7 @@ void add_real_folder(const fs::path& root, const std::string& top, const fs::pat
 }
 
 void add_synthetic_folder(const std::string& top, const fs::path& dir,
-                          std::vector<Entry>& entries) {
+                          std::vector<ClearGraspEntry>& entries) {
   const std::string object = dir.filename().string();
   const fs::path rgb_dir = dir / "rgb-imgs";
   std::error_code ec;
@@ -220,7 +220,7 @@ void add_synthetic_folder(const std::string& top, const fs::path& dir,
        frame_numbers_of_any({{rgb_dir, "-rgb.jpg"},
                              {dir / "depth-imgs-rectified", "-depth-rectified.exr"},
                              {dir / "segmentation-masks", "-segmentation-mask.png"}})) {
-    Entry e;
+    ClearGraspEntry e;
     e.real = false;
     e.record.id = top + "/" + object + "/" + n;
     e.record.camera = "synthetic";
@@ -237,7 +237,7 @@ void add_synthetic_folder(const std::string& top, const fs::path& dir,
 }
 
 void add_folder(const fs::path& root, const std::string& top, const fs::path& dir,
-                std::vector<Entry>& entries) {
+                std::vector<ClearGraspEntry>& entries) {
   if (is_real(top))
     add_real_folder(root, top, dir, entries);
   else
@@ -261,7 +261,7 @@ std::unique_ptr<Dataset> open_cleargrasp(const DatasetOptions& options) {
                     "synthetic-test) found here");
   }
 
-  std::vector<Entry> entries;
+  std::vector<ClearGraspEntry> entries;
   std::vector<std::string> seen;
   for (std::string subset : selection) {
     while (!subset.empty() && subset.back() == '/') subset.pop_back();
@@ -284,12 +284,14 @@ std::unique_ptr<Dataset> open_cleargrasp(const DatasetOptions& options) {
   }
   // A subset given twice in different spellings ("real-val" and "real-val/d435") must not
   // list a frame twice.
-  std::sort(entries.begin(), entries.end(),
-            [](const Entry& a, const Entry& b) { return a.record.id < b.record.id; });
-  entries.erase(
-      std::unique(entries.begin(), entries.end(),
-                  [](const Entry& a, const Entry& b) { return a.record.id == b.record.id; }),
-      entries.end());
+  std::sort(entries.begin(), entries.end(), [](const ClearGraspEntry& a, const ClearGraspEntry& b) {
+    return a.record.id < b.record.id;
+  });
+  entries.erase(std::unique(entries.begin(), entries.end(),
+                            [](const ClearGraspEntry& a, const ClearGraspEntry& b) {
+                              return a.record.id == b.record.id;
+                            }),
+                entries.end());
   if (entries.empty()) throw IoError(root.string(), "selection holds no frames");
   return std::make_unique<ClearGraspDataset>(std::move(entries));
 }

@@ -121,7 +121,7 @@ std::vector<std::string> object_list(const json& metadata, const std::string& fi
   return result;
 }
 
-struct Entry {
+struct TransCgEntry {
   FrameRecord record;
   const Camera* camera;
   fs::path folder;
@@ -129,7 +129,7 @@ struct Entry {
 
 class TransCgDataset final : public Dataset {
  public:
-  TransCgDataset(std::vector<Entry> entries, std::array<Intrinsics, 2> intrinsics)
+  TransCgDataset(std::vector<TransCgEntry> entries, std::array<Intrinsics, 2> intrinsics)
       : entries_(std::move(entries)), intrinsics_(intrinsics) {}
 
   std::string name() const override { return "transcg"; }
@@ -140,7 +140,7 @@ class TransCgDataset final : public Dataset {
 
  protected:
   void decode_pixels(std::size_t index, const LoadParts& parts, Frame& frame) const override {
-    const Entry& entry = entries_.at(index);
+    const TransCgEntry& entry = entries_.at(index);
     if (parts.rgb) frame.rgb = read_rgb(frame.sources.rgb);
     frame.raw_depth =
         read_depth(frame.sources.raw_depth, entry.camera->units, &frame.raw_non_finite);
@@ -150,7 +150,7 @@ class TransCgDataset final : public Dataset {
   }
 
  private:
-  std::vector<Entry> entries_;
+  std::vector<TransCgEntry> entries_;
   std::array<Intrinsics, 2> intrinsics_;
 };
 
@@ -196,7 +196,7 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
   for (const Camera* c : cameras)
     intrinsics[c->index - 1] = read_intrinsics_npy(root / "camera_intrinsics" / c->intrinsics_file);
 
-  std::vector<Entry> entries;
+  std::vector<TransCgEntry> entries;
   for (const int scene : scenes) {
     const std::string scene_name = "scene" + std::to_string(scene);
     const fs::path scene_dir = root / scene_name;
@@ -210,7 +210,7 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
     for (const Camera* camera : cameras) {
       for (const std::string& perspective :
            perspective_list(scene_metadata, camera->list_key, scene_file.string())) {
-        Entry entry;
+        TransCgEntry entry;
         entry.camera = camera;
         entry.folder = scene_dir / perspective;
         FrameRecord& r = entry.record;

@@ -15,8 +15,7 @@ add_library(hdc_jobs STATIC
   run_outputs.cpp
 )
 hdc_include_root(hdc_jobs jobs)
-target_compile_definitions(hdc_jobs PRIVATE
-  HDC_EVAL_VERSION="${PROJECT_VERSION}" HDC_GIT_COMMIT="${HDC_GIT_COMMIT}")
+hdc_precompile_headers(hdc_jobs base)
 target_link_libraries(hdc_jobs
   PUBLIC hdc_core hdc_metrics hdc_io hdc_model hdc_reports hdc_calib opencv_core
          nlohmann_json::nlohmann_json

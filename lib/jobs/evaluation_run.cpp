@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/atomic_file.h"
+#include "core/build_info.h"
 #include "core/directory_lock.h"
 #include "core/file_error.h"
 #include "io/input_fingerprint.h"
@@ -300,8 +301,8 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
     }
   }
 
-  provenance.hdc_eval_version = HDC_EVAL_VERSION;
-  provenance.git_commit = HDC_GIT_COMMIT;
+  provenance.hdc_eval_version = core::hdc_eval_version();
+  provenance.git_commit = core::git_commit();
   provenance.dataset_root = fs::absolute(selection.root).lexically_normal().string();
   provenance.date = metrics::utc_timestamp();
   provenance.command = args.command;

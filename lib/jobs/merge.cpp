@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/build_info.h"
 #include "io/atomic_file.h"
 #include "io/dataset.h"
 #include "io/path_checks.h"
@@ -159,8 +160,8 @@ MergeResult run_merge(const MergeOptions& options) {
   metrics::write_run_record(out, std::move(order), run);
 
   metrics::Provenance provenance;
-  provenance.hdc_eval_version = HDC_EVAL_VERSION;
-  provenance.git_commit = HDC_GIT_COMMIT;
+  provenance.hdc_eval_version = core::hdc_eval_version();
+  provenance.git_commit = core::git_commit();
   provenance.dataset_root = described.fingerprint.dataset.root.string();
   provenance.date = metrics::utc_timestamp();
   provenance.command = options.command;

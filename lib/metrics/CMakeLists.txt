@@ -23,6 +23,7 @@ add_library(hdc_metrics STATIC
   summary.cpp
 )
 hdc_include_root(hdc_metrics metrics)
+hdc_precompile_headers(hdc_metrics base)
 target_link_libraries(hdc_metrics
   PUBLIC hdc_core hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json
   PRIVATE opencv_photo opencv_flann TBB::tbb)

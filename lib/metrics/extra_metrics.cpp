@@ -7,11 +7,10 @@
 #include "io/normals_reader.h"
 #include "metrics/error.h"
 #include "metrics/metric_keys.h"
+#include "metrics/valid_depth.h"
 
 namespace hdc::metrics {
 namespace {
-
-bool valid(float z) { return std::isfinite(z) && z > 0.0f; }
 
 io::Intrinsics at_scoring_size(const io::Frame& frame, const cv::Size& size) {
   const io::Intrinsics& k = frame.intrinsics;
@@ -117,7 +116,7 @@ ExtraFrameScore score_extras(const io::Frame& frame, const cv::Mat& prediction,
     for (int u = 0; u < prediction.cols; ++u) {
       if (m[u] == 0) continue;
       ++s.curve_pixels;
-      if (!valid(d[u])) continue;
+      if (!valid_depth(d[u])) continue;
       const double ratio = std::max(double(d[u]) / g[u], double(g[u]) / d[u]);
       for (std::size_t t = 0; t < kDeltaCurvePoints; ++t)
         s.curve_within[t] += ratio < delta_curve_threshold(t);

@@ -5,11 +5,10 @@
 
 #include "metrics/compensated_sum.h"
 #include "metrics/error.h"
+#include "metrics/valid_depth.h"
 
 namespace hdc::metrics {
 namespace {
-
-bool valid_depth(float z) { return std::isfinite(z) && z > 0.0f; }
 
 void check_inputs(const cv::Mat& depth, const cv::Mat& set) {
   if (depth.type() != CV_32FC1 || set.type() != CV_8UC1 || depth.size() != set.size())

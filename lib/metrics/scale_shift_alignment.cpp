@@ -4,12 +4,9 @@
 
 #include "metrics/compensated_sum.h"
 #include "metrics/error.h"
+#include "metrics/valid_depth.h"
 
 namespace hdc::metrics {
-namespace {
-bool valid(float z) { return std::isfinite(z) && z > 0.0f; }
-}  // namespace
-
 std::optional<ScaleShift> fit_scale_shift(const cv::Mat& prediction, const cv::Mat& gt,
                                           const cv::Mat& set) {
   if (prediction.type() != CV_32FC1 || gt.type() != CV_32FC1 || set.type() != CV_8UC1 ||
@@ -23,7 +20,7 @@ std::optional<ScaleShift> fit_scale_shift(const cv::Mat& prediction, const cv::M
     const auto* d = prediction.ptr<float>(v);
     const auto* g = gt.ptr<float>(v);
     for (int u = 0; u < set.cols; ++u) {
-      if (m[u] == 0 || !valid(d[u]) || !valid(g[u])) continue;
+      if (m[u] == 0 || !valid_depth(d[u]) || !valid_depth(g[u])) continue;
       sd.add(d[u]);
       sg.add(g[u]);
       ++n;
@@ -37,7 +34,7 @@ std::optional<ScaleShift> fit_scale_shift(const cv::Mat& prediction, const cv::M
     const auto* d = prediction.ptr<float>(v);
     const auto* g = gt.ptr<float>(v);
     for (int u = 0; u < set.cols; ++u) {
-      if (m[u] == 0 || !valid(d[u]) || !valid(g[u])) continue;
+      if (m[u] == 0 || !valid_depth(d[u]) || !valid_depth(g[u])) continue;
       const double a = d[u] - md;
       cov.add(a * (g[u] - mg));
       var.add(a * a);
@@ -57,7 +54,7 @@ cv::Mat apply_scale_shift(const cv::Mat& prediction, const ScaleShift& fit) {
   for (int v = 0; v < out.rows; ++v) {
     auto* d = out.ptr<float>(v);
     for (int u = 0; u < out.cols; ++u)
-      if (valid(d[u])) d[u] = static_cast<float>(fit.scale * d[u] + fit.shift);
+      if (valid_depth(d[u])) d[u] = static_cast<float>(fit.scale * d[u] + fit.shift);
   }
   return out;
 }

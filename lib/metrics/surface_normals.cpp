@@ -7,11 +7,10 @@
 
 #include "metrics/compensated_sum.h"
 #include "metrics/error.h"
+#include "metrics/valid_depth.h"
 
 namespace hdc::metrics {
 namespace {
-
-bool has_depth(float z) { return std::isfinite(z) && z > 0.0f; }
 
 bool nonzero(const cv::Vec3f& n) { return n[0] != 0.0f || n[1] != 0.0f || n[2] != 0.0f; }
 
@@ -35,8 +34,8 @@ cv::Mat normals_from_depth(const cv::Mat& depth, const io::Intrinsics& k) {
     const auto* down = depth.ptr<float>(v + 1);
     auto* out = normals.ptr<cv::Vec3f>(v);
     for (int u = 1; u + 1 < depth.cols; ++u) {
-      if (!has_depth(row[u]) || !has_depth(row[u - 1]) || !has_depth(row[u + 1]) ||
-          !has_depth(up[u]) || !has_depth(down[u]))
+      if (!valid_depth(row[u]) || !valid_depth(row[u - 1]) || !valid_depth(row[u + 1]) ||
+          !valid_depth(up[u]) || !valid_depth(down[u]))
         continue;
       const Point l = point(u - 1, v), r = point(u + 1, v), t = point(u, v - 1),
                   b = point(u, v + 1);

@@ -46,6 +46,7 @@ add_library(hdc_model STATIC
 # Public: "model/..." (cmake/HdcIncludeRoot.cmake); private: this folder (for "engine/..." and
 # "kernels/...").
 hdc_include_root(hdc_model model)
+hdc_precompile_headers(hdc_model model)
 target_include_directories(hdc_model PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hdc_model
   PUBLIC hdc_core Eigen3::Eigen nlohmann_json::nlohmann_json

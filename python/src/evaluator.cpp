@@ -15,6 +15,7 @@
 
 #include "arrays.h"
 #include "bindings.h"
+#include "core/build_info.h"
 #include "frame_object.h"
 #include "io/prediction_store.h"
 #include "json_values.h"
@@ -135,8 +136,8 @@ class Evaluator {
 
   metrics::Provenance provenance(const std::string& command) const {
     metrics::Provenance p;
-    p.hdc_eval_version = HDC_EVAL_VERSION;
-    p.git_commit = HDC_GIT_COMMIT;
+    p.hdc_eval_version = hdc::core::hdc_eval_version();
+    p.git_commit = hdc::core::git_commit();
     if (selection_) p.dataset_root = fs::absolute(selection_->root).lexically_normal().string();
     p.command = command;
     return p;

@@ -3,10 +3,11 @@
 #include <pybind11/pybind11.h>
 
 #include "bindings.h"
+#include "core/build_info.h"
 
 PYBIND11_MODULE(_native, m) {
   m.doc() = "hdc-eval's C++ readers, protocols, scoring and CPU model runner";
-  m.attr("__version__") = HDC_EVAL_VERSION;
+  m.attr("__version__") = hdc::core::hdc_eval_version();
   hdc::python::register_errors(m);
   hdc::python::register_protocols(m);
   hdc::python::register_datasets(m);

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <iostream>
+#include <numbers>
 
 #include "tabletop_frames.h"
 
@@ -13,8 +14,6 @@ namespace {
 
 using testing::InjectedErrors;
 using testing::make_tabletop_frame;
-
-constexpr double kPi = 3.14159265358979323846;
 
 io::Frame make_frame_of(const cv::Mat& gt, const cv::Mat& raw, const io::Intrinsics& k) {
   io::Frame f;
@@ -51,10 +50,10 @@ TEST(CalibDepthAlignment, RecoversRigidMotionOfTheRawCamera) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(a.translation_m[i], e.translation_m[i], 0.001) << i;
   // The rotation axis too, not just the angle.
   const double n = std::sqrt(0.3 * 0.3 + 0.8 * 0.8 + 0.5 * 0.5);
-  const double rad = 1.5 * kPi / 180.0;
-  EXPECT_NEAR(a.angle_axis[0], rad * 0.3 / n, 0.1 * kPi / 180.0);
-  EXPECT_NEAR(a.angle_axis[1], rad * -0.8 / n, 0.1 * kPi / 180.0);
-  EXPECT_NEAR(a.angle_axis[2], rad * 0.5 / n, 0.1 * kPi / 180.0);
+  const double rad = 1.5 * std::numbers::pi / 180.0;
+  EXPECT_NEAR(a.angle_axis[0], rad * 0.3 / n, 0.1 * std::numbers::pi / 180.0);
+  EXPECT_NEAR(a.angle_axis[1], rad * -0.8 / n, 0.1 * std::numbers::pi / 180.0);
+  EXPECT_NEAR(a.angle_axis[2], rad * 0.5 / n, 0.1 * std::numbers::pi / 180.0);
   EXPECT_NEAR(a.scale, 1.0, 0.002);
   EXPECT_GT(a.rms_before_mm, 3.0 * a.rms_after_mm);
   EXPECT_LT(a.rms_after_mm, 2.0);

@@ -23,7 +23,7 @@ std::unique_ptr<io::Dataset> open_sample(const std::string& subset) {
   return io::open_dataset(options);
 }
 
-void print(const FrameAlignment& a) {
+void print_details(const FrameAlignment& a) {
   std::cout << a.frame_id << ": " << to_string(a.status) << "\n  depth "
             << to_string(a.depth.status) << " valid " << a.depth.valid_pixels << " rot "
             << a.depth.rotation_deg << " deg trans " << a.depth.translation_mm << " mm scale "
@@ -73,7 +73,7 @@ TEST(CalibRealClearGrasp, EveryCheckOnRealD435Frames) {
   for (std::size_t i = 0; i < dataset->size(); ++i) {
     const io::Frame frame = dataset->load(i);
     const FrameAlignment a = check_frame(frame);
-    print(a);
+    print_details(a);
     consistency.add(frame.id, frame.camera, frame.intrinsics);
     EXPECT_FALSE(a.depth.units.finding) << a.frame_id;  // metres in both
     EXPECT_NEAR(a.depth.units.ratio, 1.0, 0.01) << a.frame_id;
@@ -102,7 +102,7 @@ TEST(CalibRealClearGrasp, SyntheticFramesAreExactlyAligned) {
   if (!dataset) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is absent";
   for (std::size_t i = 0; i < dataset->size(); ++i) {
     const FrameAlignment a = check_frame(dataset->load(i));
-    print(a);
+    print_details(a);
     // The input depth is the GT with the object removed: no motion and no scale at all.
     ASSERT_EQ(a.depth.status, CheckStatus::ok) << a.depth.reason;
     EXPECT_LT(a.depth.rotation_deg, 1e-3);

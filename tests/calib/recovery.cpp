@@ -4,12 +4,11 @@
 #include <cmath>
 #include <iomanip>
 #include <iterator>
+#include <numbers>
 #include <sstream>
 
 namespace hdc::calib::testing {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Matrix3d rotation_of(const std::array<double, 3>& w) {
   const Eigen::Vector3d v(w[0], w[1], w[2]);
@@ -17,7 +16,9 @@ Eigen::Matrix3d rotation_of(const std::array<double, 3>& w) {
                           : Eigen::AngleAxisd(v.norm(), v.normalized()).toRotationMatrix();
 }
 
-double angle_deg(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).angle() * 180.0 / kPi; }
+double angle_deg(const Eigen::Matrix3d& r) {
+  return Eigen::AngleAxisd(r).angle() * 180.0 / std::numbers::pi;
+}
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream s;
@@ -38,10 +39,11 @@ bool depth_error_visible(const GeneratedFrame& g, const FrameAlignment& a, const
   const AlignmentThresholds limits;
   if (a.depth.status == CheckStatus::ok && !a.depth.unobserved.empty()) {
     const Eigen::Matrix3d r_inj =
-        Eigen::AngleAxisd(e.rotation_deg * kPi / 180.0, e.rotation_axis.normalized()).matrix();
+        Eigen::AngleAxisd(e.rotation_deg * std::numbers::pi / 180.0, e.rotation_axis.normalized())
+            .matrix();
     const Eigen::Vector3d& n = g.table_normal;
     const double tilt =
-        std::acos(std::clamp(n.dot(r_inj.transpose() * n), -1.0, 1.0)) * 180.0 / kPi;
+        std::acos(std::clamp(n.dot(r_inj.transpose() * n), -1.0, 1.0)) * 180.0 / std::numbers::pi;
     const double offset =
         (g.table_offset_m - n.dot(e.translation_m)) / e.depth_scale - g.table_offset_m;
     return tilt > limits.rot_deg + t.rot_deg ||
@@ -61,7 +63,8 @@ bool depth_matches(const GeneratedFrame& g, const FrameAlignment& a, const Toler
     return false;
   }
   const Eigen::Matrix3d r_inj =
-      Eigen::AngleAxisd(e.rotation_deg * kPi / 180.0, e.rotation_axis.normalized()).matrix();
+      Eigen::AngleAxisd(e.rotation_deg * std::numbers::pi / 180.0, e.rotation_axis.normalized())
+          .matrix();
   const Eigen::Matrix3d r_rec = rotation_of(d.angle_axis);
   const Eigen::Vector3d t_inj = e.translation_m;
   const Eigen::Vector3d t_rec(d.translation_m[0], d.translation_m[1], d.translation_m[2]);
@@ -84,7 +87,8 @@ bool depth_matches(const GeneratedFrame& g, const FrameAlignment& a, const Toler
     const Eigen::Vector3d& n = g.table_normal;
     const double off = g.table_offset_m;
     const Eigen::Vector3d n_inj = r_inj.transpose() * n, n_rec = r_rec.transpose() * n;
-    const double tilt = std::acos(std::clamp(n_inj.dot(n_rec), -1.0, 1.0)) * 180.0 / kPi;
+    const double tilt =
+        std::acos(std::clamp(n_inj.dot(n_rec), -1.0, 1.0)) * 180.0 / std::numbers::pi;
     const double o_inj = (off - n.dot(t_inj)) / s_rel_inj, o_rec = (off - n.dot(t_rec)) / s_rel_rec;
     *detail += ", plane tilt error " + fmt(tilt) + " deg, offset error " +
                fmt((o_rec - o_inj) * 1000, 2) + " mm";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "io/synth.h"
 #include "io/synth_random.h"
@@ -12,7 +13,6 @@ namespace hdc::calib::testing {
 namespace {
 
 namespace synth = io::synth;
-constexpr double kPi = 3.14159265358979323846;
 
 io::Intrinsics layout_intrinsics(Layout layout, int width, int height) {
   const io::Intrinsics full = layout == Layout::kClearGraspReal
@@ -51,7 +51,7 @@ synth::Scene make_scene(const SceneSpec& spec) {
     switch (s.type) {
       case synth::ShapeType::kBox:
         s.half_extents = {rng.uniform(lo, hi), rng.uniform(lo, hi), rng.uniform(lo, hi + 0.02)};
-        s.yaw = rng.uniform(0, kPi);
+        s.yaw = rng.uniform(0, std::numbers::pi);
         footprint = std::hypot(s.half_extents.x(), s.half_extents.y());
         break;
       case synth::ShapeType::kCylinder: {
@@ -87,8 +87,9 @@ synth::Scene make_scene(const SceneSpec& spec) {
 
 synth::Camera make_camera(const SceneSpec& spec) {
   synth::detail::Sequence rng(synth::detail::hash(spec.seed, 0xca3e));
-  const double azimuth = rng.uniform(0, 2 * kPi);
-  const double elevation = rng.uniform(spec.min_elevation_deg, spec.max_elevation_deg) * kPi / 180;
+  const double azimuth = rng.uniform(0, 2 * std::numbers::pi);
+  const double elevation =
+      rng.uniform(spec.min_elevation_deg, spec.max_elevation_deg) * std::numbers::pi / 180;
   const double distance = rng.uniform(spec.min_distance_m, spec.max_distance_m);
   const Eigen::Vector3d target(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 0.02);
   const Eigen::Vector3d eye =
@@ -170,7 +171,7 @@ Injection random_injection(ErrorKind kind, std::uint64_t seed) {
   };
   auto shift = [&] {
     const double magnitude = rng.uniform(1.0, 5.0);
-    const double angle = rng.uniform(0, 2 * kPi);
+    const double angle = rng.uniform(0, 2 * std::numbers::pi);
     e.dx_px = magnitude * std::cos(angle);
     e.dy_px = magnitude * std::sin(angle);
   };
@@ -233,7 +234,8 @@ GeneratedFrame generate_frame(const SceneSpec& spec, const Injection& e) {
   if (e.rotation_deg != 0.0 || e.translation_m.norm() > 0.0) {
     Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
     motion.linear() =
-        Eigen::AngleAxisd(e.rotation_deg * kPi / 180.0, e.rotation_axis.normalized()).matrix();
+        Eigen::AngleAxisd(e.rotation_deg * std::numbers::pi / 180.0, e.rotation_axis.normalized())
+            .matrix();
     motion.translation() = e.translation_m;
     synth::Camera raw_camera = camera;
     raw_camera.world_from_camera = camera.world_from_camera * motion;

@@ -5,14 +5,13 @@
 
 #include <cmath>
 #include <iostream>
+#include <numbers>
 
 #include "calib/frame_alignment.h"
 #include "io/synth.h"
 
 namespace hdc::calib {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 struct SynthFrame {
   io::synth::Scene scene;
@@ -58,7 +57,7 @@ TEST(CalibSynthFrames, RecoversRawCameraMotion) {
   const Eigen::Vector3d axis = Eigen::Vector3d(0.2, 0.9, -0.4).normalized();
   const Eigen::Vector3d t(0.010, -0.005, 0.0045);
   Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
-  motion.linear() = Eigen::AngleAxisd(1.5 * kPi / 180.0, axis).toRotationMatrix();
+  motion.linear() = Eigen::AngleAxisd(1.5 * std::numbers::pi / 180.0, axis).toRotationMatrix();
   motion.translation() = t;
   io::synth::Camera raw_camera = f.camera;
   raw_camera.world_from_camera = f.camera.world_from_camera * motion;
@@ -132,7 +131,7 @@ TEST(SynthIntersect, BoxFaceAndNormal) {
   box.type = io::synth::ShapeType::kBox;
   box.center = {0.0, 0.0, 0.1};
   box.half_extents = {0.05, 0.05, 0.1};
-  box.yaw = kPi / 2;  // a quarter turn: the same box
+  box.yaw = std::numbers::pi / 2;  // a quarter turn: the same box
   double t = 0.0;
   Eigen::Vector3d n;
   ASSERT_TRUE(io::synth::intersect(box, {0.0, 0.0, 1.0}, {0.0, 0.0, -1.0}, &t, &n));

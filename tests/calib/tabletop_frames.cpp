@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -10,8 +11,6 @@
 
 namespace hdc::calib::testing {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 struct Hit {
   double t = std::numeric_limits<double>::infinity();
@@ -144,7 +143,8 @@ io::Frame make_tabletop_frame(const InjectedErrors& e, int width, int height) {
 
   Eigen::Vector3d axis(e.rotation_axis[0], e.rotation_axis[1], e.rotation_axis[2]);
   axis.normalize();
-  const Eigen::Matrix3d motion_r = Eigen::AngleAxisd(e.rotation_deg * kPi / 180.0, axis).matrix();
+  const Eigen::Matrix3d motion_r =
+      Eigen::AngleAxisd(e.rotation_deg * std::numbers::pi / 180.0, axis).matrix();
   const Eigen::Vector3d motion_t(e.translation_m[0], e.translation_m[1], e.translation_m[2]);
   View raw_view = gt;
   raw_view.world_from_camera = gt.world_from_camera * motion_r;

@@ -16,12 +16,7 @@ using hdc::test::hdc_eval_exe;
 using hdc::test::run_command;
 using hdc::test::TempDir;
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using hdc::test::read_text;
 
 class EvaluationReport : public ::testing::Test {
  protected:

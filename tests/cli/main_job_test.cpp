@@ -26,12 +26,7 @@ using hdc::test::run_command;
 using hdc::test::source_dir;
 using hdc::test::TempDir;
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using hdc::test::read_text;
 
 nlohmann::json summary_without_provenance(const fs::path& out) {
   nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));

@@ -11,6 +11,7 @@
 #include "io/load_policy.h"
 #include "io/npy.h"
 #include "io/synth.h"
+#include "support/json_files.h"
 #include "support/test_support.h"
 
 namespace hdc::io {
@@ -42,8 +43,8 @@ void truncate_file(const fs::path& p, double keep) {
       << bytes.substr(0, static_cast<std::size_t>(bytes.size() * keep));
 }
 
-json read_json_file(const fs::path& p) { return json::parse(std::ifstream(p)); }
-void write_json_file(const fs::path& p, const json& j) { std::ofstream(p) << j.dump(); }
+using test::read_json_file;
+using test::write_json_file;
 
 class TransCgBadInput : public ::testing::Test {
  protected:

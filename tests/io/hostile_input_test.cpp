@@ -19,6 +19,7 @@
 #include "io/path_checks.h"
 #include "io/synth.h"
 #include "support/error_of.h"
+#include "support/json_files.h"
 #include "support/test_support.h"
 
 namespace hdc::io {
@@ -32,8 +33,8 @@ bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-json read_json_file(const fs::path& p) { return json::parse(std::ifstream(p)); }
-void write_json_file(const fs::path& p, const json& j) { std::ofstream(p) << j.dump(); }
+using test::read_json_file;
+using test::write_json_file;
 
 // Point 7: libjpeg fills a truncated JPEG with grey and reports success; we must not.
 TEST(HostileInput, TruncatedJpegIsAnError) {

@@ -1,8 +1,5 @@
 #include "job_fixture.h"
 
-#include <fstream>
-#include <sstream>
-
 #include "io/synth.h"
 #include "support/test_support.h"
 
@@ -29,13 +26,6 @@ const io::DatasetOptions& small_transcg() {
 
 std::filesystem::path demo_weights(const std::string& name) {
   return source_dir() / "data/demo-weights" / name;
-}
-
-std::string read_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 }  // namespace hdc::test

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "io/dataset.h"
+#include "support/test_support.h"  // read_text, TempDir
 
 namespace hdc::test {
 
@@ -13,7 +14,5 @@ const io::DatasetOptions& small_transcg();
 
 // data/demo-weights/<name> in the source tree.
 std::filesystem::path demo_weights(const std::string& name);
-
-std::string read_text(const std::filesystem::path& path);
 
 }  // namespace hdc::test

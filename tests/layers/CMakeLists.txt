@@ -46,7 +46,7 @@ hdc_include_visibility_test(hdc-eval SEES ${cli} ${jobs} ${model} ${reports}
 hdc_include_visibility_test(hdc_test_support SEES ${support}
   HIDES ${core} ${io} ${reports})
 # A test program sees what its LIBS give it, nothing more.
-hdc_include_visibility_test(reports_svg_plot_test SEES ${support} ${reports} ${metrics}
+hdc_include_visibility_test(reports_tests SEES ${support} ${reports} ${metrics}
   HIDES ${calib} ${model} ${jobs} ${cli})
 if(HDC_PYTHON_MODULE)
   # python/ is added after tests/: the target's properties are read at generate time.

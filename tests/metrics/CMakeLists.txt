@@ -1,17 +1,14 @@
-hdc_add_gtest(metrics_core_test
+# One program for the metrics tests, one for those that drive python3 (label python).
+hdc_add_gtest(metrics_tests
   SOURCES frame_metrics_test.cpp protocol_test.cpp accumulator_test.cpp prediction_shape_test.cpp
-  LIBS hdc_metrics opencv_imgproc)
-hdc_add_gtest(metrics_prediction_store_test
-  SOURCES prediction_store_test.cpp
-  LIBS hdc_io)
-hdc_add_gtest(metrics_evaluation_test
-  SOURCES evaluation_test.cpp run_journal_inputs_test.cpp
-  LIBS hdc_metrics opencv_imgproc)
-hdc_add_gtest(metrics_cli_test
-  SOURCES cli_test.cpp
-  LIBS hdc_io nlohmann_json::nlohmann_json)
-hdc_add_gtest(metrics_python_parity_test
-  SOURCES python_parity_test.cpp
+          prediction_store_test.cpp evaluation_test.cpp run_journal_inputs_test.cpp cli_test.cpp
+          geometry_metrics_test.cpp gt_normals_test.cpp extra_metrics_cli_test.cpp
+  LIBS hdc_metrics hdc_io opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+# Against numpy / OpenCV re-implementations of the upstream rules, and the 3D, normal, boundary
+# and aligned metrics' parity.
+hdc_add_gtest(metrics_python_tests
+  SOURCES python_parity_test.cpp geometry_parity_test.cpp
+  LIBS hdc_metrics nlohmann_json::nlohmann_json
   LABELS python)
 
 # Throughput benchmark (frames/s on synthetic TransCG data); compare with
@@ -21,18 +18,3 @@ if(HDC_BUILD_BENCHMARKS)
   add_executable(bench_metrics bench_metrics.cpp)
   target_link_libraries(bench_metrics PRIVATE hdc_metrics hdc_io benchmark::benchmark)
 endif()
-
-# Known answers for the 3D, normal, boundary and aligned metrics (issue 17).
-hdc_add_gtest(metrics_geometry_test
-  SOURCES geometry_metrics_test.cpp
-  LIBS hdc_metrics)
-hdc_add_gtest(metrics_gt_normals_test
-  SOURCES gt_normals_test.cpp
-  LIBS hdc_metrics opencv_imgcodecs)
-hdc_add_gtest(metrics_geometry_parity_test
-  SOURCES geometry_parity_test.cpp
-  LIBS hdc_metrics nlohmann_json::nlohmann_json
-  LABELS python)
-hdc_add_gtest(metrics_extra_cli_test
-  SOURCES extra_metrics_cli_test.cpp
-  LIBS hdc_io nlohmann_json::nlohmann_json)

@@ -272,12 +272,7 @@ TEST(Evaluation, BadRequestsAreClearErrors) {
   EXPECT_THROW(evaluate(dataset, methods(), all_out), MetricsError);
 }
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using hdc::test::read_text;
 
 TEST(OutputWriter, WritesTheOutdirContract) {
   const MemoryDataset dataset(5, -1);

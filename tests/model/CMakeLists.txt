@@ -3,17 +3,20 @@
 hdc_add_gtest(hdc_model_tests
   SOURCES layers_test.cpp swin_window_test.cpp mamba_test.cpp weights_test.cpp golden_test.cpp
     runner_test.cpp run_options_test.cpp
-  LIBS hdc_model hdf5::hdf5)
+  LIBS hdc_model hdf5::hdf5
+  PCH test_model)
 
 # Its own program: it replaces operator new to count the allocations of a planned pass.
 hdc_add_gtest(hdc_model_memory_plan_tests
   SOURCES memory_plan_test.cpp
-  LIBS hdc_model hdf5::hdf5)
+  LIBS hdc_model hdf5::hdf5
+  PCH test_model)
 
 # Reads oneDNN's verbose trace of a pass (links oneDNN's C API for dnnl_set_verbose).
 hdc_add_gtest(hdc_model_weight_transform_tests
   SOURCES weight_transform_test.cpp
-  LIBS hdc_model hdf5::hdf5 hdc_dnnl)
+  LIBS hdc_model hdf5::hdf5 hdc_dnnl
+  PCH test_model)
 
 # Parity with the upstream PyTorch code (converter + runner on the shared fixtures), the
 # full-width goldens made at test time, and the run-model command; these drive python/torch.

@@ -7,20 +7,13 @@
 
 #include "model/model.h"
 #include "model/weights_file.h"
+#include "model_test_support.h"
 #include "support/test_support.h"
 
 namespace hdc::model {
 namespace {
 
-double max_abs_diff(const Tensor& a, const Tensor& b) {
-  EXPECT_EQ(a.shape(), b.shape());
-  double m = 0.0;
-  for (std::int64_t i = 0; i < std::min(a.size(), b.size()); ++i) {
-    if (!std::isfinite(a[i])) return INFINITY;
-    m = std::max(m, static_cast<double>(std::fabs(a[i] - b[i])));
-  }
-  return m;
-}
+using model_tests::max_abs_diff;
 
 class ReducedGolden : public testing::TestWithParam<std::string> {};
 

@@ -17,6 +17,7 @@
 #include "model/memory_plan.h"
 #include "model/model.h"
 #include "model/weights_file.h"
+#include "model_test_support.h"
 #include "support/test_support.h"
 
 // Counts the large allocations made through operator new while counting is on (the buffers a
@@ -187,9 +188,7 @@ TEST(PassMemory, ReplayFollowsThePlanAndLeavesItAtTheFirstDifference) {
   EXPECT_EQ(other.arena_blocks_held(), 0u);
 }
 
-std::filesystem::path golden(const std::string& name) {
-  return hdc::test::source_dir() / "tests" / "model" / "golden" / name;
-}
+using model_tests::golden;
 
 bool bit_identical(const Tensor& a, const Tensor& b) {
   return a.shape() == b.shape() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;

@@ -8,14 +8,13 @@
 #include <string>
 
 #include "model/model.h"
+#include "model_test_support.h"
 #include "support/test_support.h"
 
 namespace hdc::model {
 namespace {
 
-std::filesystem::path golden(const std::string& name) {
-  return hdc::test::source_dir() / "tests" / "model" / "golden" / name;
-}
+using model_tests::golden;
 
 // The ModelError's message, or "" when none is thrown.
 template <class F>

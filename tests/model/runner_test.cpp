@@ -15,6 +15,7 @@
 #include "model/forward_stats.h"
 #include "model/model.h"
 #include "model/weights_file.h"
+#include "model_test_support.h"
 #include "support/test_support.h"
 
 namespace hdc::model {
@@ -51,13 +52,7 @@ Tensor reference_conv(const Tensor& x, const Tensor& wt, const std::vector<float
   return y;
 }
 
-double max_abs_diff(const Tensor& a, const Tensor& b) {
-  EXPECT_EQ(a.shape(), b.shape());
-  double m = 0.0;
-  for (std::int64_t i = 0; i < std::min(a.size(), b.size()); ++i)
-    m = std::max(m, static_cast<double>(std::fabs(a[i] - b[i])));
-  return m;
-}
+using model_tests::max_abs_diff;
 
 TEST(RunnerConv, WinogradSizedLayerWithResidualAndReluMatchesPlainLoops) {
   // 48 channels on 40x40 takes the Winograd path where the CPU has one; residual before ReLU
@@ -314,9 +309,7 @@ TEST(RunnerStats, ConvFlopAndCallsAreCounted) {
   EXPECT_GE(stats.total_seconds(), 0.0);
 }
 
-std::filesystem::path golden(const std::string& name) {
-  return hdc::test::source_dir() / "tests" / "model" / "golden" / name;
-}
+using model_tests::golden;
 
 bool bit_identical(const Tensor& a, const Tensor& b) {
   return a.shape() == b.shape() &&

@@ -10,14 +10,13 @@
 
 #include "model/model.h"
 #include "model/weights_file.h"
+#include "model_test_support.h"
 #include "support/test_support.h"
 
 namespace hdc::model {
 namespace {
 
-std::filesystem::path golden(const std::string& name) {
-  return hdc::test::source_dir() / "tests" / "model" / "golden" / name;
-}
+using model_tests::golden;
 
 const char* kTdc = "hdcnet-smfm0-btmfm0-240x320.h5";   // arch tdcnet, reduced widths
 const char* kFull = "hdcnet-smfm1-btmfm1-240x320.h5";  // arch hdcnet, both modules

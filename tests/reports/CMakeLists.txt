@@ -1,5 +1,5 @@
-hdc_add_gtest(reports_tables_test SOURCES tables_test.cpp LIBS hdc_reports nlohmann_json::nlohmann_json)
-hdc_add_gtest(reports_statistics_test SOURCES statistics_test.cpp LIBS hdc_reports)
-hdc_add_gtest(reports_error_map_test SOURCES error_map_test.cpp LIBS hdc_reports opencv_imgcodecs)
-hdc_add_gtest(reports_html_test SOURCES html_report_test.cpp LIBS hdc_reports opencv_imgcodecs)
-hdc_add_gtest(reports_svg_plot_test SOURCES svg_plot_test.cpp LIBS hdc_reports)
+# One program for the report tests (tables, statistics, error maps, HTML, SVG plots).
+hdc_add_gtest(reports_tests
+  SOURCES tables_test.cpp statistics_test.cpp error_map_test.cpp html_report_test.cpp
+          svg_plot_test.cpp
+  LIBS hdc_reports nlohmann_json::nlohmann_json opencv_imgcodecs)

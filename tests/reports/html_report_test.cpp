@@ -113,8 +113,6 @@ class ReportsHtml : public ::testing::Test {
   fs::path html_;
 };
 
-}  // namespace
-
 TEST_F(ReportsHtml, ScreenshotIsNotBlank) {
   std::string out;
   const fs::path shot = temp_ / "shot.png";
@@ -256,3 +254,5 @@ TEST_F(ReportsHtml, ClickOnAFrameRowShowsItsPanel) {
   const std::size_t end = dom.find("</div>", viewer);
   EXPECT_NE(dom.substr(viewer, end - viewer).find("data:image/png;base64,"), std::string::npos);
 }
+
+}  // namespace

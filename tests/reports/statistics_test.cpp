@@ -18,7 +18,7 @@ using namespace hdc::reports;
 
 namespace {
 
-EvalRun run_a() { return load_eval_run(hdc::test::source_dir() / "tests/reports/data/eval_a"); }
+EvalRun one_run_a() { return load_eval_run(hdc::test::source_dir() / "tests/reports/data/eval_a"); }
 
 }  // namespace
 
@@ -82,7 +82,7 @@ TEST(ReportsStatistics, BootstrapRejectsBadInput) {
 }
 
 TEST(ReportsStatistics, MethodIntervalsUseScoredFramesOnly) {
-  const EvalRun run = run_a();
+  const EvalRun run = one_run_a();
   const MethodIntervals mi = bootstrap_method(run, "HDCNet", {});
   EXPECT_EQ(mi.frames, 5u);  // 6 frames, one with an empty mask
   // The per-frame values are base * {0.8, 0.9, 1.0, 1.1, 1.2}: mean = base = summary.json value.
@@ -94,7 +94,7 @@ TEST(ReportsStatistics, MethodIntervalsUseScoredFramesOnly) {
 }
 
 TEST(ReportsStatistics, PairedDifferenceOnCommonFrames) {
-  const EvalRun run = run_a();
+  const EvalRun run = one_run_a();
   const PairedDifference d = paired_difference(run, "DFNet", "HDCNet", {});
   EXPECT_EQ(d.frames, 5u);
   // Frame-wise difference is (0.0182 - 0.0121) * factor, mean 0.0061, always positive.
@@ -108,7 +108,7 @@ TEST(ReportsStatistics, PairedDifferenceOnCommonFrames) {
 }
 
 TEST(ReportsStatistics, BreakdownsByCameraAndSceneType) {
-  const EvalRun run = run_a();
+  const EvalRun run = one_run_a();
   const auto by_camera = breakdown(run, GroupBy::Camera);
   // HDCNet scored frames in order get factors .8, .9, 1.0, 1.1, 1.2 (the empty-mask frame none):
   // d435: scene1/0 (.8), scene7/2 (1.0), scene9/4 (1.1); l515: scene1/0 (.9), scene9/4 (1.2).
@@ -176,5 +176,5 @@ TEST(ReportsStatistics, BreakdownByObjectCountsAFrameForEachOfItsObjects) {
     if (g.method == "HDCNet") order.push_back(g.group);
   EXPECT_EQ(order, (std::vector<std::string>{"2", "3", "5", "10", "b"}));
   // The bundled run (frames.csv without the column) has no object groups.
-  EXPECT_TRUE(breakdown(run_a(), GroupBy::Object).empty());
+  EXPECT_TRUE(breakdown(one_run_a(), GroupBy::Object).empty());
 }

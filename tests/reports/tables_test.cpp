@@ -24,12 +24,7 @@ namespace {
 fs::path data_dir() { return hdc::test::source_dir() / "tests/reports/data"; }
 fs::path golden_dir() { return hdc::test::source_dir() / "tests/reports/golden"; }
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using hdc::test::read_text;
 
 // Compares with a committed golden file; HDC_UPDATE_GOLDEN=1 rewrites it instead (then review
 // the diff by hand before committing).

@@ -4,7 +4,9 @@
 
 #include <array>
 #include <cstdio>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 namespace hdc::test {
@@ -19,6 +21,13 @@ std::optional<std::filesystem::path> shared_fixture(const std::string& relative)
 std::filesystem::path source_dir() { return HDC_SOURCE_DIR; }
 std::string python3() { return HDC_PYTHON3; }
 std::string hdc_eval_exe() { return HDC_EVAL_EXE; }
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
 
 int run_command(const std::string& command, std::string* output) {
   FILE* pipe = popen((command + " 2>&1").c_str(), "r");

@@ -18,6 +18,9 @@ std::filesystem::path source_dir();
 std::string python3();
 std::string hdc_eval_exe();
 
+// The whole file's bytes ("" where it cannot be read).
+std::string read_text(const std::filesystem::path& path);
+
 // Runs a shell command, returns its exit status; stdout+stderr are captured into `output`.
 int run_command(const std::string& command, std::string* output = nullptr);
 
