@@ -29,5 +29,7 @@ hdc_add_gtest(hdc_model_python_tests
 # ("engine/...", "kernels/..."), which other targets do not.
 foreach(t hdc_model_tests hdc_model_memory_plan_tests hdc_model_weight_transform_tests
     hdc_model_python_tests)
-  target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/lib/model)
+  if(TARGET ${t})  # the sanitizer tree has no python-labelled programs
+    target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/lib/model)
+  endif()
 endforeach()
