@@ -39,7 +39,7 @@ struct EvaluationArgs {
   bool restart = false;
   double checkpoint_seconds = 10.0;  // finished frames are made durable at least this often
   bool report = true;
-  bool extra_metrics = false;  // 3D, normals, boundary, delta curve (issue 17)
+  bool extra_metrics = false;  // 3D, normals, boundary, delta curve
   bool aligned = false;        // also the scale/shift-aligned metrics (implies extra_metrics)
 };
 

@@ -1,4 +1,4 @@
-// Where every frame of a method went (issue 17: every table states it): frames in the
+// Where every frame of a method went (every table states it): frames in the
 // selection, scored, with an empty mask, skipped (with the reasons) and invalid prediction
 // pixels. Used by the accounting table (reports/extra_tables.h) and under the main and
 // ablation tables (reports/table.h).

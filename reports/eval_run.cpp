@@ -69,7 +69,7 @@ double parse_cell(const std::string& cell, const std::string& file, std::size_t 
 
 void require_header(const CsvTable& table, const std::vector<std::string>& expected,
                     const std::string& file) {
-  // Columns added after the expected ones (e.g. the extra metrics of issue 17) are allowed:
+  // Columns added after the expected ones (e.g. the extra metrics) are allowed:
   // consumers of the contract read the columns they know, by position.
   if (table.header.size() < expected.size() ||
       !std::equal(expected.begin(), expected.end(), table.header.begin())) {

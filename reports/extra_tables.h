@@ -1,4 +1,4 @@
-// The report's tables beyond the paper layout (issue 17), read from each run's summary.json and
+// The report's tables beyond the paper layout, read from each run's summary.json and
 // per_frame.csv: accounting (frames in the selection, scored, empty mask, skipped with reasons,
 // invalid predictions), the extra metrics (3D, normals, boundary; absent ones with their
 // reason, never zeros), the scale/shift-aligned metrics beside the absolute ones, and the

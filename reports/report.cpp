@@ -145,7 +145,7 @@ void write_report(std::vector<EvalRun> runs, const ReportOptions& options,
       }
   write_file_atomic(out_dir / "depth_bins.csv", bins);
 
-  // Accounting, extra and aligned metrics, known vs novel objects (issue 17).
+  // Accounting, extra and aligned metrics, known vs novel objects.
   const ExtraTables extra = build_extra_tables(data.runs);
   data.extra_html = extra.html;
   write_file_atomic(out_dir / "accounting.csv", extra.accounting_csv);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A real Slurm check of the README's job array, merge and recovery lines (issue 18): installs
+# A real Slurm check of the README's job array, merge and recovery lines: installs
 # Debian's slurmctld, slurmd, slurm-client and munge if needed, starts a single-node cluster
 # whose every file (config, key, sockets, state, logs) lives in a temporary folder (nothing under
 # /etc is changed), runs the README's blocks as they are written on a small synthetic TransCG

@@ -5,7 +5,7 @@ OpenCV inpainting and reference-model predictions (weights format v1 files).
   /usr/bin/python3 tools/eval_transcg.py --root DIR [--split all] [--weights NAME=FILE.h5 ...]
       [--depth-max 1.5] [--json OUT.json]
 
-Protocol (shared/spec/protocols.md): RGB/raw/GT/mask resized to 320x240 with the floor nearest
+Protocol (datasets.md, `transcg`): RGB/raw/GT/mask resized to 320x240 with the floor nearest
 rule; raw and GT outside [0.3, depth-max] m -> 0; M = mask AND GT >= 0.01 (whole image: GT >=
 0.01); per-frame RMSE, REL, MAE, delta 1.05/1.10/1.25 (%), dataset value = mean over frames with
 a non-empty M. Model input follows the model input conventions (RGB bilinear /255, the prepared

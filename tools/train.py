@@ -7,7 +7,7 @@
 
 Defaults are the paper's settings: AdamW, lr 1e-3, batch 8, 40 epochs, 320x240 input (RGB
 bilinear /255, depth/GT/mask nearest, depth in metres). Loss: masked MSE over the object mask
-with GT >= 0.01 m, plus --normal-weight times the normal loss (shared/spec/protocols.md).
+with GT >= 0.01 m, plus --normal-weight times the normal loss.
 --val-split validates after epochs with hdc_eval.Evaluator (the main job's readers, input
 preparation and scoring, so the numbers are what `hdc-eval --weights` gives) when the hdc_eval
 module is importable (PYTHONPATH=build/python).

@@ -247,7 +247,7 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   // One run per OUTDIR at a time, for the whole run (journal, outputs, report).
   const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(args.out);
   if (args.restart) {
-    // Everything the earlier run wrote goes before anything new is written (issue 18).
+    // Everything the earlier run wrote goes before anything new is written.
     fs::remove_all(args.out / ".hdc-partial");
     remove_run_outputs(args.out);
   } else {

@@ -133,7 +133,7 @@ MergeResult run_merge(const MergeOptions& options) {
 
   fs::create_directories(out);
   const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(out);
-  remove_run_outputs(out);  // an earlier result's files must not outlive it (issue 18)
+  remove_run_outputs(out);  // an earlier result's files must not outlive it
   const std::vector<std::string>& kept = described.fingerprint.kept_predictions;
   if (!kept.empty()) {
     io::PredictionStoreWriter writer(out / "predictions.h5");

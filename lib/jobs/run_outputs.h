@@ -1,7 +1,7 @@
 // The files a run of the main job (or `merge`) writes into its OUTDIR, by name: the metrics
 // contract, predictions.h5, the report files and the error maps (docs/formats.md). A run that
 // replaces an earlier result in the same folder removes them first, so that a completed OUTDIR
-// holds the files of one run only (issue 18): a file left from a run with other methods or with
+// holds the files of one run only: a file left from a run with other methods or with
 // a report would otherwise sit beside the new result and, for error maps, be embedded in the new
 // report. Only these names are touched; any other file in OUTDIR is the user's and is kept.
 #pragma once

@@ -1,4 +1,4 @@
-// The metrics beyond the paper tables, per frame and per dataset (issue 17): 3D bias and
+// The metrics beyond the paper tables, per frame and per dataset: 3D bias and
 // Chamfer distance (object_geometry.h), surface-normal errors (surface_normals.h), depth-edge
 // boundary F1 (boundary_metrics.h), the fine delta-threshold curve, and the scale/shift-aligned
 // headline metrics (scale_shift_alignment.h). Each is either a value or absent with its reason,

@@ -19,7 +19,7 @@ namespace hdc::metrics {
 struct MethodFrameResult {
   std::optional<FrameScore> score;       // nullopt: skipped, see error
   std::string error;                     // the reason, naming the file (skipped frames only)
-  std::optional<ExtraFrameScore> extra;  // --extra-metrics / --aligned only (issue 17)
+  std::optional<ExtraFrameScore> extra;  // --extra-metrics / --aligned only
 };
 
 struct FrameResults {

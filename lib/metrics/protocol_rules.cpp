@@ -150,7 +150,7 @@ Sources tdcnet_code_sources() {
       {"rgb_input",
        "TDCNet datasets/cleargrasp.py __getitem__: np.array(Image.open(..), dtype=np.float32), "
        "cv2.resize INTER_LINEAR, then process_data: / 255 (TDCNet's datasets/transcg.py was not "
-       "readable; issue 19 measured the same float-first order on TransCG)"},
+       "readable; the same float-first order was measured on TransCG)"},
       {"thresholds",
        "TDCNet configs/inference.yaml MaskedThreshold@1.05/1.10/1.25; Metrics.MaskedThreshold: "
        "max(pred / (gt + eps), gt / pred) < delta"},

@@ -62,7 +62,7 @@ struct RunFingerprint {
   std::string on_error = "fail";              // fail | skip
   std::size_t shard_index = 0;                // 0-based (written 1-based)
   std::size_t shard_count = 1;
-  // Runs with the extra metrics (issue 17) resume only into runs with the same; absent for the
+  // Runs with the extra metrics resume only into runs with the same; absent for the
   // others, so their run.json is unchanged.
   struct ExtraMetrics {
     bool aligned = false;

@@ -27,7 +27,7 @@ struct SummaryMethod {
   DatasetSummary summary;
   std::uint64_t skipped = 0;                 // frames the method could not predict
   std::vector<SkippedFrame> skipped_frames;  // each with its error (hdc-eval writes all)
-  // The extra metrics' dataset values (ExtraAccumulator::summary(), issue 17); null where the
+  // The extra metrics' dataset values (ExtraAccumulator::summary()); null where the
   // run did not compute them (the key is then absent, so other outputs stay byte for byte).
   nlohmann::json extra;
 };

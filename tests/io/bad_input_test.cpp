@@ -90,7 +90,7 @@ TEST_F(TransCgBadInput, BadSceneIdsAndUnknownOptions) {
   write_json_file(meta, j);
   expect_error([&] { open("test"); }, meta, "scene id");
   // A wrong option is no fault of metadata.json: the message names the dataset folder and lists
-  // the valid names (issue 18, point 17).
+  // the valid names.
   expect_error([&] { open("validation"); }, dir.path(),
                "unknown TransCG split 'validation' (the splits are train, test and all)");
   expect_error([&] { open("train", "kinect"); }, dir.path(), "unknown TransCG camera 'kinect'");

@@ -1,4 +1,4 @@
-// The one fuzz target of the readers (issue 18, deliverable 2): a seeded random mutator over
+// The one fuzz target of the readers: a seeded random mutator over
 // every decoder (16-bit PNG, EXR, JPEG, RGB and mask PNG, .npy, both GT-normals formats) and
 // every metadata reader (TransCG metadata.json and intrinsics, ClearGrasp YAML and JSON). Each
 // target starts from a valid file and runs, in this order: every strict prefix on a coarse grid
@@ -9,7 +9,7 @@
 //  - the only acceptable outcomes are a value or an IoError whose one-line message names the
 //    file (never a crash, a hang, a sanitizer report or another exception type);
 //  - a strict prefix of a valid image, .npy or JSON file must be an error (a truncated file that
-//    decodes "successfully" is invented data; that is how the grey JPEG of issue 18 was missed).
+//    decodes "successfully" is invented data; that is how a grey JPEG once passed unnoticed).
 // Budget: HDC_FUZZ_ITERATIONS mutants per target (default 400: a few seconds each in Release,
 // about a minute for all of them); HDC_FUZZ_SEED changes the random stream (the default is
 // fixed, so CI is reproducible). A failing input is saved under HDC_FUZZ_FAILURES (default: the

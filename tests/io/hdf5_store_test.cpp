@@ -1,5 +1,5 @@
-// The HDF5 prediction store under hostile conditions (issue 18 points 1, 5, 14, 17) and the one
-// process-wide HDF5 lock (issue 16).
+// The HDF5 prediction store under hostile conditions and the one
+// process-wide HDF5 lock.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>

@@ -132,7 +132,7 @@ TEST(EvaluationRunJob, ShardParsingIsStrict) {
 namespace {
 
 // A run that fails mid-way keeps its journal; another command into that OUTDIR is refused with
-// a message naming --restart, which then discards it (issue 18, point 15).
+// a message naming --restart, which then discards it.
 TEST(EvaluationRunJob, AnUnfinishedRunOfAnotherCommandNamesRestart) {
   hdc::test::TempDir dir;
   fs::create_directories(dir / "empty-store");
@@ -155,7 +155,7 @@ TEST(EvaluationRunJob, AnUnfinishedRunOfAnotherCommandNamesRestart) {
 }
 
 // Two runs into one OUTDIR at once: the second is refused while the first holds the folder's
-// advisory lock (issue 18, point 3).
+// advisory lock.
 TEST(EvaluationRunJob, AnOutdirInUseIsRefused) {
   hdc::test::TempDir dir;
   fs::create_directories(dir / "out");

@@ -1,4 +1,4 @@
-// A run into an OUTDIR that already holds a result (issue 18, points 2 and 6): another command
+// A run into an OUTDIR that already holds a result: another command
 // is refused naming --restart; --restart removes every file the earlier run wrote, and only
 // those; the same command after a stored prediction changed scores that frame again, whether
 // the earlier run finished or was interrupted.

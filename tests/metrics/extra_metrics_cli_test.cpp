@@ -1,4 +1,4 @@
-// The extra metrics through the main job (issue 17): `--extra-metrics --aligned` adds summary.json
+// The extra metrics through the main job: `--extra-metrics --aligned` adds summary.json
 // `extra` and CSV columns after the existing ones while every existing key and column stays
 // byte for byte; absent metrics carry their reason; the report shows accounting, the aligned
 // variant labelled as such, and known vs novel objects for ClearGrasp.

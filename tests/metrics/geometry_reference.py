@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Independent numpy implementation of hdc-eval's 3D, surface-normal, boundary and
-scale/shift-aligned metrics (issue 17), written from their documented definitions.
+scale/shift-aligned metrics, written from their documented definitions.
 
 Reads DIR/pred.npy, DIR/gt.npy, DIR/mask.npy (float32; mask 0/255) and DIR/hdc.json (the
 intrinsics, the Chamfer subsample cap and hdc-eval's values), recomputes everything with numpy

@@ -1,7 +1,7 @@
 """Training data: readers of the TransCG and ClearGrasp on-disk layouts and the model input
 preparation of the TDCNet/HDCNet family.
 
-Layouts and units: shared/spec/datasets.md. Input conventions (shared/spec/protocols.md):
+Layouts and units: datasets.md. Input conventions (datasets.md, the `transcg` protocol):
 RGB resized bilinearly (cv2.INTER_LINEAR) and divided by 255; raw depth, GT and mask resized with
 the floor "nearest" rule (destination pixel x takes source pixel floor(x * W_src / W_dst)); depth
 in metres; intrinsics scaled with the image (fx, cx by the width ratio, fy, cy by the height).

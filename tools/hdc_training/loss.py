@@ -1,4 +1,4 @@
-"""The reference trainer's loss (shared/spec/protocols.md, "Loss used for training"):
+"""The reference trainer's loss (the paper's training loss):
 
   L = masked MSE over M + lambda * mean over M' of (1 - cos(n(pred), n(GT)))
 
