@@ -1,8 +1,9 @@
 # How the tree builds fast (scripts/compile-profile.py measures it): a fast linker where Debian
-# has one, and each heavy third-party header parsed once per set of targets (precompiled).
+# has one, unity batches, and each heavy third-party header parsed once per set of targets.
 
-# --- Linker: mold, else lld, else the toolchain's default (GNU ld). Linking ~30 test programs
-# against OpenCV, Ceres, oneDNN and HDF5 is most of a no-change rebuild with GNU ld.
+# --- Linker: mold, else lld, else the toolchain's default (GNU ld). Every test program links
+# OpenCV, Ceres, oneDNN and HDF5 statically through the project's libraries; a change to one
+# library relinks all of them.
 set(HDC_LINKER "auto" CACHE STRING "Linker: auto (mold, lld, default), mold, lld or default")
 set_property(CACHE HDC_LINKER PROPERTY STRINGS auto mold lld default)
 include(CheckLinkerFlag)
@@ -65,10 +66,10 @@ set(HDC_PCH_test_model ${HDC_PCH_model} <gtest/gtest.h>)
 set(HDC_PCH_test_plain ${_hdc_pch_std} <gtest/gtest.h>)
 # A .gch is valid only for units compiled with the same code-generation flags: libraries are
 # -fPIC and programs -fPIE, so a set is taken either by libraries or by programs, never both
-# (hdc_precompile_headers refuses a mix). -Winvalid-pch makes a .gch that the compiler passes
-# over (and parses the headers instead, silently) a warning, so an error under -Werror.
+# (hdc_precompile_headers refuses a mix). CMake compiles every unit that takes a set with
+# -Winvalid-pch: a .gch the compiler passes over (parsing the headers instead, silently) is a
+# warning, so an error under -Werror.
 if(HDC_PRECOMPILED_HEADERS)
-  add_compile_options(-Winvalid-pch)
   # GCC 12 reports its own std::string false positives in char_traits.h (bugs 105651, 106199:
   # memcpy "exceeds maximum object size", "reading 131 bytes from a region of size 16", "out of
   # the bounds [0, 32]") once libstdc++ comes from a precompiled header, which no longer hides

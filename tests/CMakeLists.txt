@@ -31,10 +31,10 @@ function(hdc_add_gtest name)
   add_executable(${name} ${T_SOURCES})
   hdc_precompile_headers(${name} ${T_PCH})
   if(HDC_SANITIZE)
-    # The test programs' own code is GoogleTest and JSON glue; their run time is the libraries'
-    # (still -O2). -O1 compiles a test batch ~40% faster under the sanitizers (metrics_tests:
-    # 74 s -> 42 s), where -O1 on the libraries gains nothing (hdc_calib's Ceres batch: 106 s ->
-    # 103 s) and would slow the sweeps that dominate the sanitizer run.
+    # The test programs' own code is GoogleTest and JSON glue; the time of the sanitizer run is
+    # spent in the libraries, which stay -O2. -O1 compiles a test batch ~40% faster under the
+    # sanitizers (metrics_tests: 74 s -> 42 s); on the libraries it gains nothing (hdc_calib's
+    # Ceres batch: 106 s -> 103 s).
     target_compile_options(${name} PRIVATE -O1)
   endif()
   target_link_libraries(${name} PRIVATE ${T_LIBS} hdc_test_support GTest::gtest_main)
