@@ -12,7 +12,8 @@ With --headers, from BUILD_DIR/compile_commands.json: for every unit, the first 
 the repository on each include chain (`g++ -H`, preprocessing only), how many units reach each
 one, and what parsing it alone costs (`-fsyntax-only` of a file that includes just it, with a
 unit's own flags); units x cost estimates the time that header takes in the whole build.
-A precompiled header is reported as it is reached (`*.gch`).
+A precompiled header is reported as it is reached: its generated cmake_pch.hxx (with -E the
+compiler reads the header text, so the units x cost column shows what the .gch saves).
 """
 
 import argparse
@@ -97,7 +98,19 @@ def compile_argv(entry):
     return out
 
 
-def entry_headers(entry, repo):
+def source_dir(build_dir):
+    """The source tree the build was configured from (its CMakeCache), else this checkout."""
+    try:
+        with open(os.path.join(build_dir, "CMakeCache.txt")) as f:
+            for line in f:
+                if line.startswith("CMAKE_HOME_DIRECTORY:INTERNAL="):
+                    return os.path.realpath(line.split("=", 1)[1].strip())
+    except OSError:
+        pass
+    return os.path.realpath(os.path.join(os.path.dirname(__file__), ".."))
+
+
+def entry_headers(entry, repo, build):
     """The first header outside the repository on each include chain of one unit."""
     argv = compile_argv(entry) + ["-E", "-H", "-o", os.devnull, entry["file"]]
     r = subprocess.run(argv, cwd=entry["directory"], capture_output=True, text=True)
@@ -109,7 +122,7 @@ def entry_headers(entry, repo):
         depth, header = len(m.group(1)), os.path.realpath(m.group(2))
         del stack[depth - 1:]
         parent_inside = all(stack) if stack else True
-        inside = header.startswith(repo + os.sep) and "/build" not in header[len(repo):]
+        inside = header.startswith(repo + os.sep) and not header.startswith(build + os.sep)
         if header.endswith(".gch"):
             inside = False
         if parent_inside and not inside:
@@ -133,11 +146,12 @@ def header_cost(header, entry):
 
 
 def print_headers(build_dir, top, jobs):
-    repo = os.path.realpath(os.path.join(os.path.dirname(__file__), ".."))
+    repo, build = source_dir(build_dir), os.path.realpath(build_dir)
     with open(os.path.join(build_dir, "compile_commands.json")) as f:
-        entries = [e for e in json.load(f) if e["file"].endswith(".cpp")]
+        # Unity builds compile build-tree files (Unity/unity_N_cxx.cxx) that include the sources.
+        entries = [e for e in json.load(f) if e["file"].endswith((".cpp", ".cc", ".cxx"))]
     with ThreadPoolExecutor(jobs) as pool:
-        per_unit = list(pool.map(lambda e: (e, entry_headers(e, repo)), entries))
+        per_unit = list(pool.map(lambda e: (e, entry_headers(e, repo, build)), entries))
     reach = collections.defaultdict(list)
     for e, headers in per_unit:
         for h in headers:
