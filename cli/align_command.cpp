@@ -4,10 +4,13 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <tuple>
 
 #include "cli/commands.h"
+#include "cli/progress_meter.h"
 #include "jobs/alignment_run.h"
 #include "jobs/command_line.h"
+#include "jobs/evaluation_run.h"
 
 namespace hdc::cli {
 namespace {
@@ -15,13 +18,21 @@ namespace {
 struct AlignArgs {
   jobs::AlignmentRunOptions job;
   std::string on_error = "fail";
+  std::string shard;
 };
 
 void run_align(AlignArgs& args) {
   jobs::AlignmentRunOptions options = args.job;
   options.on_error = io::parse_on_error(args.on_error);
   options.command = jobs::process_command_line();
+  std::tie(options.shard_index, options.shard_count) = jobs::parse_shard(args.shard);
+  ProgressMeter meter("hdc-eval align");
+  options.progress_interval_seconds = meter.interval_seconds();
+  options.progress = [&meter](const metrics::EvaluationProgress& p) { meter.update(p); };
+  options.progress_done = [&meter] { meter.finish(); };
+  options.notice = [](const std::string& text) { std::cerr << "hdc-eval: " << text << "\n"; };
   const jobs::AlignmentRunResult r = jobs::run_alignment(options);
+  if (r.already_finished) return;
   std::cout << "aligned " << r.report.frames.size() << " frames: " << r.by_status[0] << " ok, "
             << r.by_status[1] << " flagged, " << r.by_status[2] << " insufficient, "
             << r.by_status[3] << " not_converged";
@@ -67,6 +78,15 @@ void add_align_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--max-overlays", args->job.max_overlays,
                   "Overlay pictures for at most this many flagged frames")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--shard", args->shard,
+                  "Check shard K of N (K/N): every N-th frame from the K-th; combine the shards' "
+                  "folders with `hdc-eval merge`");
+  cmd->add_flag("--restart", args->job.restart,
+                "Discard an unfinished (or another finished) run in --out instead of resuming it");
+  cmd->add_option("--checkpoint-seconds", args->job.checkpoint_seconds,
+                  "Make finished frames durable at least this often (0: after every frame)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--on-error", args->on_error, "On an unreadable frame: fail, or skip and count")

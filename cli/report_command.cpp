@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "jobs/report_run.h"
 #include "reports/error.h"
 #include "reports/report.h"
 
@@ -16,6 +17,7 @@ void add_report_command(CLI::App& app) {
     bool ablation = false;
     bool no_reported_ablation = false;
     std::string out;
+    bool restart = false;
     int resamples = 2000;
     std::uint64_t seed = reports::BootstrapOptions{}.seed;
     std::vector<std::string> pairs;
@@ -45,6 +47,9 @@ void add_report_command(CLI::App& app) {
   cmd->add_option("--pair", options->pairs,
                   "A,B: paired difference A - B (repeatable; default: every pair of methods)");
   cmd->add_option("--out", options->out, "report folder (created if missing)")->required();
+  cmd->add_flag("--restart", options->restart,
+                "replace another command's complete result in --out (its files are removed "
+                "first; other files are kept)");
 
   cmd->callback([options] {
     reports::ReportOptions report;
@@ -59,10 +64,12 @@ void add_report_command(CLI::App& app) {
         throw reports::ReportsError("--pair '" + pair + "': expected METHOD_A,METHOD_B");
       report.pairs.emplace_back(pair.substr(0, comma), pair.substr(comma + 1));
     }
-    std::vector<std::filesystem::path> dirs(options->from.begin(), options->from.end());
-    reports::write_report(dirs, report, options->out);
-    std::cout << "report written to "
-              << (std::filesystem::path(options->out) / "report.html").string() << "\n";
+    jobs::ReportRunOptions run;
+    run.from.assign(options->from.begin(), options->from.end());
+    run.report = report;
+    run.out = options->out;
+    run.restart = options->restart;
+    std::cout << "report written to " << jobs::run_report(run).string() << "\n";
   });
 }
 

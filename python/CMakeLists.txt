@@ -20,11 +20,16 @@ set(HDC_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/hdc_eval)
 set_target_properties(hdc_eval_native PROPERTIES
   OUTPUT_NAME _native
   LIBRARY_OUTPUT_DIRECTORY ${HDC_PYTHON_PACKAGE_DIR})
-# The pure-Python part of the package beside the extension.
-add_custom_command(TARGET hdc_eval_native POST_BUILD
+# The pure-Python part of the package beside the extension, copied again whenever it changes (a
+# POST_BUILD step would miss an edit of __init__.py alone).
+add_custom_command(OUTPUT ${HDC_PYTHON_PACKAGE_DIR}/__init__.py
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${HDC_PYTHON_PACKAGE_DIR}
   COMMAND ${CMAKE_COMMAND} -E copy_if_different
           ${CMAKE_CURRENT_SOURCE_DIR}/hdc_eval/__init__.py ${HDC_PYTHON_PACKAGE_DIR}/__init__.py
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hdc_eval/__init__.py
   VERBATIM)
+add_custom_target(hdc_eval_python_package ALL DEPENDS ${HDC_PYTHON_PACKAGE_DIR}/__init__.py)
+add_dependencies(hdc_eval_native hdc_eval_python_package)
 
 # Debian's interpreter finds packages in /usr/local/lib/python3.X/dist-packages (the default
 # prefix) and /usr/lib/python3/dist-packages.

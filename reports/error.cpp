@@ -3,8 +3,8 @@
 namespace hdc::reports {
 
 ReportsError::ReportsError(const std::string& file, const std::string& what)
-    : std::runtime_error((file.empty() ? std::string("<no file>") : file) + ": " + what) {}
+    : hdc::Error((file.empty() ? std::string("<no file>") : file) + ": " + what) {}
 
-ReportsError::ReportsError(const std::string& what) : std::runtime_error(what) {}
+ReportsError::ReportsError(const std::string& what) : hdc::Error(what) {}
 
 }  // namespace hdc::reports

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 
+#include "core/file_names.h"
 #include "io/error.h"
 #include "io/png_libpng.h"
 #include "reports/atomic_file.h"
@@ -249,16 +250,8 @@ ErrorMapSelection select_error_map_frames(const std::vector<PerFrameRow>& per_fr
 }
 
 std::string error_map_file_name(const std::string& method, const std::string& frame_id) {
-  auto clean = [](const std::string& text, char slash) {
-    std::string out;
-    for (char c : text) {
-      const bool ok =
-          std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
-      out += c == '/' ? slash : ok ? c : '-';
-    }
-    return out;
-  };
-  return clean(method, '-') + "__" + clean(frame_id, '_') + ".png";
+  return core::file_name_part(method, '-', "") + "__" + core::file_name_part(frame_id, '_', "") +
+         ".png";
 }
 
 std::vector<std::filesystem::path> write_error_gallery(const ErrorMapSelection& selection,

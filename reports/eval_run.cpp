@@ -1,18 +1,18 @@
 #include "reports/eval_run.h"
 
-#include <sstream>
-
 #include <algorithm>
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <sstream>
 
 #include "metrics/error.h"
 #include "metrics/metric_keys.h"
 #include "metrics/output_writer.h"
 #include "reports/error.h"
+#include "reports/report_plots.h"
 
 namespace hdc::reports {
 namespace {
@@ -82,12 +82,54 @@ void require_header(const CsvTable& table, const std::vector<std::string>& expec
 }  // namespace
 
 std::string EvalRun::name() const {
+  if (!label.empty()) return label;
   std::error_code ec;
   fs::path full = fs::weakly_canonical(fs::absolute(dir, ec), ec);
   if (ec || full.empty()) full = dir;
   std::string label = full.filename().string();
   if (label.empty()) label = full.parent_path().filename().string();
   return label.empty() ? dir.string() : label;
+}
+
+void name_runs(std::vector<EvalRun>& runs) {
+  std::vector<std::vector<std::string>> parts(runs.size());  // path components, last first
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    std::error_code ec;
+    fs::path full = fs::weakly_canonical(fs::absolute(runs[i].dir, ec), ec);
+    if (ec || full.empty()) full = runs[i].dir;
+    for (std::size_t j = 0; j < i; ++j)
+      if (fs::equivalent(runs[j].dir, runs[i].dir, ec))
+        throw ReportsError(runs[i].dir.string(), "given twice (as " + runs[j].dir.string() +
+                                                     " and " + runs[i].dir.string() + ")");
+    for (const fs::path& p : full)
+      if (!p.empty() && p != "/") parts[i].insert(parts[i].begin(), p.string());
+  }
+  std::vector<std::size_t> depth(runs.size(), 1);
+  const auto named = [&](std::size_t i) {
+    std::string name;
+    for (std::size_t k = std::min(depth[i], parts[i].size()); k-- > 0;)
+      name += (name.empty() ? "" : "/") + parts[i][k];
+    return name.empty() ? runs[i].name() : name;
+  };
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (std::size_t i = 0; i < runs.size(); ++i)
+      for (std::size_t j = i + 1; j < runs.size(); ++j)
+        if (named(i) == named(j)) {
+          for (std::size_t k : {i, j})
+            if (depth[k] < parts[k].size()) ++depth[k], changed = true;
+        }
+  }
+  for (std::size_t i = 0; i < runs.size(); ++i) runs[i].label = runs.size() > 1 ? named(i) : "";
+  std::map<std::string, std::size_t> stems;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto [it, fresh] = stems.emplace(plot_file_stem(runs[i].name()), i);
+    if (!fresh)
+      throw ReportsError(runs[i].dir.string(),
+                         "its name " + runs[i].name() + " and that of " +
+                             runs[it->second].dir.string() +
+                             " give the same plot file names; rename one folder");
+  }
 }
 
 std::string EvalRun::protocol_name() const {

@@ -57,9 +57,10 @@ struct EvalRun {
   CsvTable summary_csv;                     // verbatim, for the report's read-back table
   std::map<std::string, FrameInfo> frames;  // frame_id -> camera / scene type (frames.csv)
 
-  // What the run goes by in tables and report.html: its folder's name ("eval_a" for
-  // "/x/eval_a/", the current folder's name for ".").
+  // What the run goes by in tables, plots and report.html: `label` where set (name_runs), else
+  // its folder's name ("eval_a" for "/x/eval_a/", the current folder's name for ".").
   std::string name() const;
+  std::string label;
   const std::string& dataset() const { return summary.dataset; }
   const nlohmann::json& protocol() const { return summary.protocol; }
   std::string protocol_name() const;
@@ -75,6 +76,13 @@ EvalRun load_eval_run(const std::filesystem::path& dir);
 // `dir`, without reading the files back: equal to load_eval_run(dir) after that write.
 EvalRun make_eval_run(const std::filesystem::path& dir, const metrics::EvaluationResult& result,
                       const metrics::Provenance& provenance);
+
+// Gives every run of one report a distinct name (EvalRun::label): a folder name shared by
+// several runs ("runs/a/out", "runs/b/out") takes as many parent folders as make it unique
+// ("a/out", "b/out"), so no table row, plot file or gallery panel of one run is taken for
+// another's. Throws ReportsError when one folder is given twice, or when two names would still
+// share a plot file name.
+void name_runs(std::vector<EvalRun>& runs);
 
 // "name (key=value, key=value, ...)" from a protocol object; parameters in key order.
 std::string describe_protocol(const nlohmann::json& protocol);

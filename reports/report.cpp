@@ -64,6 +64,7 @@ void write_report(const std::vector<fs::path>& eval_dirs, const ReportOptions& o
 void write_report(std::vector<EvalRun> runs, const ReportOptions& options,
                   const fs::path& out_dir) {
   if (runs.empty()) throw ReportsError("report: no evaluation given");
+  name_runs(runs);
   ReportData data;
   data.bootstrap = options.bootstrap;
   data.max_gallery_images = options.max_gallery_images;

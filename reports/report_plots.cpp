@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "core/file_names.h"
 #include "reports/svg_plot.h"
 
 namespace hdc::reports {
@@ -142,10 +143,7 @@ void add_ablation(const ComparisonTable& table, std::vector<Plot>& plots) {
 }  // namespace
 
 std::string plot_file_stem(const std::string& text) {
-  std::string out = text;
-  for (char& c : out)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-')) c = '-';
-  return out.empty() ? "run" : out;
+  return core::file_name_part(text, '-', "run");
 }
 
 std::vector<Plot> build_report_plots(const std::vector<EvalRun>& runs,

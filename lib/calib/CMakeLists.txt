@@ -10,6 +10,7 @@ add_library(hdc_calib STATIC
   frame_alignment.cpp
   alignment_overlay.cpp
   alignment_report.cpp
+  alignment_json.cpp
   solver_options.cpp
   surface_index.cpp
   depth_fit/camera.cpp

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "calib/alignment_json.h"
 #include "calib/error.h"
 #include "core/csv.h"
 #include "core/html_escape.h"
@@ -90,9 +91,6 @@ std::string summary_json(const AlignmentReport& r) {
           {{"frame_id", f.frame_id}, {"status", to_string(f.status)}, {"reasons", f.reasons}});
     }
   }
-  const AlignmentThresholds& t = r.options.thresholds;
-  const DepthAlignmentOptions& d = r.options.depth;
-  const EdgeAlignmentOptions& e = r.options.edges;
   json cameras = json::object();
   for (const auto& [camera, variants] : r.intrinsics_by_camera) {
     json list = json::array();
@@ -112,45 +110,10 @@ std::string summary_json(const AlignmentReport& r) {
   json out = {
       {"dataset", r.dataset},
       {"root", r.root},
-      {"command", r.command},
       {"frames_total", r.frames.size()},
       {"status_counts", counts},
-      {"thresholds",
-       {{"rot_deg", t.rot_deg}, {"trans_mm", t.trans_mm}, {"scale", t.scale}, {"px", t.px}}},
-      {"options",
-       {{"depth",
-         {{"estimate_scale", d.estimate_scale},
-          {"max_points", d.max_points},
-          {"min_points", d.min_points},
-          {"mask_dilation_px", d.mask_dilation_px},
-          {"plane_radius_px", d.plane_radius_px},
-          {"planar_rms_m", d.planar_rms_m},
-          {"huber_m", d.huber_m},
-          {"gate_m", d.gate_m},
-          {"inlier_m", d.inlier_m},
-          {"pyramid_levels", d.pyramid_levels},
-          {"normal_bins", d.normal_bins},
-          {"unobserved_ratio", d.unobserved_ratio},
-          {"scale_separable_ratio", d.scale_separable_ratio},
-          {"offset_as_scale_gain", d.offset_as_scale_gain},
-          {"equal_cost_relative", d.equal_cost_relative},
-          {"equal_cost_absolute_m", d.equal_cost_absolute_m},
-          {"equal_cost_standard_errors", d.equal_cost_standard_errors},
-          {"second_fit_reach_m", d.second_fit_reach_m},
-          {"units_ratio", d.units.units_ratio}}},
-        {"edges",
-         {{"estimate_scale", e.estimate_scale},
-          {"search_radius_px", e.search_radius_px},
-          {"truncation_px", e.truncation_px},
-          {"max_points", e.max_points},
-          {"min_points", e.min_points},
-          {"max_search_radius_px", e.max_search_radius_px},
-          {"huber_px", e.huber_px},
-          {"tukey_px", e.tukey_px},
-          {"min_matched_share", e.min_matched_share},
-          {"min_cost_ratio", e.min_cost_ratio},
-          {"min_line_support", e.min_line_support},
-          {"max_offset_error_px", e.max_offset_error_px}}}}},
+      {"thresholds", alignment_options_json(r.options).at("thresholds")},
+      {"options", alignment_options_json(r.options).at("options")},
       {"figures",
        {{"rot_deg", stats_json(rot)},
         {"trans_mm", stats_json(trans)},
@@ -261,13 +224,17 @@ std::string alignment_csv(const std::vector<FrameAlignment>& frames) {
   return out.str();
 }
 
-std::string write_overlay_png(const std::filesystem::path& out_dir, const std::string& frame_id,
-                              const cv::Mat& bgr) {
+std::string overlay_path(const std::string& frame_id) {
   std::string name = frame_id;
   for (std::size_t pos = 0; (pos = name.find('/', pos)) != std::string::npos; pos += 2) {
     name.replace(pos, 1, "__");
   }
-  const std::string relative = "overlays/" + name + ".png";
+  return "overlays/" + name + ".png";
+}
+
+std::string write_overlay_png(const std::filesystem::path& out_dir, const std::string& frame_id,
+                              const cv::Mat& bgr) {
+  const std::string relative = overlay_path(frame_id);
   io::write_png(out_dir / relative, bgr, io::PngOrder::bgr);
   return relative;
 }

@@ -5,7 +5,8 @@
 //                   GT/raw factor, units_factor the units check's part of it: 1 = no units
 //                   error, 0.001 = raw in millimetres with GT in metres, 0.25 / 4 = TransCG
 //                   L515 vs D435 depth scale, anything else measured)
-//   alignment.json  summary, thresholds, options, intrinsics findings, per-frame reasons
+//   alignment.json  summary, thresholds, options, intrinsics findings, per-frame reasons (the
+//                   command and provenance are in the job's alignment_run.json)
 //   flagged.txt     ids of flagged frames, one per line (the main job's --exclude FILE)
 //   alignment.html  flagged frames with their overlays (PNGs in overlays/)
 #pragma once
@@ -29,7 +30,6 @@ inline constexpr const char* kAlignmentCsvHeader =
 struct AlignmentReport {
   std::string dataset;
   std::string root;
-  std::string command;
   AlignmentOptions options;
   std::vector<FrameAlignment> frames;          // dataset order
   std::vector<IntrinsicsFinding> consistency;  // across-dataset intrinsics findings
@@ -44,8 +44,11 @@ void write_alignment_report(const AlignmentReport& report, const std::filesystem
 // The CSV text alone (header + one row per frame).
 std::string alignment_csv(const std::vector<FrameAlignment>& frames);
 
-// Writes a BGR panel as out_dir/overlays/<id with '/' -> '__'>.png atomically; returns the path
-// relative to out_dir, for AlignmentReport::overlays.
+// "overlays/<id with '/' -> '__'>.png": where a frame's overlay goes, relative to the folder.
+std::string overlay_path(const std::string& frame_id);
+
+// Writes a BGR panel as out_dir/overlay_path(frame_id) atomically; returns that relative path,
+// for AlignmentReport::overlays.
 std::string write_overlay_png(const std::filesystem::path& out_dir, const std::string& frame_id,
                               const cv::Mat& bgr);
 

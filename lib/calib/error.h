@@ -1,7 +1,7 @@
 // The one exception type that crosses the calib library boundary.
 #pragma once
 
-#include <stdexcept>
+#include "core/error.h"
 #include <string>
 
 namespace hdc::calib {
@@ -9,9 +9,9 @@ namespace hdc::calib {
 // Raised for inputs the checks cannot work on at all (mismatched image sizes, wrong pixel types,
 // unusable intrinsics) and for report files that cannot be written. Frames that are merely poor
 // (too few valid pixels, no edges) are not errors: their checks report `insufficient`.
-class CalibError : public std::runtime_error {
+class CalibError : public hdc::Error {
  public:
-  explicit CalibError(const std::string& what) : std::runtime_error(what) {}
+  explicit CalibError(const std::string& what) : hdc::Error(what) {}
 };
 
 }  // namespace hdc::calib

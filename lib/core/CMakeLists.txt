@@ -9,6 +9,8 @@ add_library(hdc_core STATIC
   buffer_pool.cpp
   csv.cpp
   directory_lock.cpp
+  durable_lines.cpp
+  file_names.cpp
   for_each_frame.cpp
   home_thread.cpp
   html_escape.cpp

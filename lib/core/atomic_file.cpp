@@ -1,5 +1,6 @@
 #include "core/atomic_file.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -24,6 +25,14 @@ fs::path temp_path_for(const fs::path& target) {
   return target.parent_path() / name;
 }
 
+// fsync(2) of a file or folder; false where it cannot be opened or flushed.
+bool sync_path(const fs::path& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool synced = ::fsync(fd) == 0;
+  return ::close(fd) == 0 && synced;
+}
+
 }  // namespace
 
 AtomicFile::AtomicFile(fs::path target)
@@ -43,11 +52,19 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::commit() {
+  // Data on disk before the name: a crash after the rename never leaves an empty or torn file
+  // under the final name (and a completion marker written later never vouches for one).
+  if (!sync_path(temp_, O_RDONLY))
+    throw FileError(target_.string(), "cannot flush the finished file to disk");
   std::error_code ec;
   fs::rename(temp_, target_, ec);
   if (ec)
     throw FileError(target_.string(), "cannot move finished file into place: " + ec.message());
   committed_ = true;
+  // The rename itself is durable once the folder is flushed.
+  const fs::path folder = target_.parent_path().empty() ? fs::path(".") : target_.parent_path();
+  if (!sync_path(folder, O_RDONLY | O_DIRECTORY))
+    throw FileError(target_.string(), "cannot flush its folder to disk");
 }
 
 void write_file_atomically(const fs::path& path, std::string_view content) {

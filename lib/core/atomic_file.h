@@ -13,8 +13,9 @@ namespace hdc::core {
 // A temporary path beside `target`: ".<stem>.tmp-<pid>-<n><extension>" in the same folder (the
 // extension last, so format-by-extension writers such as OpenImageIO pick the right codec; pid
 // and a per-process counter, so concurrent writers never share a temporary file). Missing
-// parent folders are created. commit() renames the temporary file over the target; if the
-// object is destroyed without commit() the temporary file is removed.
+// parent folders are created. commit() flushes the temporary file to disk (fsync), renames it over
+// the target and flushes the folder; if the object is destroyed without commit() the temporary
+// file is removed.
 class AtomicFile {
  public:
   explicit AtomicFile(std::filesystem::path target);

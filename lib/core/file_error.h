@@ -2,15 +2,15 @@
 // type (io::IoError, reports::ReportsError) where they call these helpers.
 #pragma once
 
-#include <stdexcept>
+#include "core/error.h"
 #include <string>
 
 namespace hdc::core {
 
-class FileError : public std::runtime_error {
+class FileError : public hdc::Error {
  public:
   FileError(std::string file, std::string problem)
-      : std::runtime_error(file + ": " + problem),
+      : hdc::Error(file + ": " + problem),
         file_(std::move(file)),
         problem_(std::move(problem)) {}
 

@@ -16,7 +16,7 @@ std::string compose(const std::string& file, const std::string& what, const std:
 }  // namespace
 
 IoError::IoError(std::string file, std::string what, std::string frame_id, std::string field)
-    : std::runtime_error(compose(file, what, frame_id, field)),
+    : hdc::Error(compose(file, what, frame_id, field)),
       file_(std::move(file)),
       frame_id_(std::move(frame_id)),
       field_(std::move(field)),

@@ -1,7 +1,7 @@
 // The one exception type that crosses the io library boundary.
 #pragma once
 
-#include <stdexcept>
+#include "core/error.h"
 #include <string>
 
 namespace hdc::io {
@@ -9,7 +9,7 @@ namespace hdc::io {
 // Raised for every problem with input data: a missing or unreadable file, a corrupt image, a
 // wrong bit depth, a missing metadata key, an empty split. The message always names the file
 // (and the frame id or field where known) so the CLI can print it as one readable line.
-class IoError : public std::runtime_error {
+class IoError : public hdc::Error {
  public:
   IoError(std::string file, std::string what, std::string frame_id = {}, std::string field = {});
 

@@ -8,10 +8,14 @@ add_library(hdc_jobs STATIC
   comparison.cpp
   evaluation_report.cpp
   evaluation_run.cpp
+  frame_journal.cpp
   info.cpp
+  input_changes.cpp
   merge.cpp
   model_method.cpp
   model_tensor.cpp
+  output_folder.cpp
+  report_run.cpp
   run_outputs.cpp
 )
 hdc_include_root(hdc_jobs jobs)

@@ -3,14 +3,14 @@
 // job calls (io::IoError, metrics::MetricsError, model::ModelError, ...) pass through unchanged.
 #pragma once
 
-#include <stdexcept>
+#include "core/error.h"
 #include <string>
 
 namespace hdc::jobs {
 
-class JobError : public std::runtime_error {
+class JobError : public hdc::Error {
  public:
-  explicit JobError(const std::string& what) : std::runtime_error(what) {}
+  explicit JobError(const std::string& what) : hdc::Error(what) {}
 };
 
 }  // namespace hdc::jobs

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "io/prediction_store.h"
+#include "jobs/error.h"
 #include "metrics/predictor.h"
 
 #include "metrics/nearest_resize.h"
@@ -34,7 +35,7 @@ std::unique_ptr<metrics::Predictor> panel_predictor(const metrics::RunMethod& me
   if (kind == "store") {
     return metrics::make_store_predictor(name, io::PredictionSource::open(method.file, name));
   }
-  throw std::runtime_error("error map: no predictions kept for method " + name + " (" + kind + ")");
+  throw JobError("error map: no predictions kept for method " + name + " (" + kind + ")");
 }
 
 }  // namespace
@@ -57,7 +58,7 @@ void write_evaluation_report(const io::Dataset& dataset, const metrics::RunFinge
     for (const auto& m : methods) {
       if (m->name() == method) predictor = m.get();
     }
-    if (!predictor) throw std::runtime_error("error map: unknown method " + method);
+    if (!predictor) throw JobError("error map: unknown method " + method);
     const io::Frame frame = dataset.load(frame_id);
     const metrics::ScoringReference reference = metrics::prepare_reference(frame, protocol);
     reports::PanelInput input;

@@ -12,12 +12,15 @@
 #include "core/build_info.h"
 #include "core/directory_lock.h"
 #include "core/file_error.h"
+#include "core/file_names.h"
 #include "io/input_fingerprint.h"
 #include "io/path_checks.h"
 #include "io/prediction_store.h"
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
+#include "jobs/input_changes.h"
 #include "jobs/model_method.h"
+#include "jobs/output_folder.h"
 #include "jobs/run_outputs.h"
 #include "metrics/output_writer.h"
 #include "metrics/predictor.h"
@@ -28,71 +31,21 @@ namespace hdc::jobs {
 namespace fs = std::filesystem;
 namespace {
 
-// True when `file` was modified at or after `time` (or cannot be read): conservative, since
-// file times are coarser than the run.
-bool modified_since(const fs::path& file, fs::file_time_type time) {
-  std::error_code ec;
-  const auto modified = fs::last_write_time(file, ec);
-  return ec || modified >= time;
-}
-
-// True when `out` holds the finished result of the run `fingerprint` describes and no input file
-// (the dataset's, or a stored prediction's) changed after it was written: a resubmitted Slurm
-// task has nothing to do. A report asked for but not there (an earlier --no-report run) is
-// something to do.
+// True when `out` holds the complete result (jobs/output_folder.h) of the run `fingerprint`
+// describes and no input file (the dataset's, or a stored prediction's) changed after it was
+// written: a resubmitted Slurm task has nothing to do. A report asked for but not there (an
+// earlier --no-report run) is something to do.
 bool finished_run_is_current(const fs::path& out, const nlohmann::json& fingerprint,
                              const io::Dataset& dataset,
                              const std::vector<const io::PredictionSource*>& stores,
                              bool write_report) {
   std::error_code ec;
-  const fs::path run_file = out / "run.json";
-  if (fs::exists(out / ".hdc-partial", ec) || !fs::exists(out / "summary.json", ec) ||
-      !fs::exists(run_file, ec) || (write_report && !fs::exists(out / "report.html", ec)))
+  const std::optional<CompletionMarker> marker = read_completion(out);
+  if (!marker || marker->kind != kEvaluationKind || marker->fingerprint != fingerprint ||
+      fs::exists(out / ".hdc-partial", ec) || (write_report && !fs::exists(out / "report.html", ec)))
     return false;
-  try {
-    if (nlohmann::json::parse(core::read_file(run_file)).at("fingerprint") != fingerprint)
-      return false;
-  } catch (const std::exception&) {
-    return false;
-  }
-  const auto finished = fs::last_write_time(run_file, ec);
-  if (ec) return false;
-  std::set<fs::path> store_files;  // an .h5 store is one file for every frame: checked once
-  for (std::size_t i = 0; i < dataset.size(); ++i) {
-    const io::FrameRecord& record = dataset.record(i);
-    const io::FrameSources& s = record.sources;
-    for (const std::string* f : {&s.rgb, &s.raw_depth, &s.gt_depth, &s.mask, &s.intrinsics})
-      if (!f->empty() && modified_since(*f, finished)) return false;
-    for (const io::PredictionSource* store : stores)
-      for (const fs::path& f : store->files(record.id))
-        if (store_files.insert(f).second && modified_since(f, finished)) return false;
-  }
-  return true;
-}
-
-// An OUTDIR holding the finished result of another command is not overwritten silently: the
-// new files would sit beside the old run's (another method's predictions, error maps, tables)
-// and the folder would no longer agree with itself. Throws JobError naming the folder, what
-// differs and --restart.
-void refuse_another_finished_run(const fs::path& out, const nlohmann::json& fingerprint) {
-  std::error_code ec;
-  if (fs::exists(out / ".hdc-partial", ec)) return;  // the journal checks its own fingerprint
-  const fs::path run_file = out / "run.json";
-  const bool has_run = fs::exists(run_file, ec), has_summary = fs::exists(out / "summary.json", ec);
-  if (!has_run && !has_summary) return;
-  std::string differs;
-  try {
-    const nlohmann::json earlier =
-        nlohmann::json::parse(core::read_file(run_file)).at("fingerprint");
-    if (earlier == fingerprint) return;
-    differs = "it differs in: " + metrics::fingerprint_difference(earlier, fingerprint);
-  } catch (const std::exception&) {
-    differs = has_run ? run_file.string() + " is not a run description"
-                      : "it has summary.json but no run.json";
-  }
-  throw JobError(out.string() + " holds the finished result of a different command (" + differs +
-                 "); give --restart to replace it (the files the earlier run wrote are removed "
-                 "first; other files are kept), or choose another --out");
+  const auto finished = fs::last_write_time(out / kCompletionMarker, ec);
+  return !ec && !inputs_modified_since(dataset, stores, finished);
 }
 
 // A stored prediction read from a file this run replaces (OUTDIR/predictions.h5 rescored into
@@ -112,6 +65,25 @@ void refuse_inputs_among_outputs(const EvaluationRunOptions& args) {
   }
 }
 
+// Method names become file names (error maps) and HDF5 groups: each must be usable, and no two
+// may give the same file name. Checked before any work, so no model runs for a name that would
+// fail at the end.
+void check_method_names(const EvaluationRunOptions& args) {
+  std::vector<std::string> names;
+  const auto add = [&names](const std::string& option, const std::string& name) {
+    if (const std::string why = core::invalid_method_name(name); !why.empty())
+      throw JobError(option + " " + name + "=...: " + why);
+    names.push_back(name);
+  };
+  for (const auto& [name, file] : args.models) add("--weights", name);
+  for (const auto& [name, path] : args.predictions) add("--pred", name);
+  for (const std::string& m : args.methods) names.push_back(m);
+  if (const auto clash = core::file_name_collision(names))
+    throw JobError("methods '" + clash->first + "' and '" + clash->second +
+                   "' would share their error-map files (" +
+                   core::file_name_part(clash->first) + "__*.png); rename one");
+}
+
 }  // namespace
 
 std::string EvaluationRunOptions::invalid_reason() const {
@@ -129,15 +101,6 @@ std::string EvaluationRunOptions::invalid_reason() const {
     if (m != "raw" && m != "inpaint")
       return "--method '" + m + "': built-in methods are raw and inpaint";
   return {};
-}
-
-std::unique_ptr<core::DirectoryLock> lock_output_folder(const fs::path& out) {
-  try {
-    return std::make_unique<core::DirectoryLock>(out);
-  } catch (const core::FileError& e) {
-    throw JobError("--out " + e.file() + ": " + e.problem() +
-                   "; wait for the other hdc-eval run to end or choose another folder");
-  }
 }
 
 std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
@@ -165,6 +128,7 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   if (const std::string reason = args.invalid_reason(); !reason.empty()) throw JobError(reason);
   io::require_utf8_path(args.out, "OUTDIR");  // before any scoring: JSON outputs hold UTF-8
   refuse_inputs_among_outputs(args);
+  check_method_names(args);
   const auto notice = [&args](const std::string& text) {
     if (args.notice) args.notice(text);
   };
@@ -243,16 +207,9 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
     run.summary = args.out / "summary.json";
     return run;
   }
-  fs::create_directories(args.out);
   // One run per OUTDIR at a time, for the whole run (journal, outputs, report).
-  const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(args.out);
-  if (args.restart) {
-    // Everything the earlier run wrote goes before anything new is written.
-    fs::remove_all(args.out / ".hdc-partial");
-    remove_run_outputs(args.out);
-  } else {
-    refuse_another_finished_run(args.out, metrics::to_json(fingerprint));
-  }
+  OutputFolder folder(args.out);
+  folder.claim(kEvaluationKind, metrics::to_json(fingerprint), {.restart = args.restart});
   metrics::RunJournalOptions journal_options;
   journal_options.methods = methods.size();
   journal_options.bins =
@@ -310,8 +267,9 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   description.weights = provenance.weights;
   description.report = {args.report.reported, args.report.ablation};
   // Files of an earlier result in OUTDIR (the same command on older inputs, or a report that is
-  // not written this time) must not outlive it.
-  remove_run_outputs(args.out);
+  // not written this time) must not outlive it; from here until the marker the folder is not
+  // complete.
+  folder.begin_outputs();
   journal.finish(description);
   metrics::write_evaluation_outputs(result, provenance, args.out);
   run.summary = args.out / "summary.json";
@@ -320,6 +278,7 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
                             args.report);
     run.report = args.out / "report.html";
   }
+  folder.mark_complete();
   journal.close();
   run.protocol = protocol;
   return run;

@@ -15,7 +15,6 @@
 #include <utility>
 #include <vector>
 
-#include "core/directory_lock.h"
 #include "io/dataset.h"
 #include "io/load_policy.h"
 #include "metrics/evaluation.h"
@@ -80,10 +79,6 @@ struct EvaluationRunResult {
 // Throws JobError for invalid options, and the libraries' errors (io::IoError,
 // metrics::MetricsError, model::ModelError) naming the file or frame.
 EvaluationRunResult run_evaluation(const EvaluationRunOptions& options);
-
-// The advisory lock of an output folder (core/directory_lock.h) held while a job writes it;
-// JobError naming the folder when another run holds it.
-std::unique_ptr<core::DirectoryLock> lock_output_folder(const std::filesystem::path& out);
 
 // "K/N" with 1 <= K <= N -> (K - 1, N); empty -> (0, 1). Throws JobError naming --shard.
 std::pair<std::size_t, std::size_t> parse_shard(const std::string& text);

@@ -13,7 +13,7 @@
 #include "jobs/error.h"
 #include "jobs/evaluation_report.h"
 #include "jobs/evaluation_run.h"
-#include "jobs/run_outputs.h"
+#include "jobs/output_folder.h"
 #include "metrics/output_writer.h"
 #include "metrics/protocol.h"
 #include "metrics/provenance.h"
@@ -37,13 +37,10 @@ ShardRun read_shard(const fs::path& dir) {
   ShardRun s;
   s.dir = dir;
   const fs::path file = dir / "run.json";
-  std::error_code ec;
-  if (fs::exists(dir / ".hdc-partial", ec))
-    throw JobError(dir.string() + ": the run there is unfinished (" +
-                   (dir / ".hdc-partial").string() +
-                   " exists); run its command again to finish it");
-  if (!fs::exists(file, ec))
-    throw JobError(file.string() + ": not found (not an OUTDIR of a finished run?)");
+  const CompletionMarker marker = require_complete(dir, "merge");
+  if (marker.kind != kEvaluationKind)
+    throw JobError("merge " + dir.string() + ": holds " + marker.kind +
+                   " results, not an evaluation");
   try {
     s.run = nlohmann::json::parse(io::read_file(file));
     s.fingerprint = s.run.at("fingerprint");
@@ -63,6 +60,13 @@ MergeResult run_merge(const MergeOptions& options) {
   const std::vector<fs::path>& inputs = options.inputs;
   const fs::path& out = options.out;
   if (inputs.empty()) throw JobError("merge: no shard OUTDIR given");
+  if (const auto marker = read_completion(inputs.front());
+      marker && marker->kind == kAlignmentKind) {
+    MergeResult merged;
+    merged.alignment = run_alignment_merge(inputs, out, options.restart, options.command);
+    merged.shards = merged.alignment->shards;
+    return merged;
+  }
   io::require_utf8_path(out, "--out");  // JSON outputs hold only UTF-8
   for (const fs::path& dir : inputs) {
     std::error_code ec;
@@ -131,9 +135,13 @@ MergeResult run_merge(const MergeOptions& options) {
                    " frames, the selection has " + std::to_string(result.selected));
   metrics::aggregate_frames(result, frames);
 
-  fs::create_directories(out);
-  const std::unique_ptr<core::DirectoryLock> lock = lock_output_folder(out);
-  remove_run_outputs(out);  // an earlier result's files must not outlive it
+  metrics::RunDescription run = described;
+  run.fingerprint.shard_index = 0;
+  run.fingerprint.shard_count = 1;
+  OutputFolder folder(out);
+  // The merged result is the unsharded run's: the same fingerprint.
+  folder.claim(kEvaluationKind, metrics::to_json(run.fingerprint), {.restart = options.restart});
+  folder.begin_outputs();  // an earlier result's files must not outlive it
   const std::vector<std::string>& kept = described.fingerprint.kept_predictions;
   if (!kept.empty()) {
     io::PredictionStoreWriter writer(out / "predictions.h5");
@@ -150,9 +158,6 @@ MergeResult run_merge(const MergeOptions& options) {
   }
   std::vector<const metrics::FrameResults*> order;
   for (const auto& f : frames) order.push_back(&f);
-  metrics::RunDescription run = described;
-  run.fingerprint.shard_index = 0;
-  run.fingerprint.shard_count = 1;
   run.merged_from.clear();
   for (const auto& sh : shards)
     run.merged_from.push_back(fs::absolute(sh.dir).lexically_normal().string());
@@ -179,6 +184,7 @@ MergeResult run_merge(const MergeOptions& options) {
                             report_options);
     merged.report = out / "report.html";
   }
+  folder.mark_complete();
   merged.result = std::move(result);
   return merged;
 }

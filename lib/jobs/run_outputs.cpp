@@ -1,5 +1,6 @@
 #include "jobs/run_outputs.h"
 
+#include <algorithm>
 #include <array>
 #include <string>
 #include <string_view>
@@ -13,10 +14,10 @@ namespace hdc::jobs {
 namespace fs = std::filesystem;
 namespace {
 
-// The fixed names: metrics/output_writer.h, metrics/run_journal.h (finish) and
-// reports/report.h (write_report). The test EveryFileARunWritesIsARunOutput keeps the lists
-// complete.
-constexpr std::array<std::string_view, 25> kFiles = {
+// The fixed names: metrics/output_writer.h, metrics/run_journal.h (finish), reports/report.h
+// (write_report) and calib/alignment_report.h with jobs/alignment_run.h (align). The test
+// EveryFileARunWritesIsARunOutput keeps the lists complete.
+constexpr std::array<std::string_view, 32> kFiles = {
     "summary.json",         "per_frame.csv",
     "summary.csv",          "frames.csv",
     "frame_scores.jsonl",   "run.json",
@@ -29,7 +30,10 @@ constexpr std::array<std::string_view, 25> kFiles = {
     "breakdown_camera.csv", "breakdown_scene_type.csv",
     "depth_bins.csv",       "accounting.csv",
     "table_extra.csv",      "breakdown_known_novel.csv",
-    "breakdown_object.csv"};
+    "breakdown_object.csv", "alignment.csv",
+    "alignment.json",       "flagged.txt",
+    "alignment.html",       "alignment_frames.jsonl",
+    "alignment_run.json",   "complete.json"};
 
 // reports/report_plots.h: plot_<kind>_<run or metric>.svg.
 constexpr std::array<std::string_view, 4> kPlotKinds = {
@@ -49,6 +53,12 @@ bool is_error_map(std::string_view name) {
          split + 2 < name.size() - 4;
 }
 
+// calib/alignment_report.h: overlays/<frame id>.png.
+bool is_overlay(std::string_view name) { return name.ends_with(".png") && name.size() > 4; }
+
+// The subfolders a run writes, each with the files in it that are the run's.
+constexpr std::array<std::string_view, 2> kFolders = {"error_maps", "overlays"};
+
 }  // namespace
 
 bool is_run_output(const fs::path& relative) {
@@ -56,12 +66,13 @@ bool is_run_output(const fs::path& relative) {
   std::vector<std::string> parts;
   for (const fs::path& p : normal) parts.push_back(p.string());
   if (parts.size() == 2 && parts[0] == "error_maps") return is_error_map(parts[1]);
+  if (parts.size() == 2 && parts[0] == "overlays") return is_overlay(parts[1]);
   if (parts.size() != 1) return false;
   const std::string& name = parts[0];
   if (is_plot(name)) return true;
   for (std::string_view f : kFiles)
     if (name == f) return true;
-  return false;  // error_maps itself included: removed only once emptied
+  return false;  // the subfolders themselves included: removed only once emptied
 }
 
 std::size_t remove_run_outputs(const fs::path& out) {
@@ -69,7 +80,8 @@ std::size_t remove_run_outputs(const fs::path& out) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(out, ec)) {
     const fs::path name = entry.path().filename();
-    if (name == "error_maps" && entry.is_directory(ec) && !entry.is_symlink(ec)) {
+    const bool folder = std::find(kFolders.begin(), kFolders.end(), name.string()) != kFolders.end();
+    if (folder && entry.is_directory(ec) && !entry.is_symlink(ec)) {
       for (const auto& map : fs::directory_iterator(entry.path(), ec))
         if (map.is_regular_file(ec) && is_run_output(name / map.path().filename()))
           doomed.push_back(map.path());
@@ -85,9 +97,12 @@ std::size_t remove_run_outputs(const fs::path& out) {
   // Half-written temporaries of killed writers of these files (a live run's are kept).
   for (std::string_view f : kFiles) io::remove_stale_temp_files(out / std::string(f));
   // rmdir only: a folder still holding the user's files stays.
-  std::error_code rm;
-  if (fs::is_directory(out / "error_maps", rm) && fs::is_empty(out / "error_maps", rm) && !rm)
-    fs::remove(out / "error_maps", rm);
+  for (std::string_view folder : kFolders) {
+    const fs::path sub = out / std::string(folder);
+    std::error_code rm;
+    if (fs::is_directory(sub, rm) && !fs::is_symlink(sub, rm) && fs::is_empty(sub, rm) && !rm)
+      fs::remove(sub, rm);
+  }
   return doomed.size();
 }
 

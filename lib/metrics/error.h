@@ -1,7 +1,7 @@
 // The one exception type that crosses the metrics library boundary.
 #pragma once
 
-#include <stdexcept>
+#include "core/error.h"
 #include <string>
 
 namespace hdc::metrics {
@@ -9,9 +9,9 @@ namespace hdc::metrics {
 // Raised for bad evaluation requests: an unknown protocol, an inconsistent parameter, a
 // prediction of the wrong type, a frame that failed to evaluate. The message is one readable
 // line naming the frame / file / option at fault.
-class MetricsError : public std::runtime_error {
+class MetricsError : public hdc::Error {
  public:
-  explicit MetricsError(const std::string& what) : std::runtime_error(what) {}
+  explicit MetricsError(const std::string& what) : hdc::Error(what) {}
 };
 
 }  // namespace hdc::metrics

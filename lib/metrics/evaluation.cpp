@@ -161,14 +161,11 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     if (position % options.shard_count == options.shard_index) selected.push_back({i, position});
   }
   result.unknown_excludes = options.exclude.size() - matched.size();
-  if (selected.empty()) {
+  // An empty shard (more shards than frames) is a valid, empty part of the run: it completes
+  // and merges. Only an empty selection is an error.
+  if (result.selected == 0) {
     throw MetricsError("no frame left to evaluate (dataset has " + std::to_string(dataset.size()) +
-                       " frames, " + std::to_string(result.excluded) + " excluded" +
-                       (options.shard_count > 1
-                            ? ", shard " + std::to_string(options.shard_index + 1) + "/" +
-                                  std::to_string(options.shard_count)
-                            : std::string()) +
-                       ")");
+                       " frames, " + std::to_string(result.excluded) + " excluded)");
   }
 
   const std::size_t n_methods = methods.size();

@@ -1,14 +1,13 @@
 #include "metrics/run_journal.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 
+#include "core/durable_lines.h"
+#include "core/file_error.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/prediction_store.h"
@@ -38,23 +37,21 @@ std::size_t batch_number(const fs::path& file) {
   return 0;
 }
 
-// Appends `text` to `path` and makes it durable (fsync) before returning.
+// core's durable line file, with its errors as io::IoError (lib/io's boundary type).
 void append_durably(const fs::path& path, const std::string& text) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (fd < 0) throw io::IoError(path.string(), std::string("cannot open: ") + std::strerror(errno));
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      throw io::IoError(path.string(), std::string("write failed: ") + std::strerror(err));
-    }
-    done += static_cast<std::size_t>(n);
+  try {
+    core::append_lines_durably(path, text);
+  } catch (const core::FileError& e) {
+    throw io::IoError(e.file(), e.problem());
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0)
-    throw io::IoError(path.string(), std::string("cannot flush: ") + std::strerror(errno));
+}
+
+std::vector<std::string> complete_lines(const fs::path& path) {
+  try {
+    return core::read_complete_lines(path);
+  } catch (const core::FileError& e) {
+    throw io::IoError(e.file(), e.problem());
+  }
 }
 
 }  // namespace
@@ -147,23 +144,11 @@ void RunJournal::load_previous() {
   std::error_code ec;
   std::size_t max_batch = 0;
   if (fs::exists(journal, ec)) {
-    std::string text = io::read_file(journal);
-    // A run killed while appending leaves a torn last line: drop it (and cut it off the file, so
-    // the next append starts on a fresh line).
-    const std::size_t last_newline = text.rfind('\n');
-    const std::size_t keep = last_newline == std::string::npos ? 0 : last_newline + 1;
-    if (keep != text.size()) {
-      text.resize(keep);
-      fs::resize_file(journal, keep, ec);
-      if (ec) throw io::IoError(journal.string(), "cannot truncate: " + ec.message());
-    }
-    std::size_t begin = 0, line_no = 0;
+    // A run killed while appending leaves a torn last line: complete_lines drops it.
+    const std::vector<std::string> lines = complete_lines(journal);
     std::string unchanged;  // the journal without the lines of changed frames
-    while (begin < text.size()) {
-      const std::size_t end = text.find('\n', begin);
-      ++line_no;
-      const std::string line = text.substr(begin, end - begin);
-      begin = end + 1;
+    for (std::size_t line_no = 1; line_no <= lines.size(); ++line_no) {
+      const std::string& line = lines[line_no - 1];
       if (line.empty()) continue;
       const std::string where = journal.string() + ":" + std::to_string(line_no);
       nlohmann::json j;

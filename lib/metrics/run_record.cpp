@@ -66,6 +66,14 @@ RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol
   return f;
 }
 
+nlohmann::json dataset_selection_json(const io::DatasetOptions& d) {
+  return {{"name", d.dataset},
+          {"root", d.root.empty() ? std::string() : fs::absolute(d.root).lexically_normal().string()},
+          {"split", d.split},
+          {"camera", d.camera},
+          {"subsets", d.subsets}};
+}
+
 RunSelection run_selection(const EvaluationResult& result) {
   return {result.selected, result.excluded, result.unknown_excludes};
 }
@@ -83,12 +91,7 @@ nlohmann::json to_json(const RunMethod& m) {
 nlohmann::json to_json(const RunFingerprint& f) {
   nlohmann::json methods = nlohmann::json::array();
   for (const RunMethod& m : f.methods) methods.push_back(to_json(m));
-  nlohmann::json j = {{"dataset",
-                       {{"name", f.dataset.dataset},
-                        {"root", f.dataset.root.string()},
-                        {"split", f.dataset.split},
-                        {"camera", f.dataset.camera},
-                        {"subsets", f.dataset.subsets}}},
+  nlohmann::json j = {{"dataset", dataset_selection_json(f.dataset)},
                       {"protocol", to_json(f.protocol)},
                       {"methods", methods},
                       {"kept_predictions", f.kept_predictions},

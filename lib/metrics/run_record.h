@@ -79,6 +79,10 @@ RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol
                                std::set<std::string> exclude, std::string on_error,
                                std::size_t shard_index, std::size_t shard_count);
 
+// A dataset selection as run.json's fingerprint records it (`name`, `root` absolute, `split`,
+// `camera`, `subsets`); also the dataset part of other jobs' fingerprints.
+nlohmann::json dataset_selection_json(const io::DatasetOptions& dataset);
+
 struct RunSelection {
   std::size_t selected = 0;          // frames of the whole selection (all shards)
   std::size_t excluded = 0;          // left out by the exclude list

@@ -14,20 +14,25 @@ and gt (H, W) float32 metres (0 = no depth), mask (H, W) uint8 (255 = object), i
 float64), and id, camera, scene_type. Depth and GT are bit-identical to the official loaders
 (TransCG: float32(png) / 1000 or / 4000; ClearGrasp: the EXR's float32).
 
-Errors raise hdc_eval.IoError (bad data; .file, .frame_id, .field), MetricsError (bad request)
-or ModelError (weights / model input), all subclasses of hdc_eval.Error (a RuntimeError).
+Errors raise hdc_eval.IoError (bad data; .file, .frame_id, .field), MetricsError (bad request),
+ModelError (weights / model input), JobError (an output folder or job request that does not make
+a run), CalibError or ReportsError, all subclasses of hdc_eval.Error (a RuntimeError): every
+library error is an hdc_eval.Error.
 """
 from ._native import (  # noqa: F401
+    CalibError,
     ClearGrasp,
     Dataset,
     Error,
     Evaluator,
     Frame,
     IoError,
+    JobError,
     MetricsError,
     Model,
     ModelError,
     Protocol,
+    ReportsError,
     TransCG,
     __version__,
     model_input,
@@ -36,5 +41,6 @@ from ._native import (  # noqa: F401
     score,
 )
 
-__all__ = ["ClearGrasp", "Dataset", "Error", "Evaluator", "Frame", "IoError", "MetricsError",
-           "Model", "ModelError", "Protocol", "TransCG", "model_input", "protocol", "protocol_names", "score"]
+__all__ = ["CalibError", "ClearGrasp", "Dataset", "Error", "Evaluator", "Frame", "IoError", "JobError",
+           "MetricsError", "Model", "ModelError", "Protocol", "ReportsError", "TransCG", "model_input",
+           "protocol", "protocol_names", "score"]

@@ -1,8 +1,12 @@
 #include "bindings.h"
 
+#include "calib/error.h"
+#include "core/error.h"
 #include "io/error.h"
+#include "jobs/error.h"
 #include "metrics/error.h"
 #include "model/error.h"
+#include "reports/error.h"
 
 namespace hdc::python {
 namespace py = pybind11;
@@ -22,7 +26,20 @@ void register_errors(py::module_& m) {
       nullptr);
   static PyObject* model_error = PyErr_NewExceptionWithDoc(
       "hdc_eval.ModelError", "A weights file or model input the runner cannot use.", base, nullptr);
+  static PyObject* job_error = PyErr_NewExceptionWithDoc(
+      "hdc_eval.JobError",
+      "A job's options or output folder do not make a run (a folder holding another result, "
+      "an incomplete input folder, shards of different runs).",
+      base, nullptr);
+  static PyObject* calib_error = PyErr_NewExceptionWithDoc(
+      "hdc_eval.CalibError", "Inputs the alignment checks cannot work on at all.", base, nullptr);
+  static PyObject* reports_error = PyErr_NewExceptionWithDoc(
+      "hdc_eval.ReportsError", "An unreadable or malformed evaluation folder for a report.", base,
+      nullptr);
   m.attr("Error") = py::handle(base);
+  m.attr("JobError") = py::handle(job_error);
+  m.attr("CalibError") = py::handle(calib_error);
+  m.attr("ReportsError") = py::handle(reports_error);
   m.attr("IoError") = py::handle(io_error);
   m.attr("MetricsError") = py::handle(metrics_error);
   m.attr("ModelError") = py::handle(model_error);
@@ -41,6 +58,15 @@ void register_errors(py::module_& m) {
       PyErr_SetString(metrics_error, e.what());
     } catch (const model::ModelError& e) {
       PyErr_SetString(model_error, e.what());
+    } catch (const jobs::JobError& e) {
+      PyErr_SetString(job_error, e.what());
+    } catch (const calib::CalibError& e) {
+      PyErr_SetString(calib_error, e.what());
+    } catch (const reports::ReportsError& e) {
+      PyErr_SetString(reports_error, e.what());
+    } catch (const hdc::Error& e) {
+      // The root (core::FileError and any later subclass): never a bare RuntimeError.
+      PyErr_SetString(base, e.what());
     }
   });
 }

@@ -1,7 +1,8 @@
 // hdc_eval.Evaluator: per-frame scores collected from a Python loop and aggregated by the same
 // library code as the main job (aggregate_frames), written as the same OUTDIR (summary.json,
 // per_frame.csv, summary.csv, frames.csv, frame_scores.jsonl, run.json and, with kept
-// predictions, predictions.h5), so `hdc-eval report --from` and `hdc-eval merge` read it.
+// predictions, predictions.h5, then complete.json) through the jobs' output folder life cycle, so
+// `hdc-eval report --from` and `hdc-eval merge` read it.
 #include <pybind11/stl.h>
 
 #include <algorithm>
@@ -16,8 +17,10 @@
 #include "arrays.h"
 #include "bindings.h"
 #include "core/build_info.h"
+#include "core/file_names.h"
 #include "frame_object.h"
 #include "io/prediction_store.h"
+#include "jobs/output_folder.h"
 #include "json_values.h"
 #include "metrics/error.h"
 #include "metrics/evaluation.h"
@@ -44,8 +47,13 @@ class Evaluator {
         keep_(keep_predictions),
         extra_(extra) {
     if (methods_.empty()) throw metrics::MetricsError("Evaluator: no method names given");
+    // The main job's rule: names become error-map files and predictions.h5 groups.
+    if (const auto clash = core::file_name_collision(methods_))
+      throw metrics::MetricsError("Evaluator: methods '" + clash->first + "' and '" +
+                                  clash->second + "' would share their error-map files; rename one");
     for (std::size_t k = 0; k < methods_.size(); ++k) {
-      if (methods_[k].empty()) throw metrics::MetricsError("Evaluator: empty method name");
+      if (const std::string why = core::invalid_method_name(methods_[k]); !why.empty())
+        throw metrics::MetricsError("Evaluator: " + why);
       if (!method_index_.emplace(methods_[k], k).second)
         throw metrics::MetricsError("Evaluator: method " + methods_[k] + " given twice");
     }
@@ -143,7 +151,7 @@ class Evaluator {
     return p;
   }
 
-  void write(const fs::path& out, const std::string& command) const {
+  void write(const fs::path& out, const std::string& command, bool restart) const {
     std::vector<metrics::FrameResults> frames;
     const metrics::EvaluationResult r = result(&frames);
     metrics::Provenance p = provenance(command);
@@ -162,7 +170,13 @@ class Evaluator {
           metrics::RunFingerprint::ExtraMetrics{extra_.aligned, extra_.geometry.max_chamfer_points};
     run.selection = metrics::run_selection(r);
 
-    fs::create_directories(out);
+    // The main job's folder life cycle: locked, never over another result unless restart, the
+    // marker last. An Evaluator's fingerprint does not cover the frames it was given, so even
+    // the same fingerprint does not replace a finished folder silently.
+    jobs::OutputFolder folder(out, "write");
+    folder.claim(jobs::kEvaluationKind, metrics::to_json(run.fingerprint),
+                 {.restart = restart, .same_may_replace = false, .restart_hint = "restart=True"});
+    folder.begin_outputs();
     if (keep_) {
       io::PredictionStoreWriter writer(out / "predictions.h5");
       writer.set_methods(kept);
@@ -180,8 +194,8 @@ class Evaluator {
     std::vector<const metrics::FrameResults*> order;
     for (const auto& f : frames) order.push_back(&f);
     metrics::write_run_record(out, std::move(order), run);
-    // summary.json last: its presence marks a complete OUTDIR.
     metrics::write_evaluation_outputs(r, p, out);
+    folder.mark_complete();
   }
 
   std::size_t frames() const {
@@ -302,14 +316,17 @@ void register_evaluator(py::module_& m) {
           "summary.json as a dict (methods -> metrics, pooled, whole_image, depth_bins, ...)")
       .def(
           "write",
-          [](const Evaluator& e, const std::string& out) {
+          [](const Evaluator& e, const std::string& out, bool restart) {
             const std::string command = python_command();
             py::gil_scoped_release release;
-            e.write(out, command);
+            e.write(out, command, restart);
           },
-          py::arg("outdir"),
-          "writes OUTDIR: summary.json, per_frame.csv, summary.csv, frames.csv, "
-          "frame_scores.jsonl, run.json (and predictions.h5 with keep_predictions)")
+          py::arg("outdir"), py::arg("restart") = false,
+          "writes OUTDIR as the main job does: summary.json, per_frame.csv, summary.csv, "
+          "frames.csv, frame_scores.jsonl, run.json (and predictions.h5 with keep_predictions), "
+          "then complete.json. A folder holding a result (this Evaluator's or another run's) "
+          "or locked by a running job is refused (hdc_eval.JobError) unless restart=True, "
+          "which first removes the files the earlier run wrote")
       .def("__len__", &Evaluator::frames, "frames added")
       .def_property_readonly("methods", &Evaluator::methods)
       .def_property_readonly("protocol", &Evaluator::protocol);

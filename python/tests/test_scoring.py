@@ -303,3 +303,44 @@ def test_prediction_of_another_shape_is_refused(transcg_root):
     ev = hdc_eval.Evaluator("transcg", ["m"])
     with pytest.raises(hdc_eval.MetricsError, match="method m"):
         ev.add("m", frame, np.ones((7, 1000), np.float32))
+
+
+def test_write_follows_the_output_folder_life_cycle(transcg_root, tmp_path):
+    ds = hdc_eval.TransCG(transcg_root, split="test", parts=("depth", "gt", "mask"))
+    ev = hdc_eval.Evaluator("transcg", ["mine"])
+    for i, frame in enumerate(ds):
+        ev.add("mine", frame, biased_prediction(frame, i))
+    out = tmp_path / "py"
+    ev.write(str(out))
+    assert (out / "complete.json").exists()
+    assert issubclass(hdc_eval.JobError, hdc_eval.Error)
+    # Neither this Evaluator again nor another one replaces a finished folder silently.
+    with pytest.raises(hdc_eval.JobError, match="restart=True"):
+        ev.write(str(out))
+    other = hdc_eval.Evaluator("transcg", ["theirs"])
+    other.add("theirs", ds[0], biased_prediction(ds[0], 7))
+    with pytest.raises(hdc_eval.JobError, match="differs in: methods"):
+        other.write(str(out))
+    other.write(str(out), restart=True)
+    with open(out / "summary.json") as f:
+        assert list(json.load(f)["methods"]) == ["theirs"]
+    # A finished CLI OUTDIR is refused too; with restart its predictions and error maps go.
+    cli_out = tmp_path / "cli"
+    run_cli("--dataset", "transcg", "--root", transcg_root, "--method", "raw", "--out", cli_out,
+            "--threads", "2")
+    assert (cli_out / "error_maps").is_dir()
+    with pytest.raises(hdc_eval.JobError):
+        ev.write(str(cli_out))
+    ev.write(str(cli_out), restart=True)
+    assert not (cli_out / "error_maps").exists() and not (cli_out / "report.html").exists()
+    with open(cli_out / "complete.json") as f:
+        listed = {entry["path"] for entry in json.load(f)["files"]}
+    assert listed == {"summary.json", "per_frame.csv", "summary.csv", "frames.csv",
+                      "frame_scores.jsonl", "run.json"}
+
+
+def test_method_names_that_would_share_files_are_refused():
+    with pytest.raises(hdc_eval.MetricsError, match="share"):
+        hdc_eval.Evaluator("transcg", ["a+b", "a-b"])
+    with pytest.raises(hdc_eval.MetricsError, match="folder name"):
+        hdc_eval.Evaluator("transcg", [".."])

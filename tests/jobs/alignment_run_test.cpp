@@ -28,7 +28,8 @@ TEST(AlignmentRunJob, ChecksEveryFrameAndWritesTheReport) {
   for (const char* f : {"alignment.csv", "alignment.json", "flagged.txt", "alignment.html"})
     EXPECT_TRUE(fs::exists(dir / "align" / f)) << f;
   const auto json = nlohmann::json::parse(hdc::test::read_text(dir / "align" / "alignment.json"));
-  EXPECT_EQ(json["command"], "align test");
+  const auto run = nlohmann::json::parse(hdc::test::read_text(dir / "align" / "alignment_run.json"));
+  EXPECT_EQ(run["provenance"]["command"], "align test");
   // The same frames in dataset order, whatever the thread count.
   o.threads = 1;
   o.out = dir / "align1";

@@ -1,6 +1,7 @@
 // jobs::run_evaluation called directly: the OUTDIR it writes, the result it returns, options it
 // refuses before doing any work, and --shard parsing.
 #include "jobs/evaluation_run.h"
+#include "jobs/output_folder.h"
 
 #include <gtest/gtest.h>
 
@@ -160,7 +161,7 @@ TEST(EvaluationRunJob, AnOutdirInUseIsRefused) {
   hdc::test::TempDir dir;
   fs::create_directories(dir / "out");
   {
-    const auto held = hdc::jobs::lock_output_folder(dir / "out");
+    const hdc::jobs::OutputFolder held(dir / "out");
     try {
       hdc::jobs::run_evaluation(baselines(dir / "out"));
       ADD_FAILURE() << "ran into a locked OUTDIR";

@@ -138,7 +138,7 @@ TEST(OutdirReuse, RestartRemovesEverythingTheEarlierRunWroteAndNothingElse) {
   const std::set<std::string> after = files_in(out);
   EXPECT_EQ(after,
             (std::set<std::string>{"summary.json", "per_frame.csv", "summary.csv", "frames.csv",
-                                   "frame_scores.jsonl", "run.json", "notes.txt",
+                                   "frame_scores.jsonl", "run.json", "complete.json", "notes.txt",
                                    "error_maps/my-figure.png", "mine/summary.json"}));
   const auto summary = nlohmann::json::parse(read_text(out / "summary.json"));
   EXPECT_EQ(summary["methods"].size(), 1u);
