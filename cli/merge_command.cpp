@@ -18,7 +18,8 @@ void add_merge_command(CLI::App& app) {
   auto restart = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "merge", "Combine the OUTDIRs of --shard K/N runs into the single-run result");
-  cmd->add_option("inputs", *inputs, "The shards' OUTDIRs (all N of them; of the main job or of align)")
+  cmd->add_option("inputs", *inputs,
+                  "The shards' OUTDIRs (all N of them; of the main job or of align)")
       ->required()
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", *out, "Output folder")->required();

@@ -186,3 +186,25 @@ sys.exit(0 if a == b else 1)
 PY
 echo "slurm-check: OK: 8 shards (task 3 killed and resubmitted) merged equal the single run" \
      "($same files byte for byte, summary.json without provenance) in $(( $(date +%s) - start )) s"
+
+# The README's align array and its merge, against one unsharded align run.
+block slurm-align | sed "s|/data/transcg|$T/data|" > align-shards.sh
+block slurm-align-submit > align-submit.sh
+[ -s align-shards.sh ] && [ -s align-submit.sh ] || fail "README align blocks not found"
+sed -n '/^hdc-eval/,$p' align-shards.sh | sed 's/ --shard "[^"]*"//; s| --out "[^"]*"| --out align-single|' \
+  | sed 's/\${SLURM_CPUS_PER_TASK:-1}/2/' > align-single.sh
+bash align-single.sh > align-single.log 2>&1 || fail "the single align run failed: $(tail -5 align-single.log)"
+start=$(date +%s)
+sh -e align-submit.sh > align-submit.log 2>&1 || fail "align submission failed: $(cat align-submit.log)"
+for _ in $(seq 900); do
+  [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break; sleep 0.2
+done
+[ -z "$(squeue -h -o %i)" ] || fail "align jobs still queued: $(squeue)"
+[ -s align/all/complete.json ] || fail "no merged align result: $(cat slurm-*.out 2>/dev/null | tail -5)"
+for f in alignment.csv alignment.json flagged.txt alignment.html alignment_frames.jsonl; do
+  cmp -s "align-single/$f" "align/all/$f" || fail "$f differs between the merged and the single align run"
+done
+if [ -d align-single/overlays ]; then
+  diff -r align-single/overlays align/all/overlays >/dev/null || fail "align overlays differ"
+fi
+echo "slurm-check: OK: 4 align shards merged equal the single align run in $(( $(date +%s) - start )) s"

@@ -77,11 +77,16 @@ class Reader {
 };
 
 json to_json(const DepthUnits& u) {
-  return {{"status", to_string(u.status)}, {"reason", u.reason},
-          {"pixels", u.pixels},            {"ratio", number(u.ratio)},
-          {"spread", number(u.spread)},    {"gt_median", number(u.gt_median)},
-          {"factor", number(u.factor)},    {"finding", u.finding},
-          {"cause", u.cause},              {"description", u.description}};
+  return {{"status", to_string(u.status)},
+          {"reason", u.reason},
+          {"pixels", u.pixels},
+          {"ratio", number(u.ratio)},
+          {"spread", number(u.spread)},
+          {"gt_median", number(u.gt_median)},
+          {"factor", number(u.factor)},
+          {"finding", u.finding},
+          {"cause", u.cause},
+          {"description", u.description}};
 }
 
 DepthUnits units_from(const Reader& r) {
@@ -352,13 +357,14 @@ FrameAlignment frame_alignment_from_json(const json& j, const std::string& where
   a.rgb_to_mask = edges_from(r.object("rgb_to_mask"));
   const json& findings = r.at("intrinsics");
   if (!findings.is_array()) r.fail("intrinsics", "expected an array");
-  for (const json& f : findings) a.intrinsics.push_back(finding_from(Reader(f, where + ".intrinsics")));
+  for (const json& f : findings)
+    a.intrinsics.push_back(finding_from(Reader(f, where + ".intrinsics")));
   return a;
 }
 
 json to_json(const io::Intrinsics& k) {
-  return {{"fx", number(k.fx)}, {"fy", number(k.fy)},   {"cx", number(k.cx)},
-          {"cy", number(k.cy)}, {"width", k.width}, {"height", k.height}};
+  return {{"fx", number(k.fx)}, {"fy", number(k.fy)}, {"cx", number(k.cx)},
+          {"cy", number(k.cy)}, {"width", k.width},   {"height", k.height}};
 }
 
 io::Intrinsics intrinsics_from_json(const json& j, const std::string& where) {

@@ -22,7 +22,8 @@ std::string invalid_method_name(std::string_view name) {
     return "'" + std::string(name) + "' cannot name a method (it is a folder name)";
   for (char c : name) {
     if (c == '/')
-      return "'" + std::string(name) + "': a method name cannot hold '/' (it names a group in "
+      return "'" + std::string(name) +
+             "': a method name cannot hold '/' (it names a group in "
              "predictions.h5 and its error-map files)";
     if (std::iscntrl(static_cast<unsigned char>(c)))
       return "a method name cannot hold a control character";

@@ -82,7 +82,8 @@ nlohmann::json fingerprint_of(const AlignmentRunOptions& args) {
 // order, skipped frames by id. Built from the JSON form of every frame, so a resumed or merged
 // run rebuilds exactly what an uninterrupted one writes.
 calib::AlignmentReport build_report(const std::vector<Entry>& entries, const std::string& dataset,
-                                    const std::string& root, const calib::AlignmentOptions& checks) {
+                                    const std::string& root,
+                                    const calib::AlignmentOptions& checks) {
   calib::AlignmentReport report;
   report.dataset = dataset;
   report.root = root;
@@ -226,13 +227,13 @@ AlignmentRunResult run_alignment(const AlignmentRunOptions& args) {
   // This shard's frames; those the interrupted run finished are taken as they are.
   std::map<std::size_t, Entry> done;
   for (std::size_t i = 0; i < journal.previous().size(); ++i) {
-    Entry e = entry_from_json(journal.previous()[i],
-                              (args.out / ".hdc-partial" / kFramesFile).string() + ":" +
-                                  std::to_string(i + 1));
+    Entry e =
+        entry_from_json(journal.previous()[i], (args.out / ".hdc-partial" / kFramesFile).string() +
+                                                   ":" + std::to_string(i + 1));
     if (e.position >= n || e.position % args.shard_count != args.shard_index ||
         dataset->record(e.position).id != e.frame_id)
-      throw JobError((args.out / ".hdc-partial" / kFramesFile).string() + ": frame " +
-                     e.frame_id + " is not at position " + std::to_string(e.position) +
+      throw JobError((args.out / ".hdc-partial" / kFramesFile).string() + ": frame " + e.frame_id +
+                     " is not at position " + std::to_string(e.position) +
                      " of this run's selection; give --restart to start over");
     done.emplace(e.position, std::move(e));
   }
@@ -254,12 +255,12 @@ AlignmentRunResult run_alignment(const AlignmentRunOptions& args) {
   const auto report_progress = [&](bool force) {
     if (!args.progress) return;
     const auto now = std::chrono::steady_clock::now();
-    if (!force && std::chrono::duration<double>(now - last_report).count() <
-                      args.progress_interval_seconds)
+    if (!force &&
+        std::chrono::duration<double>(now - last_report).count() < args.progress_interval_seconds)
       return;
     last_report = now;
-    args.progress({finished, done.size(), total,
-                   std::chrono::duration<double>(now - start).count()});
+    args.progress(
+        {finished, done.size(), total, std::chrono::duration<double>(now - start).count()});
   };
   report_progress(true);
   core::for_each_frame(todo.size(), args.threads, [&](std::size_t k) {
@@ -393,8 +394,8 @@ AlignmentRunResult run_alignment_merge(const std::vector<fs::path>& inputs, cons
   }
   const std::size_t selected = first.run.value("selected", std::size_t{0});
   if (all.size() != selected)
-    throw JobError("the shards hold " + std::to_string(all.size()) +
-                   " frames, the selection has " + std::to_string(selected));
+    throw JobError("the shards hold " + std::to_string(all.size()) + " frames, the selection has " +
+                   std::to_string(selected));
 
   nlohmann::json fingerprint = first.fingerprint;
   fingerprint["shard"] = {{"index", 1}, {"count", 1}};
@@ -432,7 +433,8 @@ AlignmentRunResult run_alignment_merge(const std::vector<fs::path>& inputs, cons
     result.report.overlays[id] = relative;
   }
   std::vector<std::string> merged_from;
-  for (const Shard& s : shards) merged_from.push_back(fs::absolute(s.dir).lexically_normal().string());
+  for (const Shard& s : shards)
+    merged_from.push_back(fs::absolute(s.dir).lexically_normal().string());
   write_outputs(out, entries, result.report,
                 {{"fingerprint", fingerprint},
                  {"selected", selected},

@@ -42,7 +42,8 @@ bool finished_run_is_current(const fs::path& out, const nlohmann::json& fingerpr
   std::error_code ec;
   const std::optional<CompletionMarker> marker = read_completion(out);
   if (!marker || marker->kind != kEvaluationKind || marker->fingerprint != fingerprint ||
-      fs::exists(out / ".hdc-partial", ec) || (write_report && !fs::exists(out / "report.html", ec)))
+      fs::exists(out / ".hdc-partial", ec) ||
+      (write_report && !fs::exists(out / "report.html", ec)))
     return false;
   const auto finished = fs::last_write_time(out / kCompletionMarker, ec);
   return !ec && !inputs_modified_since(dataset, stores, finished);
@@ -80,8 +81,8 @@ void check_method_names(const EvaluationRunOptions& args) {
   for (const std::string& m : args.methods) names.push_back(m);
   if (const auto clash = core::file_name_collision(names))
     throw JobError("methods '" + clash->first + "' and '" + clash->second +
-                   "' would share their error-map files (" +
-                   core::file_name_part(clash->first) + "__*.png); rename one");
+                   "' would share their error-map files (" + core::file_name_part(clash->first) +
+                   "__*.png); rename one");
 }
 
 }  // namespace

@@ -40,8 +40,8 @@ FrameJournal::FrameJournal(fs::path out_dir, nlohmann::json fingerprint, std::st
         try {
           previous_.push_back(nlohmann::json::parse(lines[i]));
         } catch (const nlohmann::json::exception& e) {
-          throw JobError(lines_.string() + ":" + std::to_string(i + 1) + ": not JSON (" +
-                         e.what() + "); give " + restart_hint + " to start over");
+          throw JobError(lines_.string() + ":" + std::to_string(i + 1) + ": not JSON (" + e.what() +
+                         "); give " + restart_hint + " to start over");
         }
       }
     } else {

@@ -92,8 +92,8 @@ std::optional<CompletionMarker> read_completion(const fs::path& dir, std::string
   if (!fs::is_regular_file(file, ec)) return fail(std::string(kCompletionMarker) + " is missing");
   CompletionMarker marker;
   try {
-    marker = completion_marker_from_json(nlohmann::json::parse(core::read_file(file)),
-                                         file.string());
+    marker =
+        completion_marker_from_json(nlohmann::json::parse(core::read_file(file)), file.string());
   } catch (const std::exception& e) {
     return fail(e.what());
   }
@@ -115,20 +115,23 @@ CompletionMarker require_complete(const fs::path& dir, std::string_view use) {
   std::error_code ec;
   std::string state;
   if (fs::exists(dir / kJournal, ec) || fs::exists(dir / kWriting, ec))
-    state = "the run writing it was interrupted or is still running; run its command again "
-            "(it resumes where it stopped) to finish it";
+    state =
+        "the run writing it was interrupted or is still running; run its command again "
+        "(it resumes where it stopped) to finish it";
   else
-    state = "it is not the output folder of a finished hdc-eval run (or one from before "
-            "complete.json was written); run the command that made it again to finish it";
-  throw JobError(std::string(use) + " " + dir.string() + ": not a complete output folder (" +
-                 why + "): " + state);
+    state =
+        "it is not the output folder of a finished hdc-eval run (or one from before "
+        "complete.json was written); run the command that made it again to finish it";
+  throw JobError(std::string(use) + " " + dir.string() + ": not a complete output folder (" + why +
+                 "): " + state);
 }
 
 OutputFolder::OutputFolder(fs::path dir, std::string option)
     : dir_(std::move(dir)), option_(std::move(option)) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
-  if (ec) throw JobError(option_ + " " + dir_.string() + ": cannot create folder (" + ec.message() + ")");
+  if (ec)
+    throw JobError(option_ + " " + dir_.string() + ": cannot create folder (" + ec.message() + ")");
   try {
     lock_ = std::make_unique<core::DirectoryLock>(dir_);
   } catch (const core::FileError& e) {
@@ -179,7 +182,8 @@ void OutputFolder::claim(std::string kind, nlohmann::json fingerprint,
   if (!found.empty())
     throw JobError(where + " holds " + generic(found.front()) +
                    " and other outputs of a run that did not finish, or of an older hdc-eval "
-                   "(no " + kCompletionMarker + ")" + choose);
+                   "(no " +
+                   kCompletionMarker + ")" + choose);
 }
 
 void OutputFolder::begin_outputs() {
@@ -187,7 +191,8 @@ void OutputFolder::begin_outputs() {
   remove_file(dir_ / kCompletionMarker);
   try {
     core::write_file_atomically(
-        dir_ / kWriting, nlohmann::json{{"kind", kind_}, {"fingerprint", fingerprint_}}.dump(1) + "\n");
+        dir_ / kWriting,
+        nlohmann::json{{"kind", kind_}, {"fingerprint", fingerprint_}}.dump(1) + "\n");
   } catch (const core::FileError& e) {
     throw JobError(e.what());
   }
@@ -201,7 +206,8 @@ CompletionMarker OutputFolder::mark_complete() {
   std::error_code ec;
   for (const fs::path& relative : outputs_in(dir_)) {
     const std::uintmax_t bytes = fs::file_size(dir_ / relative, ec);
-    if (ec) throw JobError((dir_ / relative).string() + ": cannot read its size (" + ec.message() + ")");
+    if (ec)
+      throw JobError((dir_ / relative).string() + ": cannot read its size (" + ec.message() + ")");
     marker.files.push_back({generic(relative), bytes});
   }
   try {

@@ -42,7 +42,7 @@ inline constexpr const char* kReportKind = "report";
 
 // What complete.json holds (docs/formats.md).
 struct CompletionMarker {
-  std::string kind;           // "evaluation" | "alignment" | "report"
+  std::string kind;            // "evaluation" | "alignment" | "report"
   nlohmann::json fingerprint;  // what decides the result (run.json's fingerprint, ...)
   struct File {
     std::string path;  // relative to the folder, '/'-separated

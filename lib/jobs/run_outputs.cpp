@@ -80,7 +80,8 @@ std::size_t remove_run_outputs(const fs::path& out) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(out, ec)) {
     const fs::path name = entry.path().filename();
-    const bool folder = std::find(kFolders.begin(), kFolders.end(), name.string()) != kFolders.end();
+    const bool folder =
+        std::find(kFolders.begin(), kFolders.end(), name.string()) != kFolders.end();
     if (folder && entry.is_directory(ec) && !entry.is_symlink(ec)) {
       for (const auto& map : fs::directory_iterator(entry.path(), ec))
         if (map.is_regular_file(ec) && is_run_output(name / map.path().filename()))

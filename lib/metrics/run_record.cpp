@@ -67,11 +67,12 @@ RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol
 }
 
 nlohmann::json dataset_selection_json(const io::DatasetOptions& d) {
-  return {{"name", d.dataset},
-          {"root", d.root.empty() ? std::string() : fs::absolute(d.root).lexically_normal().string()},
-          {"split", d.split},
-          {"camera", d.camera},
-          {"subsets", d.subsets}};
+  return {
+      {"name", d.dataset},
+      {"root", d.root.empty() ? std::string() : fs::absolute(d.root).lexically_normal().string()},
+      {"split", d.split},
+      {"camera", d.camera},
+      {"subsets", d.subsets}};
 }
 
 RunSelection run_selection(const EvaluationResult& result) {

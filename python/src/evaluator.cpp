@@ -50,7 +50,8 @@ class Evaluator {
     // The main job's rule: names become error-map files and predictions.h5 groups.
     if (const auto clash = core::file_name_collision(methods_))
       throw metrics::MetricsError("Evaluator: methods '" + clash->first + "' and '" +
-                                  clash->second + "' would share their error-map files; rename one");
+                                  clash->second +
+                                  "' would share their error-map files; rename one");
     for (std::size_t k = 0; k < methods_.size(); ++k) {
       if (const std::string why = core::invalid_method_name(methods_[k]); !why.empty())
         throw metrics::MetricsError("Evaluator: " + why);

@@ -349,4 +349,89 @@ TEST_F(MainJobE2E, CompareWritesMeasuredAndReportedRows) {
   }
 }
 
+// Starts `cmd`, waits until it writes its outputs into `out` (.hdc-writing.json appears: the
+// report, tables and error maps follow), lets it run `delay_ms` more and kills it with SIGKILL.
+// Returns false where it ended before that.
+bool kill_while_writing(const std::string& cmd, const fs::path& out, int delay_ms) {
+  const pid_t pid = fork();
+  if (pid < 0) return false;
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (!fs::exists(out / ".hdc-writing.json") && std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return WIFSIGNALED(status);
+}
+
+// A folder that has complete.json must have every file it lists, at its size.
+void expect_complete_or_not_marked(const fs::path& out) {
+  if (!fs::exists(out / "complete.json")) return;
+  const auto marker = nlohmann::json::parse(read_text(out / "complete.json"));
+  for (const auto& f : marker.at("files")) {
+    const fs::path file = out / f.at("path").get<std::string>();
+    ASSERT_TRUE(fs::exists(file)) << file;
+    EXPECT_EQ(fs::file_size(file), f.at("bytes").get<std::uintmax_t>()) << file;
+  }
+}
+
+// Killed at points spread over the writing of the report (main job) and of a merge: the folder
+// never looks complete unless it is, and the same command finishes it to the uninterrupted
+// run's files.
+TEST_F(MainJobE2E, KillsWhileWritingTheReportNeverLeaveACompleteLookingFolder) {
+  const std::string args = "--method raw --method inpaint --threads 2";
+  std::string log;
+  const fs::path clean = scratch("clean") / "out";
+  ASSERT_EQ(run_command(command("small", args, clean), &log), 0) << log;
+  const auto same_as_clean = [&](const fs::path& out) {
+    for (const char* f : {"per_frame.csv", "summary.csv", "frame_scores.jsonl", "table_main.csv",
+                          "intervals.csv", "depth_bins.csv"})
+      EXPECT_EQ(read_text(out / f), read_text(clean / f)) << out << " " << f;
+    EXPECT_TRUE(fs::exists(out / "complete.json")) << out;
+  };
+  int killed = 0;
+  for (int delay : {0, 2, 10, 40, 120}) {
+    const fs::path out = scratch("k" + std::to_string(delay)) / "out";
+    killed += kill_while_writing(command("small", args, out), out, delay);
+    expect_complete_or_not_marked(out);
+    if (!fs::exists(out / "complete.json")) {
+      // Not complete: report --from refuses it and says how to finish it.
+      EXPECT_EQ(run_command(hdc_eval_exe() + " report --from " + out.string() + " --out " +
+                                (scratch("r") / std::to_string(delay)).string(),
+                            &log),
+                1);
+      EXPECT_NE(log.find("not a complete output folder"), std::string::npos) << log;
+    }
+    ASSERT_EQ(run_command(command("small", args, out), &log), 0) << log;
+    same_as_clean(out);
+  }
+  EXPECT_GE(killed, 3) << "the runs ended before they could be killed while writing";
+
+  // The same for merge (of two shards into one folder).
+  std::string shards;
+  for (int k = 1; k <= 2; ++k) {
+    const fs::path s = scratch("shard" + std::to_string(k));
+    ASSERT_EQ(run_command(command("small", args + " --shard " + std::to_string(k) + "/2", s), &log),
+              0)
+        << log;
+    shards += " " + s.string();
+  }
+  for (int delay : {0, 10, 60}) {
+    const fs::path out = scratch("m" + std::to_string(delay)) / "out";
+    const std::string merge = hdc_eval_exe() + " merge" + shards + " --out " + out.string();
+    kill_while_writing(merge, out, delay);
+    expect_complete_or_not_marked(out);
+    ASSERT_EQ(run_command(merge, &log), 0) << log;
+    same_as_clean(out);
+  }
+}
+
 }  // namespace

@@ -129,9 +129,7 @@ TEST(OutputFolder, ARunStoppedWhileWritingItsReportIsNotCompleteAndRerunFinishes
   EXPECT_ANY_THROW(hdc::jobs::run_evaluation(baselines(out, true)));
   EXPECT_TRUE(fs::exists(out / "summary.json"));
   EXPECT_FALSE(hdc::jobs::read_completion(out));
-  std::string e = job_error([&] {
-    hdc::jobs::run_report({{out}, {}, dir / "report", false});
-  });
+  std::string e = job_error([&] { hdc::jobs::run_report({{out}, {}, dir / "report", false}); });
   EXPECT_NE(e.find("not a complete output folder"), std::string::npos) << e;
   EXPECT_NE(e.find("run its command again"), std::string::npos) << e;
   e = job_error([&] { hdc::jobs::run_merge({{out}, dir / "merged", false, "merge"}); });
@@ -187,7 +185,9 @@ TEST(ReportJob, RefusesFoldersThatAreNotItsOwnAndNamesRunsApart) {
   EXPECT_NE(e.find("another job (evaluation, this is report)"), std::string::npos) << e;
   e = job_error([&] { hdc::jobs::run_report({{a}, {}, a, true}); });
   EXPECT_NE(e.find("is one of the --from folders"), std::string::npos) << e;
-  e = job_error([&] { hdc::jobs::run_report({{a, dir / "a" / "." / "out"}, {}, dir / "r", false}); });
+  e = job_error([&] {
+    hdc::jobs::run_report({{a, dir / "a" / "." / "out"}, {}, dir / "r", false});
+  });
   EXPECT_NE(e.find("given twice"), std::string::npos) << e;
   {
     OutputFolder held(dir / "locked");
