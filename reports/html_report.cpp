@@ -332,6 +332,25 @@ std::string per_frame_section(const EvalRun& run, const std::set<std::string>& p
 
 }  // namespace
 
+// The units sanity check's findings (summary.json units_check), before the tables they may make
+// meaningless; nothing where no method has one.
+std::string units_check_section(const std::vector<EvalRun>& runs) {
+  std::string items;
+  for (const auto& run : runs)
+    for (const auto& [name, m] : run.summary.methods) {
+      if (m.units_check.is_null()) continue;
+      items += "<li><code>" + html_escape(run.name()) + "</code> / <code>" + html_escape(name) +
+               "</code>: " + std::to_string(m.units_check.value("frames", 0)) +
+               " frame(s) look like the wrong depth unit, e.g. <code>" +
+               html_escape(m.units_check.value("first_frame", "")) + "</code>: " +
+               html_escape(m.units_check.value("likely_cause", "")) + "</li>\n";
+    }
+  if (items.empty()) return "";
+  return "<h2 id=\"units-check\">Units check</h2>\n<p class=\"note\">The metrics below are as "
+         "scored; nothing was converted.</p>\n<ul class=\"units-check\">\n" +
+         items + "</ul>\n";
+}
+
 std::string render_report_html(const ReportData& data) {
   std::string out =
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
@@ -344,6 +363,7 @@ std::string render_report_html(const ReportData& data) {
       ". RMSE and MAE in metres, REL unitless, &delta; in percent; &darr; lower is better, "
       "&uarr; higher is better.</p>\n";
 
+  out += units_check_section(data.runs);
   out += "<h2 id=\"tables\">Tables</h2>\n";
   for (const auto& table : data.tables) out += table_to_html(table);
 

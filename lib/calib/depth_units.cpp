@@ -7,27 +7,12 @@
 #include <vector>
 
 #include "calib/error.h"
+#include "core/units_mixups.h"
 
 namespace hdc::calib {
 namespace {
 
 bool has_depth(float d) { return std::isfinite(d) && d > 0.0f; }
-
-struct KnownCause {
-  double factor;  // GT / raw
-  const char* cause;
-  const char* text;
-};
-
-// Factors are GT / raw, i.e. what the raw depth must be multiplied by.
-constexpr KnownCause kKnownCauses[] = {
-    {0.001, "mm-vs-m", "raw depth in millimetres, GT in metres"},
-    {1000.0, "mm-vs-m", "raw depth in metres, GT in millimetres"},
-    {0.25, "L515-vs-D435",
-     "raw depth in L515 quarter-millimetres read with the D435 scale (1000 per metre)"},
-    {4.0, "L515-vs-D435",
-     "raw depth in D435 millimetres read with the L515 scale (4000 per metre)"},
-};
 
 double median_of(std::vector<double>& v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -97,14 +82,12 @@ DepthUnits check_depth_units(const cv::Mat& raw, const cv::Mat& gt, const cv::Ma
   result.cause = "other";
   result.description = "x" + four_significant(result.ratio) +
                        ": GT / raw depth ratio far from 1 (not a " + "known units mix-up)";
-  for (const KnownCause& known : kKnownCauses) {
-    if (std::abs(centre - std::log(known.factor)) <= std::log(options.snap_ratio)) {
-      result.factor = known.factor;
-      result.cause = known.cause;
-      result.description = "x" + four_significant(known.factor) + " (measured " +
-                           four_significant(result.ratio) + "): " + known.text;
-      break;
-    }
+  if (const core::UnitsMixUp* known = core::find_units_mixup(result.ratio, options.snap_ratio)) {
+    result.factor = known->factor;
+    result.cause = std::string(known->cause);
+    result.description = "x" + four_significant(known->factor) + " (measured " +
+                         four_significant(result.ratio) + "): raw depth in " +
+                         std::string(known->unit_phrase);
   }
   return result;
 }

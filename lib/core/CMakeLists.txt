@@ -11,6 +11,7 @@ add_library(hdc_core STATIC
   directory_lock.cpp
   durable_lines.cpp
   file_names.cpp
+  units_mixups.cpp
   for_each_frame.cpp
   home_thread.cpp
   html_escape.cpp

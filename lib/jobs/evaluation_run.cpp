@@ -26,6 +26,7 @@
 #include "metrics/predictor.h"
 #include "metrics/protocol.h"
 #include "metrics/run_journal.h"
+#include "metrics/summary.h"
 
 namespace hdc::jobs {
 namespace fs = std::filesystem;
@@ -252,6 +253,9 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
     notice("warning: " + std::to_string(result.unknown_excludes) + " id(s) in " +
            args.exclude.string() + " are not in the selected frames");
   }
+  for (const auto& m : result.methods)
+    if (const std::string units = metrics::units_warning(m); !units.empty())
+      notice("warning: " + units);
   for (const auto& m : result.methods) {
     if (!m.skipped_frames.empty()) {
       notice("warning: method " + m.name + ": skipped " + std::to_string(m.skipped_frames.size()) +

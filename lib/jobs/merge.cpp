@@ -110,9 +110,8 @@ MergeResult run_merge(const MergeOptions& options) {
   result.unknown_excludes = described.selection.unknown_excludes;
   std::vector<std::string> names;
   for (const metrics::RunMethod& m : described.fingerprint.methods) {
-    metrics::MethodResult mr{
-        m.name, m.kind, m.source, {},   {}, metrics::DatasetAccumulator(result.protocol),
-        {},     {},     0,        false};
+    metrics::MethodResult mr =
+        metrics::empty_method_result(m.name, m.kind, m.source, result.protocol);
     names.push_back(mr.name);
     result.methods.push_back(std::move(mr));
   }

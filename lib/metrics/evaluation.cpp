@@ -100,6 +100,8 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
     mr.extra = ExtraAccumulator();
     mr.extra_frames = 0;
     mr.aligned = false;
+    mr.units_findings.clear();
+    mr.units_first_frame.clear();
   }
   for (std::size_t i = 0; i < frames.size(); ++i) {
     FrameResults& f = frames[i];
@@ -118,6 +120,10 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
       fo.whole = m.score->whole;
       fo.extra = m.extra;
       mr.accumulator.add(*m.score);
+      if (!m.score->units.empty()) {
+        ++mr.units_findings[m.score->units];
+        if (mr.units_first_frame.empty()) mr.units_first_frame = f.frame_id;
+      }
       if (m.extra) {
         mr.extra.add(*m.extra);
         ++mr.extra_frames;
@@ -126,6 +132,12 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
     }
   }
   for (MethodResult& mr : result.methods) mr.summary = mr.accumulator.summary();
+}
+
+MethodResult empty_method_result(std::string name, std::string kind, std::string source,
+                                 const Protocol& protocol) {
+  return MethodResult{std::move(name), std::move(kind), std::move(source), {}, {},
+                      DatasetAccumulator(protocol), {}, {}, 0, false, {}, {}};
 }
 
 EvaluationResult evaluate(const io::Dataset& dataset,
@@ -175,16 +187,7 @@ EvaluationResult evaluate(const io::Dataset& dataset,
     const auto& m = methods[k];
     need_rgb = need_rgb || m->needs_rgb();
     keep[k] = options.keep_predictions.count(m->name()) > 0;
-    result.methods.push_back({m->name(),
-                              m->kind(),
-                              m->source(),
-                              {},
-                              {},
-                              DatasetAccumulator(protocol),
-                              {},
-                              {},
-                              0,
-                              false});
+    result.methods.push_back(empty_method_result(m->name(), m->kind(), m->source(), protocol));
   }
   const io::LoadParts parts{need_rgb};
 

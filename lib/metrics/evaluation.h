@@ -95,7 +95,16 @@ struct MethodResult {
   ExtraAccumulator extra;
   std::uint64_t extra_frames = 0;  // scored frames with extra metrics; 0 = none computed
   bool aligned = false;            // the extras include the aligned variant
+  // The units sanity check (FrameScore::units): scored frames per finding, and the first such
+  // frame in frame order. Empty where every frame looks like metres.
+  std::map<std::string, std::uint64_t> units_findings;
+  std::string units_first_frame;
 };
+
+// A method's result before any frame: its name, kind and source, an empty accumulator under
+// `protocol` (what evaluate(), merge and the Python Evaluator start each method from).
+MethodResult empty_method_result(std::string name, std::string kind, std::string source,
+                                 const Protocol& protocol);
 
 struct EvaluationResult {
   std::string dataset;

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
+#include "core/units_mixups.h"
 #include "metrics/error.h"
 
 namespace hdc::metrics {
@@ -40,6 +42,22 @@ inline void add_terms(PixelSums& s, const PixelTerms& t) {
   s.invalid_predictions += t.invalid ? 1 : 0;
 }
 
+constexpr const char* kAllInvalid = "all-invalid";
+
+// Within 15 % of a mix-up's factor: far outside what any depth model is off by, yet loose
+// enough for a noisy prediction in the wrong unit.
+constexpr double kUnitsTolerance = 1.15;
+
+std::string units_check(std::vector<float>& gt_over_prediction, std::uint64_t valid_gt) {
+  if (valid_gt == 0) return "";
+  if (gt_over_prediction.empty()) return kAllInvalid;
+  const auto mid = gt_over_prediction.begin() +
+                   static_cast<std::ptrdiff_t>(gt_over_prediction.size() / 2);
+  std::nth_element(gt_over_prediction.begin(), mid, gt_over_prediction.end());
+  const core::UnitsMixUp* m = core::find_units_mixup(*mid, kUnitsTolerance);
+  return m ? "x" + core::factor_text(m->factor) : "";
+}
+
 }  // namespace
 
 FrameScore score_frame(const cv::Mat& prediction, const ScoringReference& ref,
@@ -56,6 +74,8 @@ FrameScore score_frame(const cv::Mat& prediction, const ScoringReference& ref,
   const std::size_t bin_count = edges.size() >= 2 ? edges.size() - 1 : 0;
   FrameScore score;
   score.bins.resize(bin_count);
+  std::vector<float> gt_over_prediction;  // the units check's ratios
+  gt_over_prediction.reserve(static_cast<std::size_t>(prediction.total()));
   for (int y = 0; y < prediction.rows; ++y) {
     const float* p_row = prediction.ptr<float>(y);
     const float* g_row = ref.gt.ptr<float>(y);
@@ -72,6 +92,7 @@ FrameScore score_frame(const cv::Mat& prediction, const ScoringReference& ref,
           invalid ? std::numeric_limits<double>::infinity() : std::max(d / g, g / d);
       const PixelTerms terms{e * e, e, e / g, {ratio < t[0], ratio < t[1], ratio < t[2]}, invalid};
       add_terms(score.whole, terms);
+      if (!invalid) gt_over_prediction.push_back(static_cast<float>(g / d));
       if (!o_row[x]) continue;
       add_terms(score.object, terms);
       if (bin_count > 0 && g >= edges.front() && g <= edges.back()) {
@@ -83,7 +104,19 @@ FrameScore score_frame(const cv::Mat& prediction, const ScoringReference& ref,
       }
     }
   }
+  score.units = units_check(gt_over_prediction, score.whole.pixels);
   return score;
+}
+
+std::string units_finding_text(const std::string& units) {
+  if (units.empty()) return "";
+  if (units == kAllInvalid)
+    return "no valid prediction where the GT has depth (all 0, NaN or negative: e.g. metres "
+           "written as integers)";
+  for (const core::UnitsMixUp& m : core::known_units_mixups())
+    if (units == "x" + core::factor_text(m.factor))
+      return "predictions in " + std::string(m.unit_phrase);
+  return units;
 }
 
 }  // namespace hdc::metrics

@@ -45,7 +45,17 @@ struct FrameScore {
   PixelSums object;             // M = object mask AND valid GT (the tables' "masked" metrics)
   PixelSums whole;              // M = valid GT
   std::vector<PixelSums> bins;  // object set split by GT depth (protocol.depth_bin_edges)
+  // The units sanity check (never changes a number): "" where the prediction looks like metres;
+  // "x0.001", "x1000", "x0.25", "x4" where the median GT / prediction over the valid-GT pixels
+  // with a valid prediction is within 15 % of a known units mix-up (core/units_mixups.h); e.g.
+  // "x0.001" = predictions in millimetres; "all-invalid" where GT has pixels but no prediction
+  // there is valid (all 0, NaN or negative: e.g. metres written into a uint16 PNG).
+  std::string units;
 };
+
+// What a FrameScore::units finding means, in words ("predictions in millimetres, GT in
+// metres"); "" for "".
+std::string units_finding_text(const std::string& units);
 
 // Scores a prediction already at scoring size (prediction_at_scoring_size) against the prepared
 // reference. Pixels are visited in row-major order and summed in double, so the result is a pure

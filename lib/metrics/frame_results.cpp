@@ -71,6 +71,8 @@ nlohmann::json to_json(const FrameResults& frame) {
                         {{"object", sums_json(m.score->object)},
                          {"whole", sums_json(m.score->whole)},
                          {"bins", std::move(bins)}}}});
+    // Only where the units check found something: other frames' lines stay as they were.
+    if (!m.score->units.empty()) methods.back()["score"]["units"] = m.score->units;
     if (m.extra) methods.back()["extra"] = to_json(*m.extra);
   }
   nlohmann::json out = {{"position", frame.position},
@@ -116,6 +118,10 @@ FrameResults frame_results_from_json(const nlohmann::json& json, std::size_t met
         bad(where, field + ".bins", "must list " + std::to_string(bins) + " depth bin(s)");
       for (std::size_t i = 0; i < bins; ++i)
         score.bins.push_back(sums_from_json(b[i], where, field + ".bins"));
+      if (const auto u = s.find("units"); u != s.end()) {
+        if (!u->is_string()) bad(where, field + ".units", "is not a string");
+        score.units = u->get<std::string>();
+      }
       r.score = std::move(score);
       if (m.contains("extra"))
         r.extra = extra_frame_score_from_json(m["extra"], where + " " + field);

@@ -144,10 +144,46 @@ SummaryMethod method_from_json(const nlohmann::json& j, const std::string& where
     if (!extra->is_object()) fail(where, path + ".extra", "is not an object");
     m.extra = *extra;
   }
+  if (const nlohmann::json* units = member(j, "units_check")) {
+    if (!units->is_object()) fail(where, path + ".units_check", "is not an object");
+    count_field(*units, "frames", where, path + ".units_check", false);
+    m.units_check = *units;
+  }
   return m;
 }
 
+// {frames, findings {finding: frames}, first_frame, likely_cause} of the units sanity check;
+// null where no frame had a finding (the key is then absent).
+nlohmann::json units_check_json(const MethodResult& r) {
+  if (r.units_findings.empty()) return nullptr;
+  std::uint64_t frames = 0;
+  std::string common;
+  std::uint64_t most = 0;
+  nlohmann::json findings = nlohmann::json::object();
+  for (const auto& [finding, n] : r.units_findings) {
+    frames += n;
+    findings[finding] = n;
+    if (n > most) most = n, common = finding;
+  }
+  return {{"frames", frames},
+          {"findings", findings},
+          {"first_frame", r.units_first_frame},
+          {"likely_cause", units_finding_text(common)}};
+}
+
 }  // namespace
+
+std::string units_warning(const MethodResult& r) {
+  const nlohmann::json j = units_check_json(r);
+  if (j.is_null()) return "";
+  std::size_t scored = 0;
+  for (const FrameOutcome& f : r.frames) scored += f.scored ? 1 : 0;
+  return "method " + r.name + ": the predictions of " + std::to_string(j["frames"].get<std::uint64_t>()) +
+         " of " + std::to_string(scored) +
+         " scored frame(s) look like the wrong depth unit (first " + r.units_first_frame + ": " +
+         j["likely_cause"].get<std::string>() +
+         "); the metrics are as scored, nothing was converted (summary.json: units_check)";
+}
 
 Summary make_summary(const EvaluationResult& result, const Provenance& provenance) {
   Summary s;
@@ -170,8 +206,9 @@ Summary make_summary(const EvaluationResult& result, const Provenance& provenanc
     for (DepthBinSummary& b : m.summary.depth_bins) finite_only(b.metrics);
     m.skipped = r.skipped_frames.size();
     m.skipped_frames = r.skipped_frames;
-    // Issue 17: only where the run computed them, so other outputs stay byte for byte.
+    // Only where the run computed them, so other outputs stay byte for byte.
     if (r.extra_frames > 0) m.extra = finite_only(r.extra.summary());
+    m.units_check = units_check_json(r);
   }
   s.provenance = provenance;
   return s;
@@ -207,6 +244,7 @@ nlohmann::json to_json(const Summary& s) {
          {"depth_bins", std::move(bins)},
          {"skipped_frames", std::move(skipped)}};
     if (!m.extra.is_null()) j["extra"] = m.extra;
+    if (!m.units_check.is_null()) j["units_check"] = m.units_check;
   }
   return {{"dataset", s.dataset},
           {"protocol", s.protocol},

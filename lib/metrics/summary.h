@@ -30,6 +30,9 @@ struct SummaryMethod {
   // The extra metrics' dataset values (ExtraAccumulator::summary()); null where the
   // run did not compute them (the key is then absent, so other outputs stay byte for byte).
   nlohmann::json extra;
+  // The units sanity check (frame_metrics.h FrameScore::units): {frames, findings {finding:
+  // frames}, first_frame, likely_cause}; null (key absent) where every frame looked like metres.
+  nlohmann::json units_check;
 };
 
 struct Summary {
@@ -50,6 +53,11 @@ struct Summary {
 // The summary of `result`. Non-finite numbers in the protocol and extras become null, as
 // summary.json has them: the value equals what summary_from_json reads back from the file.
 Summary make_summary(const EvaluationResult& result, const Provenance& provenance);
+
+// The units sanity check's warning for a method ("" where it found nothing): how many scored
+// frames look like the wrong depth unit, the first one and the likely cause; it says that no
+// number was changed. The main job prints it, the Python Evaluator warns with it.
+std::string units_warning(const MethodResult& method);
 
 nlohmann::json to_json(const Summary& summary);
 // Inverse of to_json. Keys that older versions did not write are optional (counts 0,

@@ -113,16 +113,7 @@ class Evaluator {
     result.protocol = resolved_protocol();
     result.selected = frames_.size();
     for (const auto& name : methods_)
-      result.methods.push_back({name,
-                                kPythonKind,
-                                "",
-                                {},
-                                {},
-                                metrics::DatasetAccumulator(result.protocol),
-                                {},
-                                {},
-                                0,
-                                false});
+      result.methods.push_back(metrics::empty_method_result(name, kPythonKind, "", result.protocol));
     std::vector<const Entry*> order;
     for (const auto& [id, e] : frames_) order.push_back(&e);
     std::sort(order.begin(), order.end(), [](const Entry* a, const Entry* b) {
@@ -203,6 +194,12 @@ class Evaluator {
     std::lock_guard<std::mutex> lock(mutex_);
     return frames_.size();
   }
+
+  // True the first time a units finding is reported for `method`.
+  bool first_units_finding(const std::string& method) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return units_warned_.insert(method).second;
+  }
   const std::vector<std::string>& methods() const { return methods_; }
   const metrics::Protocol& protocol() const { return protocol_; }
 
@@ -261,6 +258,7 @@ class Evaluator {
   metrics::ExtraOptions extra_;
   mutable std::mutex mutex_;
   std::map<std::string, Entry> frames_;
+  std::set<std::string> units_warned_;
   std::shared_ptr<const io::DatasetOptions> selection_;
   std::string dataset_name_;
 };
@@ -303,6 +301,9 @@ void register_evaluator(py::module_& m) {
               py::gil_scoped_release release;
               scored = e.add(method, frame, prediction);
             }
+            // Once per method, as the main job prints it once per method.
+            if (!scored.score.units.empty() && e.first_units_finding(method))
+              warn_units(scored, "method " + method + ", frame " + frame.frame.id);
             return per_frame_values(frame.frame.id, scored);
           },
           py::arg("method"), py::arg("frame"), py::arg("pred"),

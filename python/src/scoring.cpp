@@ -60,6 +60,14 @@ py::dict per_frame_values(const std::string& frame_id, const ScoredPrediction& s
   return d;
 }
 
+void warn_units(const ScoredPrediction& scored, const std::string& subject) {
+  if (scored.score.units.empty()) return;
+  const std::string text = subject + ": the prediction looks like the wrong depth unit (" +
+                           metrics::units_finding_text(scored.score.units) +
+                           "); it is scored as given, nothing was converted";
+  if (PyErr_WarnEx(PyExc_UserWarning, text.c_str(), 1) != 0) throw py::error_already_set();
+}
+
 void register_scoring(py::module_& m) {
   m.def(
       "score",
@@ -80,6 +88,7 @@ void register_scoring(py::module_& m) {
                                     extra_options(extra_metrics, aligned),
                                     "the prediction given to score()");
         }
+        warn_units(scored, "frame " + frame.frame.id);
         return per_frame_values(frame.frame.id, scored);
       },
       py::arg("pred"), py::arg("frame"), py::arg("protocol") = py::none(),

@@ -36,6 +36,10 @@ metrics::ExtraOptions extra_options(bool extra_metrics, bool aligned);
 // The per_frame.csv values of a score: frame_id, pixels, rmse, rel, mae, d105, d110, d125 (None
 // for an empty object set) and, with extras, their per_frame.csv columns (None where absent)
 // plus "extra_absent": {group: reason} for the groups not computable on this frame.
+// Python's UserWarning for a units-check finding of `scored` ("" = none: no warning), naming
+// `subject` ("frame X", "method M, frame X"). Raises if the warning is turned into an error.
+void warn_units(const ScoredPrediction& scored, const std::string& subject);
+
 pybind11::dict per_frame_values(const std::string& frame_id, const ScoredPrediction& scored);
 
 }  // namespace hdc::python

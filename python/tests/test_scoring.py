@@ -344,3 +344,14 @@ def test_method_names_that_would_share_files_are_refused():
         hdc_eval.Evaluator("transcg", ["a+b", "a-b"])
     with pytest.raises(hdc_eval.MetricsError, match="folder name"):
         hdc_eval.Evaluator("transcg", [".."])
+
+
+def test_predictions_in_millimetres_warn_once_per_method(transcg_root):
+    ds = hdc_eval.TransCG(transcg_root, split="test", parts=("depth", "gt", "mask"))
+    ev = hdc_eval.Evaluator("transcg", ["mm"])
+    with pytest.warns(UserWarning, match="millimetres") as caught:
+        for frame in ds:
+            ev.add("mm", frame, (frame.gt * 1000.0).astype(np.float32))
+    assert sum("wrong depth unit" in str(w.message) for w in caught) == 1
+    check = ev.summary()["methods"]["mm"]["units_check"]
+    assert check["frames"] == len(ds) and check["findings"] == {"x0.001": len(ds)}

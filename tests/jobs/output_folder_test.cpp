@@ -16,6 +16,7 @@
 #include "jobs/evaluation_run.h"
 #include "jobs/merge.h"
 #include "jobs/report_run.h"
+#include "io/npy.h"
 #include "support/test_support.h"
 
 namespace {
@@ -202,6 +203,44 @@ TEST(ReportJob, RefusesFoldersThatAreNotItsOwnAndNamesRunsApart) {
   EXPECT_FALSE(fs::exists(dir / "r" / "plot_rmse_distribution_out.svg"));
   // The same report again replaces its own folder.
   EXPECT_NO_THROW(hdc::jobs::run_report({{a, b}, {}, dir / "r", false}));
+}
+
+}  // namespace
+
+namespace {
+
+// Predictions written in millimetres (GT x1000): the main job warns once for the method, names
+// the likely cause, counts the frames in summary.json and the report, and changes no number.
+TEST(UnitsCheck, PredictionsInMillimetresAreNamedAndCountedNotConverted) {
+  TempDir dir;
+  const auto dataset = hdc::io::open_dataset(hdc::test::small_transcg());
+  for (std::size_t i = 0; i < dataset->size(); ++i) {
+    const hdc::io::Frame f = dataset->load(i);
+    const cv::Mat mm = f.gt_depth * 1000.0;
+    fs::create_directories((dir / "mm" / f.id).parent_path());
+    hdc::io::write_npy(dir / "mm" / (f.id + ".npy"), {mm.rows, mm.cols}, mm.ptr<float>());
+  }
+  auto o = baselines(dir / "out", true);
+  o.methods = {"raw"};
+  o.predictions = {{"mm", dir / "mm"}};
+  std::vector<std::string> notices;
+  o.notice = [&notices](const std::string& text) { notices.push_back(text); };
+  hdc::jobs::run_evaluation(o);
+  std::size_t warnings = 0;
+  for (const auto& n : notices)
+    if (n.find("wrong depth unit") != std::string::npos) {
+      ++warnings;
+      EXPECT_NE(n.find("method mm"), std::string::npos) << n;
+      EXPECT_NE(n.find("millimetres"), std::string::npos) << n;
+    }
+  EXPECT_EQ(warnings, 1u);
+  const auto summary = nlohmann::json::parse(read_text(dir / "out" / "summary.json"));
+  const auto& check = summary["methods"]["mm"]["units_check"];
+  EXPECT_EQ(check["frames"], dataset->size());
+  EXPECT_EQ(check["findings"]["x0.001"], dataset->size());
+  EXPECT_FALSE(summary["methods"]["raw"].contains("units_check"));
+  EXPECT_GT(summary["methods"]["mm"]["metrics"]["rmse"].get<double>(), 100.0);  // as scored
+  EXPECT_NE(read_text(dir / "out" / "report.html").find("wrong depth unit"), std::string::npos);
 }
 
 }  // namespace

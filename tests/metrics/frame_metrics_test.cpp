@@ -213,5 +213,26 @@ TEST(FrameMetrics, WrongPredictionTypeIsAnError) {
   EXPECT_THROW(score(pred, gt, mask, tiny("transcg", 2, 2)), MetricsError);
 }
 
+// The units sanity check: a prediction in the wrong unit is named, never converted.
+TEST(FrameMetrics, UnitsCheckNamesPredictionsInTheWrongUnitAndChangesNoNumber) {
+  cv::Mat gt(8, 8, CV_32FC1);
+  cv::randu(gt, 0.4, 1.2);
+  const cv::Mat mask(8, 8, CV_8UC1, cv::Scalar(255));
+  const Protocol p = tiny("cleargrasp", 8, 8);
+  EXPECT_EQ(score(gt * 1.03, gt, mask, p).units, "");
+  const FrameScore mm = score(gt * 1000.0, gt, mask, p);
+  EXPECT_EQ(mm.units, "x0.001");
+  EXPECT_EQ(units_finding_text(mm.units), "predictions in millimetres, GT in metres");
+  EXPECT_EQ(score(gt * 0.001, gt, mask, p).units, "x1000");
+  EXPECT_EQ(score(gt * 4.0, gt, mask, p).units, "x0.25");
+  EXPECT_EQ(score(gt * 0.25 * 1.1, gt, mask, p).units, "x4");  // noisy, still near
+  EXPECT_EQ(score(gt * 2.0, gt, mask, p).units, "");             // wrong, but no unit mix-up
+  EXPECT_EQ(score(cv::Mat::zeros(8, 8, CV_32FC1), gt, mask, p).units, "all-invalid");
+  // The numbers are those of the prediction as given.
+  const auto v = metric_values(mm.object);
+  ASSERT_TRUE(v);
+  EXPECT_GT(v->rmse, 100.0);
+}
+
 }  // namespace
 }  // namespace hdc::metrics
