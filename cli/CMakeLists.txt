@@ -8,6 +8,7 @@ add_executable(hdc-eval
   report_command.cpp
   evaluate_command.cpp
   evaluation_run.cpp
+  dataset_options.cpp
   progress_meter.cpp
   merge_command.cpp
   ablate_command.cpp

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/dataset_options.h"
 #include "jobs/alignment_run.h"
 #include "jobs/command_line.h"
 
@@ -18,6 +19,7 @@ struct AlignArgs {
 };
 
 void run_align(AlignArgs& args) {
+  check_dataset_arguments(args.job.dataset);
   jobs::AlignmentRunOptions options = args.job;
   options.on_error = io::parse_on_error(args.on_error);
   options.command = jobs::process_command_line();
@@ -38,16 +40,7 @@ void add_align_command(CLI::App& app) {
       "align",
       "Check camera/depth alignment per frame (rigid motion, depth scale, RGB offsets, "
       "intrinsics) and flag misaligned frames");
-  cmd->add_option("--dataset", args->job.dataset.dataset, "Dataset reader")
-      ->required()
-      ->check(CLI::IsMember({"transcg", "cleargrasp"}));
-  cmd->add_option("--root", args->job.dataset.root, "Dataset root folder")->required();
-  cmd->add_option("--split", args->job.dataset.split, "TransCG split: train, test or all")
-      ->capture_default_str();
-  cmd->add_option("--camera", args->job.dataset.camera, "TransCG camera: d435, l515 or both")
-      ->capture_default_str();
-  cmd->add_option("--subset", args->job.dataset.subsets,
-                  "ClearGrasp subset(s), e.g. real-val/d435 (default: every subset present)");
+  add_dataset_options(*cmd, args->job.dataset, true);
   cmd->add_option("--out", args->job.out, "Output folder for the alignment report")->required();
   auto& t = args->job.checks.thresholds;
   cmd->add_option("--threshold-rot-deg", t.rot_deg, "Flag rotations above this (degrees)")

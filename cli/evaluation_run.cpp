@@ -4,6 +4,7 @@
 #include <iostream>
 #include <tuple>
 
+#include "cli/dataset_options.h"
 #include "cli/progress_meter.h"
 
 #if defined(__GLIBC__)
@@ -66,22 +67,8 @@ std::pair<std::string, std::string> split_assignment(const std::string& text,
 void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string& group,
                             bool with_weights) {
   EvaluationArgs* args = &a;
-  app.add_option("--dataset", args->dataset.dataset, "Dataset reader: transcg or cleargrasp")
-      ->check(CLI::IsMember({"transcg", "cleargrasp"}))
-      ->group(group);
-  app.add_option("--root", args->dataset.root, "Dataset root folder")->group(group);
-  app.add_option("--split", args->dataset.split, "TransCG split: train, test or all")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"train", "test", "all"}))
-      ->group(group);
-  app.add_option("--camera", args->dataset.camera, "TransCG camera: d435, l515 or both")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"d435", "l515", "both"}))
-      ->group(group);
-  app.add_option("--subset", args->dataset.subsets,
-                 "ClearGrasp subset(s), e.g. real-val/d435 (default: the protocol's frame set, "
-                 "else all present)")
-      ->group(group);
+  add_dataset_options(app, args->dataset, false, group,
+                      "; a protocol that names its frame set selects it");
   std::string names;
   for (const auto& n : metrics::protocol_names()) names += (names.empty() ? "" : ", ") + n;
   app.add_option("--protocol", args->protocol,
@@ -190,6 +177,7 @@ void add_evaluation_options(CLI::App& app, EvaluationArgs& a, const std::string&
 jobs::EvaluationRunOptions job_options(const EvaluationArgs& args,
                                        const std::vector<ModelSpec>& models,
                                        const reports::ReportOptions& report) {
+  check_dataset_arguments(args.dataset);
   jobs::EvaluationRunOptions o;
   o.dataset = args.dataset;
   o.protocol = args.protocol;

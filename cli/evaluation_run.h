@@ -57,6 +57,7 @@ std::pair<std::string, std::string> split_assignment(const std::string& text,
 
 // The job's options for `args`, with `models` (first, in order) and the report layout; the
 // command line and the progress meter's interval are filled in by run_evaluation_job below.
+// Checks the dataset options first (cli/dataset_options.h).
 jobs::EvaluationRunOptions job_options(const EvaluationArgs& args,
                                        const std::vector<ModelSpec>& models,
                                        const reports::ReportOptions& report);

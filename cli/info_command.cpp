@@ -1,5 +1,5 @@
 // `hdc-eval info`: per-frame facts of a dataset and a summary (jobs/info.h), as a text table or
-// JSON.
+// JSON; without --dataset, the registered dataset readers.
 #include <algorithm>
 #include <cstring>
 #include <iomanip>
@@ -7,10 +7,14 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/dataset_options.h"
+#include "io/dataset_registry.h"
 #include "jobs/info.h"
 
 namespace hdc::cli {
@@ -101,7 +105,42 @@ void print_text(const json& report, std::ostream& out) {
   }
 }
 
+// The registered readers, one block each (--format json: jobs::dataset_readers_info).
+void print_readers(std::ostream& out) {
+  out << "dataset readers (--dataset NAME):\n";
+  for (const io::DatasetReaderInfo& r : io::dataset_readers()) {
+    out << "\n" << r.name << ": " << r.description << "\n";
+    for (const io::ReaderOption& o : r.options)
+      out << "  " << io::option_name(o.option, io::OptionSpelling::kCommandLine) << "  "
+          << io::describe_option(o) << "\n";
+    if (r.options.empty()) out << "  (no selection options)\n";
+    out << "  default protocol: " << r.default_protocol << "\n";
+    const io::FrameContents& f = r.frames;
+    std::string parts;
+    for (const auto& [name, carried] : {std::pair{"rgb", f.rgb},
+                                        {"raw depth", f.raw_depth},
+                                        {"GT depth", f.gt_depth},
+                                        {"mask", f.mask},
+                                        {"intrinsics", f.intrinsics},
+                                        {"GT normals", r.gt_normals.path != nullptr},
+                                        {"objects", f.objects}})
+      if (carried) parts += (parts.empty() ? "" : ", ") + std::string(name);
+    out << "  frames carry: " << parts << "\n";
+    if (!f.note.empty()) out << "  note: " << f.note << "\n";
+  }
+}
+
 void run_info(const InfoArgs& args) {
+  check_dataset_arguments(args.dataset);
+  if (args.dataset.dataset.empty()) {
+    if (!args.dataset.root.empty()) throw std::runtime_error("--root needs --dataset");
+    if (args.format == "json")
+      std::cout << jobs::dataset_readers_info().dump(2) << "\n";
+    else
+      print_readers(std::cout);
+    return;
+  }
+  if (args.dataset.root.empty()) throw std::runtime_error("--root is required with --dataset");
   const json report = jobs::dataset_info({args.dataset, io::parse_on_error(args.on_error), 0});
   if (args.format == "json")
     std::cout << report.dump(2) << "\n";
@@ -113,20 +152,11 @@ void run_info(const InfoArgs& args) {
 
 void add_info_command(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
-  CLI::App* cmd = app.add_subcommand("info", "Decode every selected frame and report its facts");
-  cmd->add_option("--dataset", args->dataset.dataset, "Dataset reader")
-      ->required()
-      ->check(CLI::IsMember({"transcg", "cleargrasp"}));
-  cmd->add_option("--root", args->dataset.root, "Dataset root folder")->required();
-  cmd->add_option("--split", args->dataset.split, "TransCG split: train, test or all")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"train", "test", "all"}));
-  cmd->add_option("--camera", args->dataset.camera, "TransCG camera: d435, l515 or both")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"d435", "l515", "both"}));
-  cmd->add_option("--subset", args->dataset.subsets,
-                  "ClearGrasp subset(s), e.g. real-val/d435, real-val, synthetic-val "
-                  "(default: all present)");
+  CLI::App* cmd = app.add_subcommand(
+      "info",
+      "Decode every selected frame and report its facts; without --dataset, list the dataset "
+      "readers (their options, default protocol and what their frames carry)");
+  add_dataset_options(*cmd, args->dataset, false);
   cmd->add_option("--on-error", args->on_error, "On an unreadable frame: fail, or skip and count")
       ->capture_default_str()
       ->check(CLI::IsMember({"fail", "skip"}));

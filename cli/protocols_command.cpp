@@ -9,8 +9,10 @@
 #include <stdexcept>
 
 #include "cli/commands.h"
+#include "cli/dataset_options.h"
 #include "cli/evaluation_run.h"
 #include "io/dataset.h"
+#include "io/dataset_registry.h"
 #include "io/prediction_store.h"
 #include "jobs/model_method.h"
 #include "metrics/evaluation.h"
@@ -39,8 +41,11 @@ void list(std::ostream& out) {
     std::snprintf(line, sizeof line, "%-21s ", name.c_str());
     out << line << metrics::make_protocol(name).description << "\n";
   }
-  out << "\nDefaults: transcg for --dataset transcg, cleargrasp for --dataset cleargrasp. "
-         "`hdc-eval protocols --show NAME` lists a protocol's rules and their upstream sources; "
+  std::string defaults;
+  for (const io::DatasetReaderInfo& r : io::dataset_readers())
+    defaults += (defaults.empty() ? "" : ", ") + r.default_protocol + " for --dataset " + r.name;
+  out << "\nDefaults: " << defaults
+      << ". `hdc-eval protocols --show NAME` lists a protocol's rules and their upstream sources; "
          "`--diff A B` where two differ.\n";
 }
 
@@ -197,19 +202,15 @@ void add_protocols_command(CLI::App& app) {
   cmd->add_option("--format", args->format, "text or markdown (--diff)")
       ->capture_default_str()
       ->check(CLI::IsMember({"text", "markdown"}));
-  cmd->add_option("--dataset", args->dataset.dataset,
-                  "With --diff: measure each rule's effect on this dataset (transcg|cleargrasp)")
-      ->check(CLI::IsMember({"transcg", "cleargrasp"}));
-  cmd->add_option("--root", args->dataset.root, "Dataset root folder");
-  cmd->add_option("--split", args->dataset.split, "TransCG split")->capture_default_str();
-  cmd->add_option("--camera", args->dataset.camera, "TransCG camera")->capture_default_str();
-  cmd->add_option("--subset", args->dataset.subsets, "ClearGrasp subset(s)");
+  add_dataset_options(*cmd, args->dataset, false,
+                      "With --diff: measure each rule's effect on a dataset");
   cmd->add_option("--method", args->methods, "Built-in method: raw or inpaint")
       ->check(CLI::IsMember({"raw", "inpaint"}));
   cmd->add_option("--pred", args->predictions, "Stored predictions NAME=PATH");
   cmd->add_option("--weights", args->weights, "Model NAME=FILE.h5, run on the CPU at each step");
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)");
   cmd->callback([args] {
+    check_dataset_arguments(args->dataset);
     const bool markdown = args->format == "markdown";
     if (!args->show.empty()) {
       show(args->show, std::cout);

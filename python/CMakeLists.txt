@@ -9,6 +9,7 @@ pybind11_add_module(hdc_eval_native MODULE NO_EXTRAS
   src/json_values.cpp
   src/protocols.cpp
   src/datasets.cpp
+  src/reader_classes.cpp
   src/scoring.cpp
   src/evaluator.cpp
   src/model_runner.cpp

@@ -12,6 +12,8 @@ add_library(hdc_io STATIC
   pixel_pool.cpp
   load_policy.cpp
   dataset.cpp
+  dataset_registry.cpp
+  dataset_readers.cpp
   transcg_dataset.cpp
   cleargrasp_dataset.cpp
   synth_renderer.cpp

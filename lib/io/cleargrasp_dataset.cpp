@@ -8,8 +8,10 @@
 #include <vector>
 
 #include "io/atomic_file.h"
+#include "io/dataset_registry.h"
 #include "io/error.h"
 #include "io/image.h"
+#include "io/normals_reader.h"
 #include "io/reader_support.h"
 
 namespace hdc::io::detail {
@@ -18,6 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+constexpr char kClearGraspName[] = "cleargrasp";
+
+// The top-level folders, in the order a selection without --subset lists them.
 const std::vector<std::string> kTopLevel = {"real-test", "real-val", "synthetic-val",
                                             "synthetic-test"};
 
@@ -150,7 +155,7 @@ class ClearGraspDataset final : public Dataset {
  public:
   explicit ClearGraspDataset(std::vector<ClearGraspEntry> entries) : entries_(std::move(entries)) {}
 
-  std::string name() const override { return "cleargrasp"; }
+  std::string name() const override { return kClearGraspName; }
   std::size_t size() const override { return entries_.size(); }
   const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
 
@@ -244,8 +249,8 @@ void add_folder(const fs::path& root, const std::string& top, const fs::path& di
     add_synthetic_folder(top, dir, entries);
 }
 
-}  // namespace
-
+// The options were checked against the registration (check_dataset_options): each subset is a
+// top-level folder, alone or with one folder below it.
 std::unique_ptr<Dataset> open_cleargrasp(const DatasetOptions& options) {
   const fs::path& root = options.root;
   std::error_code ec;
@@ -267,11 +272,6 @@ std::unique_ptr<Dataset> open_cleargrasp(const DatasetOptions& options) {
     while (!subset.empty() && subset.back() == '/') subset.pop_back();
     const auto slash = subset.find('/');
     const std::string top = subset.substr(0, slash);
-    if (std::find(kTopLevel.begin(), kTopLevel.end(), top) == kTopLevel.end() ||
-        (slash != std::string::npos && subset.find('/', slash + 1) != std::string::npos))
-      throw IoError(root.string(), "unknown ClearGrasp subset '" + subset +
-                                       "' (expected e.g. real-val, real-val/d435, synthetic-val, "
-                                       "synthetic-val/<object>-val)");
     if (std::find(seen.begin(), seen.end(), subset) != seen.end()) continue;
     seen.push_back(subset);
     const fs::path dir = root / subset;
@@ -294,6 +294,48 @@ std::unique_ptr<Dataset> open_cleargrasp(const DatasetOptions& options) {
                 entries.end());
   if (entries.empty()) throw IoError(root.string(), "selection holds no frames");
   return std::make_unique<ClearGraspDataset>(std::move(entries));
+}
+
+// Real: N-opaque-depth-img.exr -> N-normals.exr beside it; synthetic:
+// depth-imgs-rectified/N-depth-rectified.exr -> camera-normals/N-cameraNormals.exr.
+fs::path cleargrasp_normals_path(const Frame& frame, std::string* reason) {
+  const fs::path gt = frame.sources.gt_depth;
+  const std::string name = gt.filename().string();
+  const std::string real_suffix = "-opaque-depth-img.exr";
+  const std::string synth_suffix = "-depth-rectified.exr";
+  if (name.ends_with(real_suffix))
+    return gt.parent_path() / (name.substr(0, name.size() - real_suffix.size()) + "-normals.exr");
+  if (name.ends_with(synth_suffix))
+    return gt.parent_path().parent_path() / "camera-normals" /
+           (name.substr(0, name.size() - synth_suffix.size()) + "-cameraNormals.exr");
+  if (reason) *reason = "ClearGrasp GT depth file " + name + " has no known normals file beside it";
+  return {};
+}
+
+}  // namespace
+
+const DatasetReaderInfo& cleargrasp_reader() {
+  static const DatasetReaderInfo info{
+      .name = kClearGraspName,
+      .display_name = "ClearGrasp",
+      .description =
+          "ClearGrasp (Sajjan et al., ICRA 2020): real captures and synthetic renders "
+          "of transparent objects, root = the folder holding real-test/, real-val/, "
+          "synthetic-val/, synthetic-test/",
+      .options = {{DatasetOption::kSubsets, "subset folders", kTopLevel, ""}},
+      .default_protocol = "cleargrasp",
+      .frames = {.rgb = true,
+                 .raw_depth = false,
+                 .gt_depth = true,
+                 .mask = true,
+                 .intrinsics = true,
+                 .objects = false,
+                 .note = "raw depth: real frames only; a synthetic frame's input is its GT with "
+                         "the object pixels removed"},
+      .gt_normals = {&cleargrasp_normals_path, &read_cleargrasp_normals},
+      .open = &open_cleargrasp,
+  };
+  return info;
 }
 
 }  // namespace hdc::io::detail

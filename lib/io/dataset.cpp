@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "io/atomic_file.h"
+#include "io/dataset_registry.h"
 #include "io/error.h"
 #include "io/path_checks.h"
 #include "io/reader_support.h"
@@ -53,10 +54,8 @@ Frame Dataset::load(std::string_view id, const LoadParts& parts) const {
 
 std::unique_ptr<Dataset> open_dataset(const DatasetOptions& options) {
   require_utf8_path(options.root, "dataset root");
-  if (options.dataset == "transcg") return detail::open_transcg(options);
-  if (options.dataset == "cleargrasp") return detail::open_cleargrasp(options);
-  throw IoError(options.root.string(),
-                "unknown dataset '" + options.dataset + "' (expected transcg or cleargrasp)");
+  const DatasetOptions resolved = resolve_dataset_options(options);
+  return find_dataset_reader(resolved.dataset).open(resolved);
 }
 
 namespace detail {

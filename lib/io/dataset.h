@@ -16,15 +16,16 @@
 
 namespace hdc::io {
 
-// What a user selects on the command line.
+// What a user selects: a reader (io/dataset_registry.h lists them), its root folder and the
+// selection options it takes. An option left unset (empty for subsets) was not given: the
+// reader's default applies. An option given to a reader that does not take it is an error
+// (check_dataset_options), never ignored.
 struct DatasetOptions {
-  std::string dataset;               // "transcg" | "cleargrasp"
-  std::filesystem::path root;        // TransCG: folder with metadata.json; ClearGrasp: the folder
-                                     // holding real-test/, real-val/, synthetic-val/, ...
-  std::string split = "test";        // TransCG: "train" | "test" | "all"
-  std::string camera = "both";       // TransCG: "d435" | "l515" | "both"
-  std::vector<std::string> subsets;  // ClearGrasp: e.g. {"real-val/d435", "synthetic-val"};
-                                     // empty = every subset present under root
+  std::string dataset;                // a registered reader's name (--dataset)
+  std::filesystem::path root;         // the dataset's folder (datasets.md: what it holds)
+  std::optional<std::string> split;   // --split, e.g. TransCG's train | test | all
+  std::optional<std::string> camera;  // --camera, e.g. TransCG's d435 | l515 | both
+  std::vector<std::string> subsets;   // --subset, e.g. ClearGrasp's {"real-val/d435"}
 };
 
 // Which parts of a frame to decode. rgb = false leaves Frame::rgb empty (scoring-only runs do
@@ -48,7 +49,7 @@ class Dataset {
  public:
   virtual ~Dataset() = default;
 
-  virtual std::string name() const = 0;  // "transcg" | "cleargrasp"
+  virtual std::string name() const = 0;  // its reader's name (DatasetReaderInfo::name)
   virtual std::size_t size() const = 0;
   virtual const FrameRecord& record(std::size_t index) const = 0;
   // Decodes the selected parts of one frame: fills the header from record(index), checks that
@@ -81,8 +82,10 @@ class Dataset {
   mutable std::unordered_map<std::string, std::size_t> ids_;
 };
 
-// Opens a dataset and builds its index. Throws IoError naming the file or option at fault
-// (missing metadata, unknown split or camera, empty selection, ...).
+// Opens a dataset and builds its index: checks the options against the reader registry
+// (check_dataset_options), fills in the reader's defaults and calls its open function. Throws
+// IoError naming the file or option at fault (unknown reader, an option the reader does not
+// take, unknown split or camera, missing metadata, empty selection, ...).
 std::unique_ptr<Dataset> open_dataset(const DatasetOptions& options);
 
 }  // namespace hdc::io

@@ -30,7 +30,7 @@ struct FrameSources {
 // without RGB (io::LoadParts::rgb = false) has an empty `rgb`; its size is the depth maps'.
 struct Frame {
   std::string id;          // e.g. "scene12/3/d435", "real-val/d435/000000080"
-  std::string dataset;     // "transcg" | "cleargrasp"
+  std::string dataset;     // its reader's name (io/dataset_registry.h): "transcg", ...
   std::string camera;      // "d435" | "l515" | "d415" | "synthetic"
   std::string scene_type;  // TransCG: "cluttered" | "isolated"; ClearGrasp: "real" | "synthetic"
   // TransCG: the object ids of the frame's scene (its metadata.json model_list), in file order;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <system_error>
 
+#include "io/dataset_registry.h"
 #include "io/error.h"
 #include "io/image_codec.h"
 #include "io/png_libpng.h"
@@ -68,11 +69,6 @@ cv::Vec3f unit_or_none(float x, float y, float z) {
           static_cast<float>(z / length)};
 }
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 }  // namespace
 
 cv::Mat read_cleargrasp_normals(const std::filesystem::path& path) {
@@ -113,30 +109,17 @@ cv::Mat read_transcg_normals(const std::filesystem::path& path) {
 }
 
 std::filesystem::path gt_normals_path(const Frame& frame, std::string* reason) {
-  const std::filesystem::path gt = frame.sources.gt_depth;
-  const std::string name = gt.filename().string();
   auto none = [&](const std::string& why) {
     if (reason) *reason = why;
     return std::filesystem::path();
   };
-  if (gt.empty()) return none("the frame has no GT depth file to find its normals beside");
-  if (frame.dataset == "cleargrasp") {
-    const std::string real_suffix = "-opaque-depth-img.exr";
-    const std::string synth_suffix = "-depth-rectified.exr";
-    if (ends_with(name, real_suffix))
-      return gt.parent_path() / (name.substr(0, name.size() - real_suffix.size()) + "-normals.exr");
-    if (ends_with(name, synth_suffix))
-      return gt.parent_path().parent_path() / "camera-normals" /
-             (name.substr(0, name.size() - synth_suffix.size()) + "-cameraNormals.exr");
-    return none("ClearGrasp GT depth file " + name + " has no known normals file beside it");
-  }
-  if (frame.dataset == "transcg") {
-    const std::string suffix = "-gt.png";
-    if (ends_with(name, suffix))
-      return gt.parent_path() / (name.substr(0, name.size() - suffix.size()) + "-gt-sn.png");
-    return none("TransCG GT depth file " + name + " has no known normals file beside it");
-  }
-  return none("dataset '" + frame.dataset + "' defines no GT normals");
+  if (frame.sources.gt_depth.empty())
+    return none("the frame has no GT depth file to find its normals beside");
+  // Where the files are is the reader's knowledge (its registration, io/dataset_registry.h).
+  const DatasetReaderInfo* reader = dataset_reader(frame.dataset);
+  if (!reader || !reader->gt_normals.path)
+    return none("dataset '" + frame.dataset + "' defines no GT normals");
+  return reader->gt_normals.path(frame, reason);
 }
 
 cv::Mat read_gt_normals(const Frame& frame, std::string* reason) {
@@ -149,8 +132,7 @@ cv::Mat read_gt_normals(const Frame& frame, std::string* reason) {
   }
   cv::Mat normals;
   try {
-    normals =
-        frame.dataset == "transcg" ? read_transcg_normals(path) : read_cleargrasp_normals(path);
+    normals = dataset_reader(frame.dataset)->gt_normals.read(path);
   } catch (const IoError& e) {
     throw IoError(e.file(), e.problem(), frame.id, "gt_normals");
   }

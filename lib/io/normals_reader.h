@@ -28,14 +28,15 @@ cv::Mat read_cleargrasp_normals(const std::filesystem::path& path);
 // normal". A 16-bit, grey or float file is an IoError naming the file.
 cv::Mat read_transcg_normals(const std::filesystem::path& path);
 
-// The GT normals file of a frame, derived from its GT depth file name: ClearGrasp real
+// The GT normals file of a frame, as its reader's registration derives it from the GT depth file
+// name (io/dataset_registry.h, GtNormalsFiles): ClearGrasp real
 // `N-opaque-depth-img.exr` -> `N-normals.exr`; synthetic
 // `depth-imgs-rectified/N-depth-rectified.exr`
 // -> `camera-normals/N-cameraNormals.exr`; TransCG `depthK-gt.png` -> `depthK-gt-sn.png`. Empty
 // when the dataset defines none for this frame (*reason then says why).
 std::filesystem::path gt_normals_path(const Frame& frame, std::string* reason = nullptr);
 
-// Reads the frame's GT normals with the reader of its dataset and checks that they have the
+// Reads the frame's GT normals with its reader's normals format and checks that they have the
 // frame's size. Returns an empty Mat with *reason set when the dataset has none for the frame or
 // the file is not there (releases and `hdc-eval synth` TransCG folders without the -gt-sn.png
 // files: the normal metrics are then absent, with that reason); a file that is there but

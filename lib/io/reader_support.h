@@ -2,7 +2,6 @@
 #pragma once
 
 #include <filesystem>
-#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -25,8 +24,5 @@ void check_frame_consistency(const Frame& frame);
 
 // Intrinsics must be finite with positive focal lengths and a known resolution.
 void check_intrinsics(const Intrinsics& k, const std::string& file);
-
-std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options);
-std::unique_ptr<Dataset> open_cleargrasp(const DatasetOptions& options);
 
 }  // namespace hdc::io::detail

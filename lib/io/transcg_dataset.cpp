@@ -3,8 +3,10 @@
 #include <array>
 #include <set>
 
+#include "io/dataset_registry.h"
 #include "io/error.h"
 #include "io/image.h"
+#include "io/normals_reader.h"
 #include "io/npy.h"
 #include "io/reader_support.h"
 
@@ -13,6 +15,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+constexpr char kTransCgName[] = "transcg";
 
 // The released intrinsics matrices are in pixels of the full 1280x720 images; frames of another
 // size get them scaled (the rule of Intrinsics::scaled_to).
@@ -132,7 +136,7 @@ class TransCgDataset final : public Dataset {
   TransCgDataset(std::vector<TransCgEntry> entries, std::array<Intrinsics, 2> intrinsics)
       : entries_(std::move(entries)), intrinsics_(intrinsics) {}
 
-  std::string name() const override { return "transcg"; }
+  std::string name() const override { return kTransCgName; }
   std::size_t size() const override { return entries_.size(); }
   const FrameRecord& record(std::size_t index) const override { return entries_.at(index).record; }
 
@@ -154,43 +158,33 @@ class TransCgDataset final : public Dataset {
   std::array<Intrinsics, 2> intrinsics_;
 };
 
-}  // namespace
-
+// The options were checked against the registration (check_dataset_options): split and camera
+// are set, to one of its values.
 std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
   const fs::path& root = options.root;
   const fs::path root_metadata_file = root / "metadata.json";
   const std::string root_file = root_metadata_file.string();
-  // The options first: a wrong name is no fault of metadata.json.
-  if (options.split != "train" && options.split != "test" && options.split != "all")
-    throw IoError(root.string(), "unknown TransCG split '" + options.split +
-                                     "' (the splits are train, test and all)");
-  if (options.camera != "both" && options.camera != "d435" && options.camera != "l515")
-    throw IoError(root.string(), "unknown TransCG camera '" + options.camera +
-                                     "' (the cameras are d435, l515 and both)");
+  const std::string& split = options.split.value();
+  const std::string& camera_choice = options.camera.value();
   const json metadata = read_json(root_metadata_file);
 
   std::vector<int> scenes;
   std::set<int> train_scenes;
-  if (options.split == "train" || options.split == "test") {
-    scenes = scene_list(metadata, options.split, root_file);
-    if (options.split == "train") train_scenes.insert(scenes.begin(), scenes.end());
-  } else if (options.split == "all") {
+  if (split == "all") {
     std::set<int> all;
     for (const char* key : {"train", "test"})
       for (int s : scene_list(metadata, key, root_file)) all.insert(s);
     for (int s : scene_list(metadata, "train", root_file)) train_scenes.insert(s);
     scenes.assign(all.begin(), all.end());
   } else {
-    throw IoError(root_file, "unknown split '" + options.split + "' (expected train, test or all)");
+    scenes = scene_list(metadata, split, root_file);
+    if (split == "train") train_scenes.insert(scenes.begin(), scenes.end());
   }
-  if (scenes.empty()) throw IoError(root_file, "split '" + options.split + "' lists no scenes");
+  if (scenes.empty()) throw IoError(root_file, "split '" + split + "' lists no scenes");
 
   std::vector<const Camera*> cameras;
   for (const Camera& c : kCameras)
-    if (options.camera == "both" || options.camera == c.name) cameras.push_back(&c);
-  if (cameras.empty())
-    throw IoError(root_file,
-                  "unknown camera '" + options.camera + "' (expected d435, l515 or both)");
+    if (camera_choice == "both" || camera_choice == c.name) cameras.push_back(&c);
 
   std::array<Intrinsics, 2> intrinsics{};
   for (const Camera* c : cameras)
@@ -231,9 +225,46 @@ std::unique_ptr<Dataset> open_transcg(const DatasetOptions& options) {
     }
   }
   if (entries.empty())
-    throw IoError(root_file, "selection is empty: split '" + options.split + "', camera '" +
-                                 options.camera + "' has no valid perspectives");
+    throw IoError(root_file, "selection is empty: split '" + split + "', camera '" + camera_choice +
+                                 "' has no valid perspectives");
   return std::make_unique<TransCgDataset>(std::move(entries), intrinsics);
+}
+
+// depthK-gt.png -> depthK-gt-sn.png beside it.
+fs::path transcg_normals_path(const Frame& frame, std::string* reason) {
+  const fs::path gt = frame.sources.gt_depth;
+  const std::string name = gt.filename().string();
+  const std::string suffix = "-gt.png";
+  if (name.ends_with(suffix))
+    return gt.parent_path() / (name.substr(0, name.size() - suffix.size()) + "-gt-sn.png");
+  if (reason) *reason = "TransCG GT depth file " + name + " has no known normals file beside it";
+  return {};
+}
+
+}  // namespace
+
+const DatasetReaderInfo& transcg_reader() {
+  static const DatasetReaderInfo info{
+      .name = kTransCgName,
+      .display_name = "TransCG",
+      .description =
+          "TransCG (Fang et al., RA-L 2022): real D435 and L515 captures of "
+          "transparent objects, root = the folder holding metadata.json",
+      .options =
+          {{DatasetOption::kSplit, "scene list of metadata.json", {"train", "test", "all"}, "test"},
+           {DatasetOption::kCamera, "frames of the camera", {"d435", "l515", "both"}, "both"}},
+      .default_protocol = "transcg",
+      .frames = {.rgb = true,
+                 .raw_depth = true,
+                 .gt_depth = true,
+                 .mask = true,
+                 .intrinsics = true,
+                 .objects = true,
+                 .note = ""},
+      .gt_normals = {&transcg_normals_path, &read_transcg_normals},
+      .open = &open_transcg,
+  };
+  return info;
 }
 
 }  // namespace hdc::io::detail

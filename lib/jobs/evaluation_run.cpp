@@ -12,6 +12,7 @@
 #include "core/build_info.h"
 #include "core/directory_lock.h"
 #include "core/file_error.h"
+#include "io/dataset_registry.h"
 #include "io/input_fingerprint.h"
 #include "io/path_checks.h"
 #include "io/prediction_store.h"
@@ -168,7 +169,7 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   const auto notice = [&args](const std::string& text) {
     if (args.notice) args.notice(text);
   };
-  io::DatasetOptions selection = args.dataset;
+  io::DatasetOptions selection = io::resolve_dataset_options(args.dataset);  // before any work
   metrics::Protocol protocol = metrics::make_protocol(
       args.protocol.empty() ? metrics::default_protocol_for(selection.dataset) : args.protocol,
       args.overrides);

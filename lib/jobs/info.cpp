@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/for_each_frame.h"
+#include "io/dataset_registry.h"
 
 namespace hdc::jobs {
 namespace {
@@ -96,6 +97,35 @@ json dataset_info(const InfoOptions& options) {
                        {"skipped", skips.count()}, {"by_split", by_split},
                        {"by_camera", by_camera},   {"by_scene_type", by_scene_type}};
   return report;
+}
+
+json dataset_readers_info() {
+  json readers = json::array();
+  for (const io::DatasetReaderInfo& r : io::dataset_readers()) {
+    json options = json::array();
+    for (const io::ReaderOption& o : r.options)
+      options.push_back({{"flag", io::option_name(o.option, io::OptionSpelling::kCommandLine)},
+                         {"keyword", io::option_name(o.option, io::OptionSpelling::kPython)},
+                         {"help", o.help},
+                         {"values", o.values},
+                         {"default", o.default_value}});
+    const io::FrameContents& f = r.frames;
+    readers.push_back({{"name", r.name},
+                       {"display_name", r.display_name},
+                       {"description", r.description},
+                       {"default_protocol", r.default_protocol},
+                       {"options", options},
+                       {"frames",
+                        {{"rgb", f.rgb},
+                         {"raw_depth", f.raw_depth},
+                         {"gt_depth", f.gt_depth},
+                         {"mask", f.mask},
+                         {"intrinsics", f.intrinsics},
+                         {"gt_normals", r.gt_normals.path != nullptr},
+                         {"objects", f.objects},
+                         {"note", f.note}}}});
+  }
+  return readers;
 }
 
 }  // namespace hdc::jobs

@@ -1,6 +1,7 @@
 // `hdc-eval info`: opens a dataset, decodes every selected frame (in parallel,
 // core/for_each_frame.h) and gathers per-frame facts (size, intrinsics, valid/non-finite depth
-// counts, value ranges) plus a summary by split, camera and scene type.
+// counts, value ranges) plus a summary by split, camera and scene type; or lists the dataset
+// readers.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -23,5 +24,11 @@ struct InfoOptions {
 // frame without valid depth. Throws io::IoError for the first unreadable frame in dataset order
 // with OnError::kFail.
 nlohmann::json dataset_info(const InfoOptions& options);
+
+// The registered dataset readers (io/dataset_registry.h), for `hdc-eval info` without
+// --dataset: [{name, display_name, description, default_protocol, options: [{flag, keyword,
+// help, values, default}], frames: {rgb, raw_depth, gt_depth, mask, intrinsics, gt_normals,
+// objects, note}}], in registration order.
+nlohmann::json dataset_readers_info();
 
 }  // namespace hdc::jobs

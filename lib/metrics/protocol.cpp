@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "io/dataset_registry.h"
 #include "metrics/error.h"
 
 namespace hdc::metrics {
@@ -200,8 +201,9 @@ Protocol make_protocol(const std::string& name) {
 }
 
 std::string default_protocol_for(const std::string& dataset) {
-  if (dataset == "transcg") return "transcg";
-  if (dataset == "cleargrasp") return "cleargrasp";
+  // Each reader's registration names its default protocol.
+  if (const io::DatasetReaderInfo* reader = io::dataset_reader(dataset))
+    return reader->default_protocol;
   throw MetricsError("no default protocol for dataset '" + dataset + "'");
 }
 

@@ -99,7 +99,8 @@ RgbInput parse_rgb_input(const std::string& name);  // MetricsError if unknown
 
 // The named protocol with its published defaults. Throws MetricsError for an unknown name.
 Protocol make_protocol(const std::string& name);
-// The protocol a dataset uses when none is named ("transcg" or "cleargrasp").
+// The protocol a dataset uses when none is named: its reader's default_protocol
+// (io/dataset_registry.h). Throws MetricsError for an unknown dataset.
 std::string default_protocol_for(const std::string& dataset);
 
 // Throws MetricsError when parameters are inconsistent (non-positive size, min > max, ...).

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "io/atomic_file.h"
+#include "io/dataset_registry.h"
 #include "metrics/error.h"
 
 namespace hdc::metrics {
@@ -34,7 +35,14 @@ Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrid
 }
 
 void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset) {
+  // The frame set is in subsets: it means something only to a reader that takes them.
+  const io::DatasetReaderInfo* reader = io::dataset_reader(dataset.dataset);
+  const bool takes_subsets = reader && io::find_option(*reader, io::DatasetOption::kSubsets);
   if (!protocol.frame_set.empty()) {
+    if (reader && !takes_subsets)
+      throw MetricsError("protocol " + protocol.name +
+                         " defines its frame set as --subset values; the " + reader->name +
+                         " reader takes no --subset option");
     if (dataset.subsets.empty()) {
       dataset.subsets = protocol.frame_set;
     } else if (std::set<std::string>(dataset.subsets.begin(), dataset.subsets.end()) !=
@@ -42,11 +50,49 @@ void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset) {
       throw MetricsError("protocol " + protocol.name +
                          " defines its frame set; --subset disagrees with it");
     }
-  } else if (dataset.dataset == "cleargrasp") {
+  } else if (takes_subsets) {
     protocol.frame_set =
         dataset.subsets.empty() ? std::vector<std::string>{"all"} : dataset.subsets;
   }
 }
+
+namespace {
+
+// run.json names every selection option, with the reader's defaults filled in. An option the
+// reader does not take holds what DatasetOptions held for it before readers declared their
+// options, so that earlier runs' fingerprints still match.
+constexpr char kSplitNotTaken[] = "test";
+constexpr char kCameraNotTaken[] = "both";
+
+nlohmann::json dataset_to_json(const io::DatasetOptions& options) {
+  const io::DatasetOptions d = io::with_reader_defaults(options);
+  return {{"name", d.dataset},
+          {"root", d.root.string()},
+          {"split", d.split.value_or(kSplitNotTaken)},
+          {"camera", d.camera.value_or(kCameraNotTaken)},
+          {"subsets", d.subsets}};
+}
+
+// The inverse of dataset_to_json: the options a known reader does not take are left unset, so
+// that the selection opens again (merge). An unknown reader's options are kept as recorded.
+io::DatasetOptions dataset_from_json(const nlohmann::json& d) {
+  io::DatasetOptions o;
+  o.dataset = d.at("name").get<std::string>();
+  o.root = d.at("root").get<std::string>();
+  const io::DatasetReaderInfo* reader = io::dataset_reader(o.dataset);
+  const auto read = [&](io::DatasetOption option) {
+    return !reader || io::find_option(*reader, option) != nullptr;
+  };
+  const auto split = d.at("split").get<std::string>();
+  const auto camera = d.at("camera").get<std::string>();
+  const auto subsets = d.at("subsets").get<std::vector<std::string>>();
+  if (read(io::DatasetOption::kSplit)) o.split = split;
+  if (read(io::DatasetOption::kCamera)) o.camera = camera;
+  if (read(io::DatasetOption::kSubsets)) o.subsets = subsets;
+  return o;
+}
+
+}  // namespace
 
 RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol& protocol,
                                std::vector<RunMethod> methods,
@@ -54,7 +100,7 @@ RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol
                                std::set<std::string> exclude, std::string on_error,
                                std::size_t shard_index, std::size_t shard_count) {
   RunFingerprint f;
-  f.dataset = dataset;
+  f.dataset = io::with_reader_defaults(dataset);
   f.dataset.root = fs::absolute(dataset.root).lexically_normal();
   f.protocol = protocol;
   f.methods = std::move(methods);
@@ -83,12 +129,7 @@ nlohmann::json to_json(const RunMethod& m) {
 nlohmann::json to_json(const RunFingerprint& f) {
   nlohmann::json methods = nlohmann::json::array();
   for (const RunMethod& m : f.methods) methods.push_back(to_json(m));
-  nlohmann::json j = {{"dataset",
-                       {{"name", f.dataset.dataset},
-                        {"root", f.dataset.root.string()},
-                        {"split", f.dataset.split},
-                        {"camera", f.dataset.camera},
-                        {"subsets", f.dataset.subsets}}},
+  nlohmann::json j = {{"dataset", dataset_to_json(f.dataset)},
                       {"protocol", to_json(f.protocol)},
                       {"methods", methods},
                       {"kept_predictions", f.kept_predictions},
@@ -117,12 +158,7 @@ nlohmann::json to_json(const RunDescription& r) {
 RunFingerprint run_fingerprint_from_json(const nlohmann::json& j, const std::string& where) {
   try {
     RunFingerprint f;
-    const nlohmann::json& d = j.at("dataset");
-    f.dataset.dataset = d.at("name").get<std::string>();
-    f.dataset.root = d.at("root").get<std::string>();
-    f.dataset.split = d.at("split").get<std::string>();
-    f.dataset.camera = d.at("camera").get<std::string>();
-    f.dataset.subsets = d.at("subsets").get<std::vector<std::string>>();
+    f.dataset = dataset_from_json(j.at("dataset"));
     f.protocol = protocol_from_json(j.at("protocol"));
     for (const auto& m : j.at("methods")) {
       f.methods.push_back({m.at("name").get<std::string>(), m.at("kind").get<std::string>(),

@@ -38,8 +38,9 @@ struct ProtocolOverrides {
 Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrides);
 
 // A protocol that names its frame set (the ClearGrasp real protocols) selects it as the
-// dataset's subsets; subsets given explicitly must agree (MetricsError otherwise). A plain
-// cleargrasp evaluation records its subsets (or "all") in protocol.frame_set.
+// dataset's subsets; subsets given explicitly must agree, and a reader that takes no subsets
+// cannot run it (MetricsError otherwise). Another protocol on a reader that takes subsets
+// (cleargrasp) records them (or "all") in protocol.frame_set.
 void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset);
 
 // One evaluated method as run.json names it.
@@ -72,7 +73,8 @@ struct RunFingerprint {
   std::optional<ExtraMetrics> extra_metrics;
 };
 
-// The fingerprint of a run of `methods` over `dataset` (its root made absolute).
+// The fingerprint of a run of `methods` over `dataset` (its root made absolute, its reader's
+// defaults filled in).
 RunFingerprint run_fingerprint(const io::DatasetOptions& dataset, const Protocol& protocol,
                                std::vector<RunMethod> methods,
                                std::vector<std::string> kept_predictions,

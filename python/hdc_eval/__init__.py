@@ -17,8 +17,8 @@ float64), and id, camera, scene_type. Depth and GT are bit-identical to the offi
 Errors raise hdc_eval.IoError (bad data; .file, .frame_id, .field), MetricsError (bad request)
 or ModelError (weights / model input), all subclasses of hdc_eval.Error (a RuntimeError).
 """
+from . import _native
 from ._native import (  # noqa: F401
-    ClearGrasp,
     Dataset,
     Error,
     Evaluator,
@@ -28,7 +28,6 @@ from ._native import (  # noqa: F401
     Model,
     ModelError,
     Protocol,
-    TransCG,
     __version__,
     model_input,
     protocol,
@@ -36,5 +35,10 @@ from ._native import (  # noqa: F401
     score,
 )
 
-__all__ = ["ClearGrasp", "Dataset", "Error", "Evaluator", "Frame", "IoError", "MetricsError",
-           "Model", "ModelError", "Protocol", "TransCG", "model_input", "protocol", "protocol_names", "score"]
+# One Dataset class per dataset reader lib/io registers (TransCG, ClearGrasp, ...), made by the
+# extension from that registry.
+globals().update({cls.__name__: cls for cls in _native.reader_classes})
+
+__all__ = sorted(["Dataset", "Error", "Evaluator", "Frame", "IoError", "MetricsError", "Model",
+                  "ModelError", "Protocol", "model_input", "protocol", "protocol_names", "score"]
+                 + [cls.__name__ for cls in _native.reader_classes])

@@ -1,14 +1,18 @@
-// hdc_eval.Frame, hdc_eval.Dataset and its two readers, TransCG and ClearGrasp.
+// hdc_eval.Frame and hdc_eval.Dataset, which opens any registered reader
+// (io/dataset_registry.h); the per-reader classes (hdc_eval.TransCG, ...) are reader_classes.cpp.
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <deque>
 #include <future>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "arrays.h"
 #include "bindings.h"
 #include "frame_object.h"
+#include "io/dataset_registry.h"
 #include "metrics/error.h"
 
 namespace hdc::python {
@@ -55,25 +59,64 @@ io::LoadParts parse_parts(const py::object& parts) {
   return result;
 }
 
-DatasetObject open(io::DatasetOptions options, const py::object& parts) {
-  DatasetObject d;
-  d.parts = parse_parts(parts);
-  {
-    py::gil_scoped_release release;
-    d.dataset = io::open_dataset(options);
+// The selection a Python caller gives: the reader's name, its root (str or os.PathLike) and
+// the options as keywords (split=, camera=, subset=; None = not given).
+io::DatasetOptions selection_from_keywords(const std::string& dataset, const py::object& root,
+                                           const py::dict& options) {
+  io::DatasetOptions o;
+  o.dataset = dataset;
+  o.root = py::module_::import("os").attr("fspath")(root).cast<std::string>();
+  for (const auto& [key, value] : options) {
+    const std::string keyword = py::str(key);
+    const auto& all = io::all_dataset_options();
+    const auto option = std::find_if(all.begin(), all.end(), [&](io::DatasetOption x) {
+      return io::option_name(x, io::OptionSpelling::kPython) == keyword;
+    });
+    if (option == all.end()) {
+      std::string names;
+      for (const io::DatasetOption x : all)
+        names += (names.empty() ? "" : ", ") + io::option_name(x, io::OptionSpelling::kPython);
+      throw py::type_error("unexpected keyword argument '" + keyword +
+                           "' (the selection options are " + names + ")");
+    }
+    if (value.is_none()) continue;
+    const bool is_str = py::isinstance<py::str>(value);
+    if (*option == io::DatasetOption::kSubsets) {
+      o.subsets = is_str ? std::vector<std::string>{value.cast<std::string>()}
+                         : value.cast<std::vector<std::string>>();
+      continue;
+    }
+    if (!is_str) throw py::type_error(keyword + ": expected a str or None");
+    (*option == io::DatasetOption::kSplit ? o.split : o.camera) = value.cast<std::string>();
   }
-  d.selection = std::make_shared<const io::DatasetOptions>(std::move(options));
+  return o;
+}
+
+// The options of a resolved selection as keywords: every option its reader takes.
+py::dict selection_keywords(const io::DatasetOptions& o) {
+  py::dict d;
+  for (const io::ReaderOption& r : io::find_dataset_reader(o.dataset).options) {
+    const std::string keyword = io::option_name(r.option, io::OptionSpelling::kPython);
+    if (r.option == io::DatasetOption::kSplit) d[keyword.c_str()] = o.split;
+    if (r.option == io::DatasetOption::kCamera) d[keyword.c_str()] = o.camera;
+    if (r.option == io::DatasetOption::kSubsets) d[keyword.c_str()] = o.subsets;
+  }
   return d;
 }
 
-struct TransCgObject : DatasetObject {};
-struct ClearGraspObject : DatasetObject {};
-
-template <typename T>
-T open_as(io::DatasetOptions options, const py::object& parts) {
-  T t;
-  static_cast<DatasetObject&>(t) = open(std::move(options), parts);
-  return t;
+DatasetObject open(const io::DatasetOptions& options, const py::object& parts) {
+  DatasetObject d;
+  d.parts = parse_parts(parts);
+  // The resolved selection (defaults filled in) is what frames and the Evaluator compare:
+  // TransCG(root) and TransCG(root, split="test") are one selection.
+  auto selection = std::make_shared<const io::DatasetOptions>(
+      io::resolve_dataset_options(options, io::OptionSpelling::kPython));
+  {
+    py::gil_scoped_release release;
+    d.dataset = io::open_dataset(*selection);
+  }
+  d.selection = std::move(selection);
+  return d;
 }
 
 py::tuple parts_state(const io::LoadParts& parts) {
@@ -146,8 +189,8 @@ std::shared_ptr<const io::DatasetOptions> selection_from_state(const py::tuple& 
   io::DatasetOptions o;
   o.dataset = t[0].cast<std::string>();
   o.root = t[1].cast<std::string>();
-  o.split = t[2].cast<std::string>();
-  o.camera = t[3].cast<std::string>();
+  o.split = t[2].cast<std::optional<std::string>>();
+  o.camera = t[3].cast<std::optional<std::string>>();
   o.subsets = t[4].cast<std::vector<std::string>>();
   return std::make_shared<const io::DatasetOptions>(std::move(o));
 }
@@ -251,8 +294,17 @@ void bind_datasets(py::module_& m) {
       m, "Dataset",
       "A dataset selection indexed at open time; len(), indexing (decodes that frame, GIL "
       "released) and iteration (decodes ahead on background threads). Pickles as its selection, "
-      "so it works as a torch.utils.data.Dataset with DataLoader workers.");
-  dataset.def("__len__", &DatasetObject::size)
+      "so it works as a torch.utils.data.Dataset with DataLoader workers. "
+      "Dataset(dataset, root, parts=None, **options) opens any registered reader with its "
+      "selection options as keywords; each reader also has its own class (hdc_eval.TransCG, ...), "
+      "whose arguments are the reader's options.");
+  dataset
+      .def(py::init([](const std::string& name, const py::object& root, const py::object& parts,
+                       const py::kwargs& options) {
+             return open(selection_from_keywords(name, root, options), parts);
+           }),
+           py::arg("dataset"), py::arg("root"), py::arg("parts") = py::none())
+      .def("__len__", &DatasetObject::size)
       .def(
           "__getitem__",
           [](const DatasetObject& d, py::ssize_t i) {
@@ -293,68 +345,25 @@ void bind_datasets(py::module_& m) {
       .def_property_readonly("root",
                              [](const DatasetObject& d) { return d.selection->root.string(); })
       .def_property_readonly("parts", [](const DatasetObject& d) { return parts_state(d.parts); })
-      .def("__repr__", [](const DatasetObject& d) {
-        return "<hdc_eval." +
-               std::string(d.selection->dataset == "transcg" ? "TransCG" : "ClearGrasp") + " " +
-               d.selection->root.string() + ", " + std::to_string(d.size()) + " frames>";
-      });
-
-  py::class_<TransCgObject, DatasetObject>(
-      m, "TransCG",
-      "TransCG layout (metadata.json, sceneN/P/): split train | test | all, "
-      "camera d435 | l515 | None (both).")
-      .def(py::init([](const std::string& root, const std::string& split, const py::object& camera,
-                       const py::object& parts) {
-             io::DatasetOptions o;
-             o.dataset = "transcg";
-             o.root = root;
-             o.split = split;
-             o.camera = camera.is_none() ? "both" : camera.cast<std::string>();
-             return open_as<TransCgObject>(std::move(o), parts);
-           }),
-           py::arg("root"), py::arg("split") = "test", py::arg("camera") = py::none(),
-           py::arg("parts") = py::none())
+      .def_property_readonly(
+          "options", [](const DatasetObject& d) { return selection_keywords(*d.selection); },
+          "the reader's selection options, defaults filled in, e.g. {'split': 'test', ...}")
+      .def("__repr__",
+           [](const DatasetObject& d) {
+             return "<hdc_eval." + io::find_dataset_reader(d.selection->dataset).display_name +
+                    " " + d.selection->root.string() + ", " + std::to_string(d.size()) + " frames>";
+           })
+      // A pickle holds the selection; unpickling opens it again (DataLoader workers).
       .def(py::pickle(
-          [](const TransCgObject& d) {
-            return py::make_tuple(d.selection->root.string(), d.selection->split,
-                                  d.selection->camera, parts_state(d.parts));
+          [](const DatasetObject& d) {
+            return py::make_tuple(d.selection->dataset, d.selection->root.string(),
+                                  selection_keywords(*d.selection), parts_state(d.parts));
           },
           [](const py::tuple& t) {
-            io::DatasetOptions o;
-            o.dataset = "transcg";
-            o.root = t[0].cast<std::string>();
-            o.split = t[1].cast<std::string>();
-            o.camera = t[2].cast<std::string>();
-            return open_as<TransCgObject>(std::move(o), t[3]);
-          }));
-
-  py::class_<ClearGraspObject, DatasetObject>(
-      m, "ClearGrasp",
-      "ClearGrasp layout (real-test/, real-val/, synthetic-val/, ...): "
-      "subset a name or list such as 'real-val/d435' (None: every subset "
-      "present).")
-      .def(py::init([](const std::string& root, const py::object& subset, const py::object& parts) {
-             io::DatasetOptions o;
-             o.dataset = "cleargrasp";
-             o.root = root;
-             if (py::isinstance<py::str>(subset))
-               o.subsets = {subset.cast<std::string>()};
-             else if (!subset.is_none())
-               o.subsets = subset.cast<std::vector<std::string>>();
-             return open_as<ClearGraspObject>(std::move(o), parts);
-           }),
-           py::arg("root"), py::arg("subset") = py::none(), py::arg("parts") = py::none())
-      .def(py::pickle(
-          [](const ClearGraspObject& d) {
-            return py::make_tuple(d.selection->root.string(), d.selection->subsets,
-                                  parts_state(d.parts));
-          },
-          [](const py::tuple& t) {
-            io::DatasetOptions o;
-            o.dataset = "cleargrasp";
-            o.root = t[0].cast<std::string>();
-            o.subsets = t[1].cast<std::vector<std::string>>();
-            return open_as<ClearGraspObject>(std::move(o), t[2]);
+            if (t.size() != 4) throw py::value_error("not a pickled hdc_eval.Dataset");
+            return open(
+                selection_from_keywords(t[0].cast<std::string>(), t[1], t[2].cast<py::dict>()),
+                t[3]);
           }));
 }
 

@@ -11,6 +11,7 @@ PYBIND11_MODULE(_native, m) {
   hdc::python::register_errors(m);
   hdc::python::register_protocols(m);
   hdc::python::register_datasets(m);
+  hdc::python::register_readers(m);
   hdc::python::register_scoring(m);
   hdc::python::register_evaluator(m);
   hdc::python::register_model(m);

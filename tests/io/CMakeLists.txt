@@ -1,7 +1,7 @@
 hdc_add_gtest(hdc_io_tests
   SOURCES npy_test.cpp image_test.cpp dataset_fixture_test.cpp synth_test.cpp bad_input_test.cpp
           cli_test.cpp load_parts_test.cpp hostile_input_test.cpp cli_hostile_test.cpp
-          lsan_suppressions.cpp
+          dataset_registry_test.cpp lsan_suppressions.cpp
   LIBS hdc_io opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 
 # The general image codec module, loaded on first use (io/image_codec.h). Links neither

@@ -227,7 +227,7 @@ class ClearGraspBadInput : public ::testing::Test {
     synth::write_cleargrasp(dir.path(), options);
   }
   std::unique_ptr<Dataset> open(std::vector<std::string> subsets = {}) const {
-    return open_dataset({"cleargrasp", dir.path(), "test", "both", std::move(subsets)});
+    return open_dataset({"cleargrasp", dir.path(), {}, {}, std::move(subsets)});
   }
   TempDir dir;
 };
@@ -287,7 +287,7 @@ TEST_F(ClearGraspBadInput, SubsetSelection) {
   TempDir empty;
   expect_error(
       [&] {
-        open_dataset({"cleargrasp", empty.path(), "test", "both", {}});
+        open_dataset({"cleargrasp", empty.path(), {}, {}, {}});
       },
       empty.path(), "no ClearGrasp subset folders");
   fs::create_directories(empty / "real-val" / "d435");
@@ -295,7 +295,7 @@ TEST_F(ClearGraspBadInput, SubsetSelection) {
       << "xres: 1280\nyres: 720\nfx: 921\nfy: 921\ncx: 642\ncy: 359\n";
   expect_error(
       [&] {
-        open_dataset({"cleargrasp", empty.path(), "test", "both", {}});
+        open_dataset({"cleargrasp", empty.path(), {}, {}, {}});
       },
       empty.path(), "selection holds no frames");
   expect_error(

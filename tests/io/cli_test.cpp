@@ -1,10 +1,13 @@
-// hdc-eval synth / info end to end, through the built binary.
+// hdc-eval synth / info end to end, and the dataset options every command that reads a dataset
+// shares, through the built binary.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/npy.h"
@@ -168,6 +171,86 @@ TEST(InfoCommand, TextColumnsStaySeparatedForHugeValues) {
     ++rows;
   }
   EXPECT_GT(rows, 0u) << out;
+}
+
+// Only stderr of `args` run through hdc-eval (run_command captures both; stdout is dropped).
+int run_stderr(const std::string& args, std::string* err) {
+  std::string command(1, '(');
+  command.append(exe()).append(" ").append(args).append(" 2>&1 >/dev/null)");
+  return run_command(command, err);
+}
+
+// An option of another reader is an error naming it in every command that reads a dataset,
+// before anything is read or written.
+TEST(DatasetOptions, AnotherReadersOptionIsRefusedByEveryCommand) {
+  TempDir dir;
+  const std::string t = "'" + (dir / "t").string() + "'", c = "'" + (dir / "c").string() + "'";
+  std::string out;
+  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out " + t +
+                            " --scenes 1 --perspectives 1 --width 64 --height 36",
+                        &out),
+            0)
+      << out;
+  ASSERT_EQ(run_command(exe() + " synth --layout cleargrasp --out " + c +
+                            " --scenes 1 --perspectives 1 --width 64 --height 48",
+                        &out),
+            0)
+      << out;
+  const std::string out_dir = "'" + (dir / "out").string() + "'";
+  const std::string camera =
+      "--camera l515: the cleargrasp reader takes no --camera option (its options: --subset)";
+  const std::string subset =
+      "--subset real-val: the transcg reader takes no --subset option (its options: --split and "
+      "--camera)";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"info --dataset cleargrasp --root " + c + " --camera l515", camera},
+      {"--dataset cleargrasp --root " + c + " --camera l515 --method raw --out " + out_dir, camera},
+      {"align --dataset cleargrasp --root " + c + " --camera l515 --out " + out_dir, camera},
+      {"protocols --diff cleargrasp cleargrasp-code --dataset cleargrasp --root " + c +
+           " --camera l515 --method raw",
+       camera},
+      {"info --dataset transcg --root " + t + " --subset real-val", subset},
+      {"--dataset transcg --root " + t + " --split all --subset real-val --method raw --out " +
+           out_dir,
+       subset},
+      {"align --dataset transcg --root " + t + " --subset real-val --out " + out_dir, subset},
+      {"protocols --camera l515", "--camera selects frames of a dataset: give --dataset too"},
+  };
+  for (const auto& [args, expected] : cases) {
+    EXPECT_NE(run_stderr(args, &out), 0) << args;
+    EXPECT_EQ(out.rfind("hdc-eval: error: ", 0), 0u) << args << ": " << out;
+    EXPECT_EQ(out.find('\n'), out.size() - 1) << "exactly one line: " << out;
+    EXPECT_NE(out.find(expected), std::string::npos) << args << ": " << out;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out")) << args;
+  }
+  // Each reader's own options still work.
+  EXPECT_EQ(run_command(exe() + " info --dataset cleargrasp --root " + c +
+                        " --subset real-val --format json >/dev/null 2>&1"),
+            0);
+  EXPECT_EQ(run_command(exe() + " info --dataset transcg --root " + t +
+                        " --split all --camera l515 --format json >/dev/null 2>&1"),
+            0);
+}
+
+TEST(InfoCommand, WithoutADatasetListsTheReaders) {
+  std::string out;
+  ASSERT_EQ(run_command(exe() + " info --format json 2>/dev/null", &out), 0) << out;
+  const json readers = json::parse(out);
+  ASSERT_GE(readers.size(), 2u);  // transcg and cleargrasp first
+  EXPECT_EQ(readers[0]["name"], "transcg");
+  EXPECT_EQ(readers[0]["default_protocol"], "transcg");
+  ASSERT_EQ(readers[0]["options"].size(), 2u);
+  EXPECT_EQ(readers[0]["options"][0]["flag"], "--split");
+  EXPECT_EQ(readers[0]["options"][0]["default"], "test");
+  EXPECT_EQ(readers[0]["options"][1]["values"], json({"d435", "l515", "both"}));
+  EXPECT_EQ(readers[1]["name"], "cleargrasp");
+  ASSERT_EQ(readers[1]["options"].size(), 1u);
+  EXPECT_EQ(readers[1]["options"][0]["flag"], "--subset");
+  EXPECT_TRUE(readers[1]["frames"]["gt_normals"].get<bool>());
+  ASSERT_EQ(run_command(exe() + " info", &out), 0) << out;
+  for (const char* part : {"transcg: ", "cleargrasp: ", "--split", "--camera", "--subset",
+                           "default protocol: cleargrasp", "frames carry: "})
+    EXPECT_NE(out.find(part), std::string::npos) << part << " in " << out;
 }
 
 TEST(SynthCommand, RefusesANonEmptyFolder) {

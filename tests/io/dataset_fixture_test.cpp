@@ -46,7 +46,7 @@ std::filesystem::path sample_or_skip() {
 
 TEST(ClearGraspSample, IndexesRealAndSyntheticFrames) {
   REQUIRE_SAMPLE(root);
-  const auto dataset = open_dataset({"cleargrasp", root, "test", "both", {}});
+  const auto dataset = open_dataset({"cleargrasp", root, {}, {}, {}});
   ASSERT_EQ(dataset->size(), 7u);
   EXPECT_EQ(dataset->record(0).id, "real-val/d435/000000080");
   EXPECT_EQ(dataset->record(3).id, "real-val/d435/000000153");
@@ -58,25 +58,23 @@ TEST(ClearGraspSample, IndexesRealAndSyntheticFrames) {
   EXPECT_EQ(*dataset->find("real-val/d435/000000130"), 2u);
   EXPECT_FALSE(dataset->find("real-val/d435/000000081").has_value());
 
-  EXPECT_EQ(open_dataset({"cleargrasp", root, "test", "both", {"real-val/d435"}})->size(), 4u);
-  EXPECT_EQ(open_dataset({"cleargrasp", root, "test", "both", {"real-val"}})->size(), 4u);
-  EXPECT_EQ(open_dataset({"cleargrasp", root, "test", "both", {"synthetic-val"}})->size(), 3u);
+  EXPECT_EQ(open_dataset({"cleargrasp", root, {}, {}, {"real-val/d435"}})->size(), 4u);
+  EXPECT_EQ(open_dataset({"cleargrasp", root, {}, {}, {"real-val"}})->size(), 4u);
+  EXPECT_EQ(open_dataset({"cleargrasp", root, {}, {}, {"synthetic-val"}})->size(), 3u);
   EXPECT_EQ(open_dataset({"cleargrasp",
                           root,
-                          "test",
-                          "both",
+                          {},
+                          {},
                           {"synthetic-val/square-plastic-bottle-val", "real-val/d435"}})
                 ->size(),
             7u);
   // The same frames named twice are listed once.
-  EXPECT_EQ(
-      open_dataset({"cleargrasp", root, "test", "both", {"real-val", "real-val/d435"}})->size(),
-      4u);
+  EXPECT_EQ(open_dataset({"cleargrasp", root, {}, {}, {"real-val", "real-val/d435"}})->size(), 4u);
 }
 
 TEST(ClearGraspSample, Frame80GroundTruthHasNaNsCountedAsNoDepth) {
   REQUIRE_SAMPLE(root);
-  const auto dataset = open_dataset({"cleargrasp", root, "test", "both", {"real-val/d435"}});
+  const auto dataset = open_dataset({"cleargrasp", root, {}, {}, {"real-val/d435"}});
   const Frame f = dataset->load("real-val/d435/000000080");
   EXPECT_EQ(f.dataset, "cleargrasp");
   EXPECT_EQ(f.camera, "d435");
@@ -110,7 +108,7 @@ TEST(ClearGraspSample, Frame80GroundTruthHasNaNsCountedAsNoDepth) {
 
 TEST(ClearGraspSample, OtherRealFramesUseZeroForNoDepth) {
   REQUIRE_SAMPLE(root);
-  const auto dataset = open_dataset({"cleargrasp", root, "test", "both", {"real-val/d435"}});
+  const auto dataset = open_dataset({"cleargrasp", root, {}, {}, {"real-val/d435"}});
   struct Expected {
     const char* id;
     long long gt_valid, raw_valid;
@@ -134,7 +132,7 @@ TEST(ClearGraspSample, OtherRealFramesUseZeroForNoDepth) {
 
 TEST(ClearGraspSample, SyntheticFramesIntrinsicsFromFieldOfView) {
   REQUIRE_SAMPLE(root);
-  const auto dataset = open_dataset({"cleargrasp", root, "test", "both", {"synthetic-val"}});
+  const auto dataset = open_dataset({"cleargrasp", root, {}, {}, {"synthetic-val"}});
   const Frame f = dataset->load("synthetic-val/square-plastic-bottle-val/000000000");
   EXPECT_EQ(f.width(), 1920);
   EXPECT_EQ(f.height(), 1080);
@@ -162,7 +160,7 @@ TEST(ClearGraspSample, SyntheticFramesIntrinsicsFromFieldOfView) {
 
 TEST(ClearGraspSample, ConcurrentLoadsAgree) {
   REQUIRE_SAMPLE(root);
-  const auto dataset = open_dataset({"cleargrasp", root, "test", "both", {"real-val"}});
+  const auto dataset = open_dataset({"cleargrasp", root, {}, {}, {"real-val"}});
   std::vector<Frame> frames(dataset->size());
   std::vector<std::thread> threads;
   for (std::size_t i = 0; i < dataset->size(); ++i)

@@ -330,14 +330,13 @@ TEST_F(FuzzReaders, MetadataReaders) {
                               {"(", ")", "'<f8'", "'<f4'", "(3, 3)", "(9,)"}});
   fuzz("cleargrasp-yaml", {dir / "c" / "real-val" / "d435" / "camera_intrinsics.yaml",
                            [&] {
-                             open_and_load({"cleargrasp", dir / "c", "test", "both", {"real-val"}});
+                             open_and_load({"cleargrasp", dir / "c", {}, {}, {"real-val"}});
                            },
                            false, kTextTokens});
   fuzz("cleargrasp-json",
        {dir / "c" / "synthetic-val" / "cup-with-waves-val" / "json-files" / "000000000-masks.json",
         [&] {
-          open_and_load(
-              {"cleargrasp", dir / "c", "test", "both", {"synthetic-val/cup-with-waves-val"}});
+          open_and_load({"cleargrasp", dir / "c", {}, {}, {"synthetic-val/cup-with-waves-val"}});
         },
         true, kTextTokens});
 }

@@ -200,7 +200,7 @@ class ClearGraspHostile : public ::testing::Test {
     synth::write_cleargrasp(dir.path(), options);
   }
   std::unique_ptr<Dataset> open() const {
-    return open_dataset({"cleargrasp", dir.path(), "test", "both", {}});
+    return open_dataset({"cleargrasp", dir.path(), {}, {}, {}});
   }
   TempDir dir;
 };

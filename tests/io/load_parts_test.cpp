@@ -114,7 +114,7 @@ TEST(LoadParts, ClearGraspWithoutRgbMatchesTheWholeFrame) {
   options.width = 128;
   options.height = 72;
   synth::write_cleargrasp(dir.path(), options);
-  const auto dataset = open_dataset({"cleargrasp", dir.path(), "test", "both", {}});
+  const auto dataset = open_dataset({"cleargrasp", dir.path(), {}, {}, {}});
   ASSERT_GE(dataset->size(), 8u);
   bool real = false, synthetic = false;
   for (std::size_t i = 0; i < dataset->size(); ++i) {

@@ -64,7 +64,7 @@ void compare(const Frame& f, const std::vector<json>& py, std::size_t at, std::s
 TEST(PythonCrossCheck, ClearGraspRealSample) {
   const auto root = hdc::test::shared_fixture("cleargrasp-sample");
   if (!root) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is not present";
-  const auto dataset = open_dataset({"cleargrasp", *root, "test", "both", {"real-val"}});
+  const auto dataset = open_dataset({"cleargrasp", *root, {}, {}, {"real-val"}});
   std::vector<std::pair<std::string, std::string>> files;
   for (std::size_t i = 0; i < dataset->size(); ++i) {
     const FrameSources& s = dataset->record(i).sources;

@@ -209,14 +209,13 @@ TEST(SynthDatasets, ClearGraspRoundTrip) {
   const SynthSummary summary =
       write_cleargrasp(dir.path(), options, [&](const Frame& f) { written[f.id] = f; });
   ASSERT_EQ(summary.frame_ids.size(), 12u);
-  const auto all = open_dataset({"cleargrasp", dir.path(), "test", "both", {}});
+  const auto all = open_dataset({"cleargrasp", dir.path(), {}, {}, {}});
   ASSERT_EQ(all->size(), 12u);
   for (std::size_t i = 0; i < all->size(); ++i) EXPECT_EQ(all->record(i).id, summary.frame_ids[i]);
   EXPECT_TRUE(all->find("real-val/d435/000000001").has_value());
   EXPECT_TRUE(all->find("synthetic-val/square-plastic-bottle-val/000000000").has_value());
-  EXPECT_EQ(open_dataset({"cleargrasp", dir.path(), "test", "both", {"real-test"}})->size(), 4u);
-  EXPECT_EQ(open_dataset({"cleargrasp", dir.path(), "test", "both", {"synthetic-val"}})->size(),
-            4u);
+  EXPECT_EQ(open_dataset({"cleargrasp", dir.path(), {}, {}, {"real-test"}})->size(), 4u);
+  EXPECT_EQ(open_dataset({"cleargrasp", dir.path(), {}, {}, {"synthetic-val"}})->size(), 4u);
 
   std::size_t nan_frames = 0;
   for (std::size_t i = 0; i < all->size(); ++i) {
