@@ -19,9 +19,9 @@ ModelError (weights / model input), JobError (an output folder or job request th
 a run), CalibError or ReportsError, all subclasses of hdc_eval.Error (a RuntimeError): every
 library error is an hdc_eval.Error.
 """
+from . import _native
 from ._native import (  # noqa: F401
     CalibError,
-    ClearGrasp,
     Dataset,
     Error,
     Evaluator,
@@ -33,7 +33,6 @@ from ._native import (  # noqa: F401
     ModelError,
     Protocol,
     ReportsError,
-    TransCG,
     __version__,
     model_input,
     protocol,
@@ -41,6 +40,11 @@ from ._native import (  # noqa: F401
     score,
 )
 
-__all__ = ["CalibError", "ClearGrasp", "Dataset", "Error", "Evaluator", "Frame", "IoError", "JobError",
-           "MetricsError", "Model", "ModelError", "Protocol", "ReportsError", "TransCG", "model_input",
-           "protocol", "protocol_names", "score"]
+# One Dataset class per dataset reader lib/io registers (TransCG, ClearGrasp, ...), made by the
+# extension from that registry.
+globals().update({cls.__name__: cls for cls in _native.reader_classes})
+
+__all__ = sorted(["CalibError", "Dataset", "Error", "Evaluator", "Frame", "IoError", "JobError",
+                  "MetricsError", "Model", "ModelError", "Protocol", "ReportsError", "model_input",
+                  "protocol", "protocol_names", "score"]
+                 + [cls.__name__ for cls in _native.reader_classes])
