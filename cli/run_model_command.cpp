@@ -26,42 +26,6 @@ struct RunModelOptions {
 
 bool is_npy(const std::string& path) { return std::filesystem::path(path).extension() == ".npy"; }
 
-// Out-of-range inputs give a prediction of hundreds of metres without a word: refuse them. The
-// limits leave room for rounding, not for another unit.
-constexpr float kMaxRgb = 1.0f + 1e-3f;
-constexpr float kMaxDepthMetres = 20.0f;  // beyond any RGB-D sensor; millimetres are >= 100
-
-float max_value(const model::Tensor& t, const std::string& path, const char* what) {
-  float hi = 0.0f, lo = 0.0f;
-  for (std::int64_t i = 0; i < t.size(); ++i) {
-    const float v = t.data()[i];
-    if (!std::isfinite(v)) throw io::IoError(path, std::string(what) + " holds NaN or Inf values");
-    hi = std::max(hi, v);
-    lo = std::min(lo, v);
-  }
-  if (lo < -1e-3f)
-    throw io::IoError(
-        path, std::string(what) + " holds negative values (down to " + std::to_string(lo) + ")");
-  return hi;
-}
-
-void check_rgb_range(const model::Tensor& t, const std::string& path) {
-  const float hi = max_value(t, path, "rgb array");
-  if (hi > kMaxRgb)
-    throw io::IoError(path, "rgb values reach " + std::to_string(hi) +
-                                ", the network expects 0..1 (an 8-bit image saved as float? "
-                                "divide it by 255)");
-}
-
-void check_depth_range(const model::Tensor& t, const std::string& path) {
-  const float hi = max_value(t, path, "depth");
-  if (hi > kMaxDepthMetres)
-    throw io::IoError(path, "depth reaches " + std::to_string(hi) +
-                                " m, beyond any RGB-D sensor (" +
-                                "millimetres where metres are expected? a .npy holds metres; " +
-                                "a 16-bit PNG is scaled by --depth-scale)");
-}
-
 // (1, 3, H, W) in [0, 1].
 model::Tensor load_rgb(const std::string& path) {
   if (is_npy(path)) {
@@ -70,7 +34,7 @@ model::Tensor load_rgb(const std::string& path) {
     if (!((s.size() == 4 && s[0] == 1 && s[1] == 3) || (s.size() == 3 && s[0] == 3)))
       throw io::IoError(path, "rgb array must have shape (1, 3, H, W) or (3, H, W)");
     model::Tensor t({1, 3, s[s.size() - 2], s[s.size() - 1]}, std::move(a.data));
-    check_rgb_range(t, path);
+    jobs::check_model_rgb(t, path);
     return t;
   }
   return jobs::rgb_tensor(io::read_rgb(path));
@@ -137,7 +101,7 @@ void add_run_model_command(CLI::App& app) {
     m.set_threads(opts->threads);
     const model::Tensor rgb = load_rgb(opts->rgb);
     const model::Tensor depth = load_depth(opts->depth, opts->depth_scale);
-    check_depth_range(depth, opts->depth);
+    jobs::check_model_depth(depth, opts->depth);
     const auto start = std::chrono::steady_clock::now();
     const model::Tensor pred = m.forward(rgb, depth);
     const double seconds =

@@ -1,11 +1,52 @@
 #include "jobs/model_tensor.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 
+#include "io/error.h"
 #include "jobs/error.h"
 
 namespace hdc::jobs {
+namespace {
+
+// The limits leave room for rounding, not for another unit.
+constexpr float kMaxRgb = 1.0f + 1e-3f;
+constexpr float kMaxDepthMetres = 20.0f;  // beyond any RGB-D sensor; millimetres are >= 100
+
+float max_value(const model::Tensor& t, const std::string& where, const char* what) {
+  float hi = 0.0f, lo = 0.0f;
+  for (std::int64_t i = 0; i < t.size(); ++i) {
+    const float v = t.data()[i];
+    if (!std::isfinite(v)) throw io::IoError(where, std::string(what) + " holds NaN or Inf values");
+    hi = std::max(hi, v);
+    lo = std::min(lo, v);
+  }
+  if (lo < -1e-3f)
+    throw io::IoError(
+        where, std::string(what) + " holds negative values (down to " + std::to_string(lo) + ")");
+  return hi;
+}
+
+}  // namespace
+
+void check_model_rgb(const model::Tensor& t, const std::string& where) {
+  const float hi = max_value(t, where, "rgb array");
+  if (hi > kMaxRgb)
+    throw io::IoError(where, "rgb values reach " + std::to_string(hi) +
+                                 ", the network expects 0..1 (an 8-bit image saved as float? "
+                                 "divide it by 255)");
+}
+
+void check_model_depth(const model::Tensor& t, const std::string& where) {
+  const float hi = max_value(t, where, "depth");
+  if (hi > kMaxDepthMetres)
+    throw io::IoError(where, "depth reaches " + std::to_string(hi) +
+                                 " m, beyond any RGB-D sensor (millimetres where metres are "
+                                 "expected? depth is in metres; run-model scales a 16-bit PNG "
+                                 "by --depth-scale)");
+}
+
 
 model::Tensor depth_tensor(const cv::Mat& depth) {
   if (depth.type() != CV_32FC1) throw JobError("depth_tensor: expected CV_32FC1");

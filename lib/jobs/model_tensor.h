@@ -3,6 +3,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "metrics/model_input.h"
 #include "model/tensor.h"
@@ -20,6 +21,14 @@ struct ModelTensors {
 };
 // A frame's model input (metrics::model_input) as the runner's input tensors.
 ModelTensors model_tensors(const metrics::ModelInput& input);
+
+// The value checks of a model input given by the user (run-model's files, the Python module's
+// Model.predict): out-of-range inputs give a prediction of hundreds of metres without a word, so
+// they are refused. RGB must be in [0, 1] (an 8-bit image saved as float is named), depth in
+// metres (values beyond 20 m are taken for millimetres); NaN, Inf and negative values are
+// refused. Throws io::IoError naming `where` (the file, or "rgb" / "depth").
+void check_model_rgb(const model::Tensor& rgb, const std::string& where);
+void check_model_depth(const model::Tensor& depth, const std::string& where);
 
 // The runner's output (..., H, W) as a CV_32FC1 image (its last two dimensions).
 cv::Mat prediction_image(const model::Tensor& output);

@@ -8,6 +8,16 @@
 namespace hdc::python {
 namespace py = pybind11;
 
+py::array native_array(const py::handle& value) {
+  py::array a = py::module_::import("numpy").attr("asarray")(value);
+  // '=' native, '|' not applicable (uint8), '<' / '>' explicit: native when it is this machine's.
+  const char order = py::cast<std::string>(a.dtype().attr("byteorder")).front();
+  const char native = py::cast<std::string>(py::module_::import("sys").attr("byteorder")) == "little" ? '<' : '>';
+  if ((order == '<' || order == '>') && order != native)
+    a = a.attr("astype")(a.dtype().attr("newbyteorder")("="));
+  return a;
+}
+
 py::object to_numpy(const cv::Mat& mat) {
   if (mat.empty()) return py::none();
   py::dtype dtype = mat.depth() == CV_32F ? py::dtype::of<float>() : py::dtype::of<std::uint8_t>();
@@ -28,7 +38,7 @@ cv::Mat mat_from_numpy(const py::object& value, int type, const std::string& wha
   if (value.is_none()) return {};
   const int channels = CV_MAT_CN(type);
   const bool is_float = CV_MAT_DEPTH(type) == CV_32F;
-  py::array a = py::array::ensure(value);
+  py::array a = native_array(value);
   const bool dtype_ok = is_float ? a.dtype().equal(py::dtype::of<float>())
                                  : a.dtype().equal(py::dtype::of<std::uint8_t>());
   const bool shape_ok = channels == 1 ? a.ndim() == 2 : (a.ndim() == 3 && a.shape(2) == channels);
@@ -43,7 +53,7 @@ cv::Mat mat_from_numpy(const py::object& value, int type, const std::string& wha
 
 cv::Mat depth_from_python(const py::handle& value, py::object& holder, const std::string& what) {
   py::module_ np = py::module_::import("numpy");
-  py::array a = np.attr("asarray")(value);
+  py::array a = native_array(value);
   const char kind = a.dtype().kind();
   if (kind != 'f')
     throw py::type_error(what + ": expected a float array (float32 or float64 metres), got dtype " +

@@ -10,6 +10,11 @@
 
 namespace hdc::python {
 
+// numpy.asarray(value) in the machine's byte order: a big- or little-endian array of the other
+// order ('>f4' on x86) is converted, never reinterpreted (its bytes read as native floats would
+// be garbage that looks like numbers).
+pybind11::array native_array(const pybind11::handle& value);
+
 // A numpy view of `mat` (CV_8UC1 -> (H, W) uint8, CV_8UC3 -> (H, W, 3) uint8, CV_32FC1 ->
 // (H, W) float32) sharing its pixels: the view holds a reference to the Mat's buffer. An empty
 // Mat gives None.

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "arrays.h"
 #include "bindings.h"
 #include "frame_object.h"
 #include "jobs/model_tensor.h"
@@ -53,7 +54,7 @@ std::string shape_of(const py::array& a) {
 // run-model does for an image file), or float32 (3, H, W) / (1, 3, H, W) already in [0, 1] (as
 // run-model takes a .npy).
 model::Tensor rgb_tensor(const py::handle& value) {
-  py::array a = py::module_::import("numpy").attr("asarray")(value);
+  py::array a = native_array(value);
   if (a.dtype().equal(py::dtype::of<std::uint8_t>())) {
     if (a.ndim() != 3 || a.shape(2) != 3)
       throw py::value_error("rgb: a uint8 image must have shape (H, W, 3), got " + shape_of(a));
@@ -78,12 +79,14 @@ model::Tensor rgb_tensor(const py::handle& value) {
   const auto f = py::array_t<float, py::array::c_style | py::array::forcecast>(a);
   const auto h = f.shape(f.ndim() - 2), w = f.shape(f.ndim() - 1);
   std::vector<float> data(f.data(), f.data() + f.size());
-  return model::Tensor({1, 3, h, w}, data);
+  model::Tensor t({1, 3, h, w}, data);
+  jobs::check_model_rgb(t, "rgb");  // run-model's checks: 0..255 given as float is refused
+  return t;
 }
 
 // Depth (1, H, W) metres from float (H, W), (1, H, W) or (1, 1, H, W).
 model::Tensor depth_tensor(const py::handle& value) {
-  py::array a = py::module_::import("numpy").attr("asarray")(value);
+  py::array a = native_array(value);
   if (a.dtype().kind() != 'f')
     throw py::type_error("depth: expected float metres, got dtype " +
                          py::str(a.dtype()).cast<std::string>());
@@ -92,7 +95,9 @@ model::Tensor depth_tensor(const py::handle& value) {
   if (shape.size() != 2) throw py::value_error("depth: expected shape (H, W), got " + shape_of(a));
   const auto f = py::array_t<float, py::array::c_style | py::array::forcecast>(a);
   std::vector<float> data(f.data(), f.data() + f.size());
-  return model::Tensor({1, shape[0], shape[1]}, data);
+  model::Tensor t({1, shape[0], shape[1]}, data);
+  jobs::check_model_depth(t, "depth");
+  return t;
 }
 
 metrics::Protocol protocol_for(const FrameObject& frame, const py::handle& protocol) {

@@ -46,6 +46,23 @@ def test_predict_rejects_bad_inputs(inputs):
         model.predict(rgb[:8, :8], depth[:8, :8])  # below the network's minimum size
 
 
+def test_predict_checks_value_ranges_as_run_model_does(inputs):
+    rgb, depth = inputs
+    model = hdc_eval.Model(WEIGHTS, threads=1)
+    chw = rgb.transpose(2, 0, 1).astype(np.float32)
+    with pytest.raises(hdc_eval.IoError, match="divide it by 255"):
+        model.predict(chw, depth)  # 0..255 given as float
+    with pytest.raises(hdc_eval.IoError, match="millimetres"):
+        model.predict(rgb, depth * 1000.0)
+    with pytest.raises(hdc_eval.IoError, match="negative"):
+        model.predict(rgb, depth - 5.0)
+    # Another byte order is converted, not reinterpreted.
+    want = model.predict(rgb, depth)
+    assert np.array_equal(model.predict((chw / 255).astype(">f4"), depth.astype(">f4")),
+                          model.predict((chw / 255).astype(np.float32), depth))
+    assert want.shape == depth.shape
+
+
 def test_prepare_changes_no_output(inputs):
     rgb, depth = inputs
     want = hdc_eval.Model(WEIGHTS, threads=1).predict(rgb, depth)

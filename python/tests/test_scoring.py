@@ -355,3 +355,15 @@ def test_predictions_in_millimetres_warn_once_per_method(transcg_root):
     assert sum("wrong depth unit" in str(w.message) for w in caught) == 1
     check = ev.summary()["methods"]["mm"]["units_check"]
     assert check["frames"] == len(ds) and check["findings"] == {"x0.001": len(ds)}
+
+
+def test_big_endian_arrays_are_read_by_value(transcg_root):
+    ds = hdc_eval.TransCG(transcg_root, split="test", parts=("depth", "gt", "mask"))
+    frame = ds[0]
+    pred = biased_prediction(frame, 3)
+    expected = hdc_eval.score(pred, frame, "transcg")
+    assert hdc_eval.score(pred.astype(">f4"), frame, "transcg") == expected
+    assert hdc_eval.score(pred.astype(">f8"), frame, "transcg") == hdc_eval.score(
+        pred.astype(np.float64), frame, "transcg")
+    ev = hdc_eval.Evaluator("transcg", ["be"])
+    assert ev.add("be", frame, pred.astype(">f4")) == expected

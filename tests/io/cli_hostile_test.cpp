@@ -1,5 +1,5 @@
-// Issue 18 through the built binary: run-model's input range and --out checks (point 13), a
-// non-UTF-8 OUTDIR refused before any scoring (point 14).
+// Hostile inputs through the built binary: run-model's input range and --out checks, a
+// non-UTF-8 OUTDIR refused before any scoring.
 #include <gtest/gtest.h>
 
 #include <fstream>

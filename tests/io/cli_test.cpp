@@ -132,7 +132,7 @@ TEST(InfoCommand, BadInputFailsWithOneLineNamingTheFile) {
   EXPECT_NE(out.find(root + "/nowhere/metadata.json"), std::string::npos) << out;
 }
 
-// Issue 18, point 17: huge values (a focal length of 1e15 px) widen their column instead of
+// Huge values (a focal length of 1e15 px) widen their column instead of
 // running into the next one; every line of the text table splits into the header's fields.
 TEST(InfoCommand, TextColumnsStaySeparatedForHugeValues) {
   TempDir dir;

@@ -174,7 +174,7 @@ TEST(Hdf5Store, VariableLengthMethodsAttributeAndSinglePrefix) {
   EXPECT_TRUE(contains(which, "mine, theirs")) << which;
 }
 
-// Issue 16: one lock for every HDF5 user of the process. While this thread holds it, a store
+// One lock for every HDF5 user of the process. While this thread holds it, a store
 // cannot be opened by another thread (it was a private lock of prediction_store.cpp).
 TEST(Hdf5Store, StoreUsesTheProcessWideLock) {
   TempDir dir;
@@ -198,7 +198,7 @@ TEST(Hdf5Store, StoreUsesTheProcessWideLock) {
   EXPECT_TRUE(opened.load());
 }
 
-// Issue 13: predictions are compressed by us (libdeflate) and written as raw chunks. The file
+// Predictions are compressed by us (libdeflate) and written as raw chunks. The file
 // must still declare HDF5's standard shuffle and deflate filters, so that any reader (h5py,
 // h5dump) decodes it, and the values must come back bit for bit.
 TEST(Hdf5Store, ChunksWrittenDirectlyDeclareTheStandardFiltersAndReadBackExactly) {

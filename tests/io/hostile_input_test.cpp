@@ -1,4 +1,4 @@
-// Issue 18's hostile inputs at the io boundary: each must be a clear IoError naming the file at
+// Hostile inputs at the io boundary: each must be a clear IoError naming the file at
 // fault (or be handled correctly), never a crash, a silent grey/stretched/duplicated result or a
 // library's raw exception.
 #include <fcntl.h>

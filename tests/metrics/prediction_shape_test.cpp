@@ -1,4 +1,4 @@
-// Issue 18 point 9: a prediction no documented resize explains is refused, not stretched and
+// A prediction no documented resize explains is refused, not stretched and
 // scored. Point 14: a frame list (--exclude) with bytes that are not UTF-8 is a clear error.
 #include <gtest/gtest.h>
 

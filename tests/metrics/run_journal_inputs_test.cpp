@@ -1,4 +1,4 @@
-// Issue 18 point 6: resuming a run re-scores a finished frame whose input files changed since it
+// Resuming a run re-scores a finished frame whose input files changed since it
 // was scored (the journal records each frame's input fingerprint).
 #include <gtest/gtest.h>
 

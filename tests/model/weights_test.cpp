@@ -206,7 +206,7 @@ TEST(WeightsFile, ModuleTensorsWithTheModuleSwitchedOffAreExtra) {
   EXPECT_CONTAINS(msg, "unexpected tensor 'smfm.0.");
 }
 
-// Issue 18 point 10: one NaN in a tensor made the network's output a constant that was then
+// One NaN in a tensor made the network's output a constant that was then
 // scored. Every non-finite tensor is named with its count, in the one line of all problems.
 TEST(WeightsFile, NonFiniteTensorsAreReportedWithTheOtherProblems) {
   hdc::test::TempDir dir;

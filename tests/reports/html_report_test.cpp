@@ -201,7 +201,7 @@ TEST_F(ReportsHtml, PerFrameTableSortsByAColumn) {
   EXPECT_EQ(rows[1][0], "DFNet");  // DFNet's 1.2x frame has the largest RMSE
 }
 
-// Issue 17: the plots are inline SVG in the page (and standalone files beside it), and a frame
+// The plots are inline SVG in the page (and standalone files beside it), and a frame
 // row with an error-map panel shows that panel when clicked (#frame=ID clicks the row on load).
 TEST_F(ReportsHtml, PlotsAreInlineSvgAndStandaloneFiles) {
   std::string dom;
