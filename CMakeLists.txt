@@ -103,6 +103,8 @@ add_subdirectory(lib/io)
 add_subdirectory(lib/metrics)
 add_subdirectory(lib/calib)
 add_subdirectory(lib/model)
+# The run engine of lib/jobs, a library of its own beneath the reports (which read its files).
+add_subdirectory(lib/jobs/runs)
 add_subdirectory(reports)
 add_subdirectory(lib/jobs)
 add_subdirectory(cli)

@@ -7,7 +7,7 @@ add_executable(hdc-eval
   run_model_command.cpp
   report_command.cpp
   evaluate_command.cpp
-  evaluation_run.cpp
+  evaluation_options.cpp
   dataset_options.cpp
   progress_meter.cpp
   merge_command.cpp
@@ -21,6 +21,6 @@ target_link_libraries(hdc-eval PRIVATE hdc_io CLI11::CLI11 nlohmann_json::nlohma
 target_link_libraries(hdc-eval PRIVATE hdc_model)
 target_link_libraries(hdc-eval PRIVATE hdc_reports)
 target_link_libraries(hdc-eval PRIVATE TBB::tbb)
-target_link_libraries(hdc-eval PRIVATE hdc_metrics)
+target_link_libraries(hdc-eval PRIVATE hdc_metrics hdc_runs)
 target_link_libraries(hdc-eval PRIVATE hdc_calib)
 target_link_libraries(hdc-eval PRIVATE hdc_jobs)

@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "cli/commands.h"
-#include "cli/evaluation_run.h"
+#include "cli/evaluation_options.h"
 #include "jobs/ablation.h"
 
 namespace hdc::cli {

@@ -30,7 +30,7 @@ void run_align(AlignArgs& args) {
   std::tie(options.shard_index, options.shard_count) = jobs::parse_shard(args.shard);
   ProgressMeter meter("hdc-eval align");
   options.progress_interval_seconds = meter.interval_seconds();
-  options.progress = [&meter](const metrics::EvaluationProgress& p) { meter.update(p); };
+  options.progress = [&meter](const runs::EvaluationProgress& p) { meter.update(p); };
   options.progress_done = [&meter] { meter.finish(); };
   options.notice = [](const std::string& text) { std::cerr << "hdc-eval: " << text << "\n"; };
   const jobs::AlignmentRunResult r = jobs::run_alignment(options);

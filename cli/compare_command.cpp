@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "cli/commands.h"
-#include "cli/evaluation_run.h"
+#include "cli/evaluation_options.h"
 #include "jobs/comparison.h"
 
 namespace hdc::cli {

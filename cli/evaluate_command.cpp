@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "cli/commands.h"
-#include "cli/evaluation_run.h"
+#include "cli/evaluation_options.h"
 
 namespace hdc::cli {
 

@@ -22,7 +22,7 @@ std::string format_duration(double seconds) {
 ProgressMeter::ProgressMeter(std::string label, std::FILE* out)
     : label_(std::move(label)), out_(out), terminal_(::isatty(::fileno(out)) == 1) {}
 
-void ProgressMeter::update(const metrics::EvaluationProgress& p) {
+void ProgressMeter::update(const runs::EvaluationProgress& p) {
   // Frames reused from an interrupted run took no time now: they count as done, not in the rate.
   const std::size_t computed = p.done - p.reused;
   const double rate = p.elapsed_seconds > 0 ? static_cast<double>(computed) / p.elapsed_seconds : 0;

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "metrics/evaluation.h"
+#include "runs/evaluation.h"
 
 namespace hdc::cli {
 
@@ -18,7 +18,7 @@ class ProgressMeter {
 
   // How often update() should be called (the evaluation's progress_interval_seconds).
   double interval_seconds() const { return terminal_ ? 0.25 : 10.0; }
-  void update(const metrics::EvaluationProgress& progress);
+  void update(const runs::EvaluationProgress& progress);
   // Ends the bar's line on a terminal.
   void finish();
 

@@ -10,15 +10,15 @@
 
 #include "cli/commands.h"
 #include "cli/dataset_options.h"
-#include "cli/evaluation_run.h"
+#include "cli/evaluation_options.h"
 #include "io/dataset.h"
 #include "io/dataset_registry.h"
 #include "io/prediction_store.h"
 #include "jobs/model_method.h"
-#include "metrics/evaluation.h"
-#include "metrics/predictor.h"
 #include "metrics/protocol.h"
 #include "metrics/protocol_rules.h"
+#include "runs/evaluation.h"
+#include "runs/predictor.h"
 
 namespace hdc::cli {
 namespace {
@@ -92,9 +92,9 @@ void print_diff(const metrics::Protocol& a, const metrics::Protocol& b, bool mar
 }
 
 // Models take the protocol's input rules when built, so the methods are built for each step.
-std::vector<std::unique_ptr<metrics::Predictor>> build_methods(const ProtocolsArgs& args,
-                                                               const metrics::Protocol& protocol) {
-  std::vector<std::unique_ptr<metrics::Predictor>> methods;
+std::vector<std::unique_ptr<runs::Predictor>> build_methods(const ProtocolsArgs& args,
+                                                            const metrics::Protocol& protocol) {
+  std::vector<std::unique_ptr<runs::Predictor>> methods;
   for (const std::string& spec : args.weights) {
     const auto [name, file] = split_assignment(spec, "--weights");
     methods.push_back(jobs::make_model_method(name, file, protocol, args.threads).predictor);
@@ -105,11 +105,11 @@ std::vector<std::unique_ptr<metrics::Predictor>> build_methods(const ProtocolsAr
       throw std::runtime_error("--pred '" + spec + "': expected NAME=PATH");
     const std::string name = spec.substr(0, eq);
     methods.push_back(
-        metrics::make_store_predictor(name, io::PredictionSource::open(spec.substr(eq + 1), name)));
+        runs::make_store_predictor(name, io::PredictionSource::open(spec.substr(eq + 1), name)));
   }
   for (const std::string& m : args.methods) {
-    if (m == "raw") methods.push_back(metrics::make_raw_predictor());
-    if (m == "inpaint") methods.push_back(metrics::make_inpaint_predictor());
+    if (m == "raw") methods.push_back(runs::make_raw_predictor());
+    if (m == "inpaint") methods.push_back(runs::make_inpaint_predictor());
   }
   if (methods.empty())
     throw std::runtime_error("--diff with --dataset needs --weights, --pred or --method");
@@ -130,7 +130,7 @@ std::string number(const std::optional<metrics::MetricValues>& v, double metrics
 void measure(const metrics::Protocol& a, const metrics::Protocol& b, const ProtocolsArgs& args,
              bool markdown, std::ostream& out) {
   const std::unique_ptr<io::Dataset> dataset = io::open_dataset(args.dataset);
-  metrics::EvaluationOptions options;
+  runs::EvaluationOptions options;
   options.threads = args.threads;
   std::vector<std::pair<std::string, metrics::Protocol>> steps = {{"(" + a.name + ")", a}};
   // The empty-mask rule goes last: under `nan` every later step would read NaN too.
@@ -156,7 +156,7 @@ void measure(const metrics::Protocol& a, const metrics::Protocol& b, const Proto
     options.protocol = steps[s].second;
     const auto methods = build_methods(args, options.protocol);
     previous.resize(methods.size());
-    const metrics::EvaluationResult r = metrics::evaluate(*dataset, methods, options);
+    const runs::EvaluationResult r = runs::evaluate(*dataset, methods, options);
     for (std::size_t m = 0; m < r.methods.size(); ++m) {
       const auto& sum = r.methods[m].summary;
       const auto& v = sum.metrics;

@@ -15,7 +15,7 @@ pybind11_add_module(hdc_eval_native MODULE NO_EXTRAS
   src/model_runner.cpp
 )
 hdc_precompile_headers(hdc_eval_native python)
-target_link_libraries(hdc_eval_native PRIVATE hdc_io hdc_metrics hdc_model hdc_jobs
+target_link_libraries(hdc_eval_native PRIVATE hdc_io hdc_metrics hdc_runs hdc_model hdc_jobs
   nlohmann_json::nlohmann_json)
 set(HDC_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/hdc_eval)
 set_target_properties(hdc_eval_native PROPERTIES

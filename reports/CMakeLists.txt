@@ -27,9 +27,9 @@ add_library(hdc_reports STATIC
   text_encoding.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/paper_tables_data.cpp
 )
-# Reports read the OUTDIR formats, whose types live in lib/metrics (metrics/summary.h,
-# metrics/provenance.h, metrics/metric_keys.h); its error-map panels take an io::Frame.
+# Reports read the OUTDIR formats, whose types live in lib/metrics (runs/summary.h,
+# runs/provenance.h, metrics/metric_keys.h); its error-map panels take an io::Frame.
 hdc_include_root(hdc_reports reports)
 hdc_precompile_headers(hdc_reports base)
 target_link_libraries(hdc_reports
-  PUBLIC hdc_core hdc_metrics hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
+  PUBLIC hdc_core hdc_metrics hdc_runs hdc_io opencv_core opencv_imgproc nlohmann_json::nlohmann_json)

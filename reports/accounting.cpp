@@ -7,9 +7,9 @@ namespace {
 
 // Skip reasons, grouped: the text after the frame/file prefix is too specific, so group by the
 // whole message (one line per distinct message, with its count).
-std::string skipped_text(const metrics::SummaryMethod& method) {
+std::string skipped_text(const runs::SummaryMethod& method) {
   std::map<std::string, long long> reasons;
-  for (const metrics::SkippedFrame& s : method.skipped_frames) ++reasons[s.message];
+  for (const runs::SkippedFrame& s : method.skipped_frames) ++reasons[s.message];
   std::string out;
   for (const auto& [r, n] : reasons)
     out += (out.empty() ? "" : "; ") + r + " (" + std::to_string(n) + ")";
@@ -18,7 +18,7 @@ std::string skipped_text(const metrics::SummaryMethod& method) {
 
 }  // namespace
 
-Accounting accounting(const metrics::Summary& summary, const metrics::SummaryMethod& method) {
+Accounting accounting(const runs::Summary& summary, const runs::SummaryMethod& method) {
   Accounting a;
   a.selected = summary.frames_selected;
   a.scored = method.summary.frames;

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "metrics/summary.h"
+#include "runs/summary.h"
 
 namespace hdc::reports {
 
@@ -16,7 +16,7 @@ struct Accounting {
   std::string skipped_reasons;  // "message (N); ..." one entry per distinct message
 };
 
-Accounting accounting(const metrics::Summary& summary, const metrics::SummaryMethod& method);
+Accounting accounting(const runs::Summary& summary, const runs::SummaryMethod& method);
 
 // "12 frames in the selection, 11 scored, 1 with an empty mask, 0 skipped, 0 invalid
 // prediction pixels" (the skip reasons in brackets after "skipped").

@@ -10,9 +10,9 @@
 
 #include "metrics/error.h"
 #include "metrics/metric_keys.h"
-#include "metrics/output_writer.h"
 #include "reports/error.h"
 #include "reports/report_plots.h"
+#include "runs/output_writer.h"
 
 namespace hdc::reports {
 namespace {
@@ -26,8 +26,8 @@ std::vector<std::string> with_metric_columns(std::vector<std::string> head) {
   return head;
 }
 
-MethodSummary method_summary(const std::string& name, const metrics::SummaryMethod& m,
-                             const metrics::Provenance& provenance) {
+MethodSummary method_summary(const std::string& name, const runs::SummaryMethod& m,
+                             const runs::Provenance& provenance) {
   MethodSummary out;
   out.name = name;
   out.frames = static_cast<long long>(m.summary.frames);
@@ -45,7 +45,7 @@ MethodSummary method_summary(const std::string& name, const metrics::SummaryMeth
 }
 
 // The tables' view of the summary (EvalRun::methods).
-void set_summary(EvalRun& run, metrics::Summary summary) {
+void set_summary(EvalRun& run, runs::Summary summary) {
   run.summary = std::move(summary);
   for (const auto& [name, m] : run.summary.methods)
     run.methods.push_back(method_summary(name, m, run.summary.provenance));
@@ -175,7 +175,7 @@ EvalRun load_eval_run(const fs::path& dir) {
     throw ReportsError(sfile, std::string("invalid JSON: ") + e.what());
   }
   try {
-    set_summary(run, metrics::summary_from_json(summary, sfile));
+    set_summary(run, runs::summary_from_json(summary, sfile));
   } catch (const metrics::MetricsError& e) {
     throw ReportsError(e.what());  // names the file and the field
   }
@@ -225,21 +225,21 @@ EvalRun load_eval_run(const fs::path& dir) {
   return run;
 }
 
-EvalRun make_eval_run(const fs::path& dir, const metrics::EvaluationResult& result,
-                      const metrics::Provenance& provenance) {
+EvalRun make_eval_run(const fs::path& dir, const runs::EvaluationResult& result,
+                      const runs::Provenance& provenance) {
   EvalRun run;
   run.dir = dir;
-  set_summary(run, metrics::make_summary(result, provenance));
+  set_summary(run, runs::make_summary(result, provenance));
   // per_frame.csv's rows: round-tripping numbers (%.17g) read back as these very values.
-  for (const metrics::MethodResult& m : result.methods)
+  for (const runs::MethodResult& m : result.methods)
     for (std::size_t i = 0; i < m.frames.size(); ++i) {
-      const metrics::FrameOutcome& f = m.frames[i];
+      const runs::FrameOutcome& f = m.frames[i];
       if (!f.scored) continue;
       run.per_frame.push_back({m.name, result.frames[i].id, static_cast<long long>(f.object.pixels),
                                metric_array(metrics::metric_values(f.object))});
     }
-  run.summary_csv = parse_csv(metrics::summary_csv(result), (dir / "summary.csv").string());
-  for (const metrics::EvaluatedFrame& f : result.frames)
+  run.summary_csv = parse_csv(runs::summary_csv(result), (dir / "summary.csv").string());
+  for (const runs::EvaluatedFrame& f : result.frames)
     run.frames[f.id] = FrameInfo{f.camera, f.scene_type, f.objects};
   return run;
 }

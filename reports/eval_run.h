@@ -1,4 +1,4 @@
-// One evaluation (OUTDIR) as the reports read it: summary.json (metrics::Summary), per_frame.csv,
+// One evaluation (OUTDIR) as the reports read it: summary.json (runs::Summary), per_frame.csv,
 // summary.csv and frames.csv (docs/formats.md). Made from the in-memory result by the job that
 // scored the frames, or read back from the folder (`hdc-eval report --from`): the same values
 // either way.
@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "metrics/evaluation.h"
-#include "metrics/provenance.h"
-#include "metrics/summary.h"
 #include "reports/csv.h"
 #include "reports/metric_set.h"
+#include "runs/evaluation.h"
+#include "runs/provenance.h"
+#include "runs/summary.h"
 
 namespace hdc::reports {
 
@@ -33,7 +33,7 @@ struct MethodSummary {
   MetricValues whole_image{};  // NaN where absent
   MetricValues pooled{};
   std::vector<DepthBin> depth_bins;
-  std::optional<metrics::WeightsProvenance> weights;  // provenance.weights[name] (models)
+  std::optional<runs::WeightsProvenance> weights;  // provenance.weights[name] (models)
 };
 
 struct PerFrameRow {
@@ -51,7 +51,7 @@ struct FrameInfo {
 
 struct EvalRun {
   std::filesystem::path dir;
-  metrics::Summary summary;  // summary.json: dataset, protocol, counts, methods, provenance
+  runs::Summary summary;  // summary.json: dataset, protocol, counts, methods, provenance
   std::vector<MethodSummary> methods;  // summary.methods for the tables, in its (name) order
   std::vector<PerFrameRow> per_frame;
   CsvTable summary_csv;                     // verbatim, for the report's read-back table
@@ -72,10 +72,10 @@ struct EvalRun {
 // the field or line at fault.
 EvalRun load_eval_run(const std::filesystem::path& dir);
 
-// The evaluation `result` with `provenance`, as metrics::write_evaluation_outputs writes it into
+// The evaluation `result` with `provenance`, as runs::write_evaluation_outputs writes it into
 // `dir`, without reading the files back: equal to load_eval_run(dir) after that write.
-EvalRun make_eval_run(const std::filesystem::path& dir, const metrics::EvaluationResult& result,
-                      const metrics::Provenance& provenance);
+EvalRun make_eval_run(const std::filesystem::path& dir, const runs::EvaluationResult& result,
+                      const runs::Provenance& provenance);
 
 // Gives every run of one report a distinct name (EvalRun::label): a folder name shared by
 // several runs ("runs/a/out", "runs/b/out") takes as many parent folders as make it unique

@@ -124,7 +124,7 @@ ExtraTables build_extra_tables(const std::vector<EvalRun>& runs) {
     std::string aligned_rows;
     std::string notes;
     for (const auto& m : run.methods) {
-      const metrics::SummaryMethod& method = run.summary.methods.at(m.name);
+      const runs::SummaryMethod& method = run.summary.methods.at(m.name);
       if (method.extra.is_null()) continue;
       const nlohmann::json& x = method.extra;
       const auto g = x.value("geometry", nlohmann::json::object());

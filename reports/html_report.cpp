@@ -121,7 +121,7 @@ std::string metric_header_cells() {
 }
 
 std::string provenance_section(const EvalRun& run) {
-  const metrics::Provenance& p = run.summary.provenance;
+  const runs::Provenance& p = run.summary.provenance;
   std::string out = "<h3>Run " + html_escape(run.name()) + "</h3>\n<table class=\"provenance\">\n";
   auto row = [&](const std::string& k, const std::string& v) {
     out += "<tr><th>" + html_escape(k) + "</th><td>" + html_escape(v) + "</td></tr>\n";
@@ -342,8 +342,8 @@ std::string units_check_section(const std::vector<EvalRun>& runs) {
       items += "<li><code>" + html_escape(run.name()) + "</code> / <code>" + html_escape(name) +
                "</code>: " + std::to_string(m.units_check.value("frames", 0)) +
                " frame(s) look like the wrong depth unit, e.g. <code>" +
-               html_escape(m.units_check.value("first_frame", "")) + "</code>: " +
-               html_escape(m.units_check.value("likely_cause", "")) + "</li>\n";
+               html_escape(m.units_check.value("first_frame", "")) +
+               "</code>: " + html_escape(m.units_check.value("likely_cause", "")) + "</li>\n";
     }
   if (items.empty()) return "";
   return "<h2 id=\"units-check\">Units check</h2>\n<p class=\"note\">The metrics below are as "

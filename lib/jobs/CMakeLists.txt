@@ -17,10 +17,11 @@ add_library(hdc_jobs STATIC
   output_folder.cpp
   report_run.cpp
   run_outputs.cpp
+  shards.cpp
 )
 hdc_include_root(hdc_jobs jobs)
 hdc_precompile_headers(hdc_jobs base)
 target_link_libraries(hdc_jobs
-  PUBLIC hdc_core hdc_metrics hdc_io hdc_model hdc_reports hdc_calib opencv_core
+  PUBLIC hdc_core hdc_metrics hdc_runs hdc_io hdc_model hdc_reports hdc_calib opencv_core
          nlohmann_json::nlohmann_json
   PRIVATE OpenSSL::Crypto TBB::tbb)

@@ -3,7 +3,7 @@
 #include <map>
 
 #include "jobs/error.h"
-#include "model/model.h"
+#include "model/weights_file.h"
 
 namespace hdc::jobs {
 namespace {
@@ -36,13 +36,14 @@ NamedPath check_variant(const std::string& label, const std::filesystem::path& p
   if (it == variant_labels().end())
     throw JobError("--variant '" + label + "=" + file +
                    "': the label must be none, smfm, btmfm or both");
-  const model::Model m = model::Model::load(path);
+  // The header alone: the tensors are loaded once, by the run's model method.
+  const model::WeightsHeader m = model::read_weights_header(path);
   // HDCNet with both modules off is TDCNet (models.md), so `none` may be a tdcnet file.
-  const bool arch_ok = m.arch() == "hdcnet" || (m.arch() == "tdcnet" && label == "none");
+  const bool arch_ok = m.arch == "hdcnet" || (m.arch == "tdcnet" && label == "none");
   if (!arch_ok)
-    throw JobError("--variant " + label + " (" + file + "): the weights are " + m.arch() +
+    throw JobError("--variant " + label + " (" + file + "): the weights are " + m.arch +
                    ", the ablation is of hdcnet (tdcnet only as 'none')");
-  const Flags recorded{m.config().value("smfm", false), m.config().value("btmfm", false)};
+  const Flags recorded{m.config.value("smfm", false), m.config.value("btmfm", false)};
   if (recorded.smfm != it->second.smfm || recorded.btmfm != it->second.btmfm) {
     throw JobError("--variant " + label + " (" + file + ") is labelled " + describe(it->second) +
                    " but its weights record " + describe(recorded) +

@@ -22,9 +22,10 @@
 #include "jobs/frame_journal.h"
 #include "jobs/input_changes.h"
 #include "jobs/output_folder.h"
-#include "metrics/provenance.h"
-#include "metrics/run_journal.h"
-#include "metrics/run_record.h"
+#include "jobs/shards.h"
+#include "runs/provenance.h"
+#include "runs/run_journal.h"
+#include "runs/run_record.h"
 
 namespace hdc::jobs {
 namespace fs = std::filesystem;
@@ -71,7 +72,7 @@ Entry entry_from_json(const nlohmann::json& j, const std::string& where) {
 }
 
 nlohmann::json fingerprint_of(const AlignmentRunOptions& args) {
-  return {{"dataset", metrics::dataset_selection_json(args.dataset)},
+  return {{"dataset", runs::dataset_selection_json(args.dataset)},
           {"checks", calib::alignment_options_json(args.checks)},
           {"max_overlays", args.max_overlays},
           {"on_error", args.on_error == io::OnError::kSkip ? "skip" : "fail"},
@@ -141,7 +142,7 @@ nlohmann::json provenance(const std::string& command) {
   return {{"hdc_eval_version", core::hdc_eval_version()},
           {"git_commit", core::git_commit()},
           {"command", command},
-          {"date", metrics::utc_timestamp()}};
+          {"date", runs::utc_timestamp()}};
 }
 
 std::vector<Entry> read_entries(const fs::path& file) {
@@ -338,10 +339,6 @@ AlignmentRunResult run_alignment_merge(const std::vector<fs::path>& inputs, cons
   };
   std::vector<Shard> shards;
   for (const fs::path& dir : inputs) {
-    std::error_code ec;
-    if (fs::equivalent(dir, out, ec))
-      throw JobError("merge: --out " + out.string() + " is one of the inputs (" + dir.string() +
-                     "); write the merged run to a new folder");
     const CompletionMarker marker = require_complete(dir, "merge");
     if (marker.kind != kAlignmentKind)
       throw JobError("merge " + dir.string() + ": holds " + marker.kind +
@@ -361,24 +358,15 @@ AlignmentRunResult run_alignment_merge(const std::vector<fs::path>& inputs, cons
     shards.push_back(std::move(s));
   }
   const Shard& first = shards.front();
-  std::set<std::size_t> indices;
+  std::vector<ShardFolder> folders;
   for (const Shard& s : shards) {
     if (s.fingerprint != first.fingerprint || s.run["selected"] != first.run["selected"])
       throw JobError(s.dir.string() + " is not a shard of the same alignment run as " +
                      first.dir.string() + " (it differs in: " +
-                     metrics::fingerprint_difference(first.fingerprint, s.fingerprint) + ")");
-    if (s.count != first.count)
-      throw JobError(s.dir.string() + " is shard " + std::to_string(s.index) + "/" +
-                     std::to_string(s.count) + ", " + first.dir.string() + " is of " +
-                     std::to_string(first.count));
-    if (!indices.insert(s.index).second)
-      throw JobError(s.dir.string() + ": shard " + std::to_string(s.index) + "/" +
-                     std::to_string(s.count) + " given twice");
+                     runs::fingerprint_difference(first.fingerprint, s.fingerprint) + ")");
+    folders.push_back({s.dir, s.index, s.count});
   }
-  for (std::size_t k = 1; k <= first.count; ++k)
-    if (!indices.count(k))
-      throw JobError("shard " + std::to_string(k) + "/" + std::to_string(first.count) +
-                     " is missing");
+  check_shard_set(folders, out);
 
   std::map<std::size_t, std::pair<Entry, const Shard*>> all;
   for (const Shard& s : shards) {

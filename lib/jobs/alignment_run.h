@@ -16,7 +16,7 @@
 #include "calib/alignment.h"
 #include "io/dataset.h"
 #include "io/load_policy.h"
-#include "metrics/evaluation.h"
+#include "runs/evaluation.h"
 
 namespace hdc::jobs {
 
@@ -35,7 +35,7 @@ struct AlignmentRunOptions {
 
   // Progress (called serially at most every progress_interval_seconds) and notices for the
   // user (resuming, nothing to do); all optional.
-  std::function<void(const metrics::EvaluationProgress&)> progress;
+  std::function<void(const runs::EvaluationProgress&)> progress;
   double progress_interval_seconds = 2.0;
   std::function<void()> progress_done;
   std::function<void(const std::string&)> notice;

@@ -3,7 +3,7 @@
 #include <fstream>
 #include <vector>
 
-#include "metrics/provenance.h"
+#include "runs/provenance.h"
 
 namespace hdc::jobs {
 
@@ -14,7 +14,7 @@ std::string process_command_line() {
   while (std::getline(in, part, '\0')) parts.push_back(part);
   std::vector<const char*> argv;
   for (const auto& p : parts) argv.push_back(p.c_str());
-  return metrics::quoted_command_line(static_cast<int>(argv.size()), argv.data());
+  return runs::quoted_command_line(static_cast<int>(argv.size()), argv.data());
 }
 
 }  // namespace hdc::jobs

@@ -8,7 +8,7 @@
 
 #include "io/prediction_store.h"
 #include "jobs/error.h"
-#include "metrics/predictor.h"
+#include "runs/predictor.h"
 
 #include "metrics/nearest_resize.h"
 #include "metrics/scoring_reference.h"
@@ -21,40 +21,39 @@ namespace hdc::jobs {
 namespace {
 
 // The predictor that reproduces a method's scored prediction for a panel.
-std::unique_ptr<metrics::Predictor> panel_predictor(const metrics::RunMethod& method,
-                                                    const std::vector<std::string>& kept,
-                                                    const std::filesystem::path& out) {
+std::unique_ptr<runs::Predictor> panel_predictor(const runs::RunMethod& method,
+                                                 const std::vector<std::string>& kept,
+                                                 const std::filesystem::path& out) {
   const std::string& name = method.name;
   const std::string& kind = method.kind;
   if (std::find(kept.begin(), kept.end(), name) != kept.end()) {
-    return metrics::make_store_predictor(name,
-                                         io::PredictionSource::open(out / "predictions.h5", name));
+    return runs::make_store_predictor(name,
+                                      io::PredictionSource::open(out / "predictions.h5", name));
   }
-  if (kind == "raw") return metrics::make_raw_predictor(name);
-  if (kind == "inpaint") return metrics::make_inpaint_predictor(name);
+  if (kind == "raw") return runs::make_raw_predictor(name);
+  if (kind == "inpaint") return runs::make_inpaint_predictor(name);
   if (kind == "store") {
-    return metrics::make_store_predictor(name, io::PredictionSource::open(method.file, name));
+    return runs::make_store_predictor(name, io::PredictionSource::open(method.file, name));
   }
   throw JobError("error map: no predictions kept for method " + name + " (" + kind + ")");
 }
 
 }  // namespace
 
-void write_evaluation_report(const io::Dataset& dataset, const metrics::RunFingerprint& fingerprint,
+void write_evaluation_report(const io::Dataset& dataset, const runs::RunFingerprint& fingerprint,
                              const metrics::Protocol& protocol,
-                             const metrics::EvaluationResult& result,
-                             const metrics::Provenance& provenance,
-                             const std::filesystem::path& out,
+                             const runs::EvaluationResult& result,
+                             const runs::Provenance& provenance, const std::filesystem::path& out,
                              const reports::ReportOptions& options) {
   reports::EvalRun run = reports::make_eval_run(out, result, provenance);
-  std::vector<std::unique_ptr<metrics::Predictor>> methods;
+  std::vector<std::unique_ptr<runs::Predictor>> methods;
   for (const auto& m : fingerprint.methods)
     methods.push_back(panel_predictor(m, fingerprint.kept_predictions, out));
 
   // A panel shows the frame as it was scored: everything at the scoring size, the sensor depth
   // as the protocol prepared it, the GT after the protocol's range rules.
   const reports::PanelLoader load = [&](const std::string& method, const std::string& frame_id) {
-    const metrics::Predictor* predictor = nullptr;
+    const runs::Predictor* predictor = nullptr;
     for (const auto& m : methods) {
       if (m->name() == method) predictor = m.get();
     }

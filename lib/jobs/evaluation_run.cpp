@@ -1,6 +1,5 @@
 #include "jobs/evaluation_run.h"
 
-#include <charconv>
 #include <cmath>
 #include <memory>
 #include <set>
@@ -23,11 +22,11 @@
 #include "jobs/model_method.h"
 #include "jobs/output_folder.h"
 #include "jobs/run_outputs.h"
-#include "metrics/output_writer.h"
-#include "metrics/predictor.h"
 #include "metrics/protocol.h"
-#include "metrics/run_journal.h"
-#include "metrics/summary.h"
+#include "runs/output_writer.h"
+#include "runs/predictor.h"
+#include "runs/run_journal.h"
+#include "runs/summary.h"
 
 namespace hdc::jobs {
 namespace fs = std::filesystem;
@@ -96,35 +95,20 @@ std::string EvaluationRunOptions::invalid_reason() const {
   if (shard_count < 1 || shard_index >= shard_count)
     return "--shard " + std::to_string(shard_index + 1) + "/" + std::to_string(shard_count) +
            ": expected K/N with 1 <= K <= N";
-  if (std::isnan(overrides.min_depth)) return "--min-depth: not a number";
-  if (std::isnan(overrides.max_depth)) return "--max-depth: not a number";
+  // The protocol's own check, named as the command line spells the fields.
+  if (std::string reason = overrides.invalid_reason(); !reason.empty()) {
+    for (const auto& [field, option] :
+         {std::pair{"min_depth", "--min-depth"}, {"max_depth", "--max-depth"}})
+      if (const auto at = reason.find(field); at != std::string::npos)
+        reason.replace(at, std::string(field).size(), option);
+    return reason;
+  }
   if (!std::isfinite(checkpoint_seconds) || checkpoint_seconds < 0.0)
     return "--checkpoint-seconds must be a number >= 0";
   for (const std::string& m : methods)
     if (m != "raw" && m != "inpaint")
       return "--method '" + m + "': built-in methods are raw and inpaint";
   return {};
-}
-
-std::pair<std::size_t, std::size_t> parse_shard(const std::string& text) {
-  if (text.empty()) return {0, 1};
-  // Digits only (no sign, no space), each number within range: sscanf's %lu would take "-2" as
-  // a huge N and saturate an overflowing one silently.
-  const auto number = [&text](std::string_view digits) {
-    std::size_t value = 0;
-    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-    if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size())
-      throw JobError("--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/8");
-    return value;
-  };
-  const auto slash = text.find('/');
-  if (slash == std::string::npos)
-    throw JobError("--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/8");
-  const std::string_view view(text);
-  const std::size_t k = number(view.substr(0, slash)), n = number(view.substr(slash + 1));
-  if (k < 1 || n < 1 || k > n)
-    throw JobError("--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/8");
-  return {k - 1, n};
 }
 
 EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
@@ -143,9 +127,9 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   metrics::resolve_frame_set(protocol, selection);
 
   // Methods: models first, then stored predictions, then the built-in baselines.
-  std::vector<std::unique_ptr<metrics::Predictor>> methods;
-  metrics::Provenance provenance;
-  std::vector<metrics::RunMethod> method_list;
+  std::vector<std::unique_ptr<runs::Predictor>> methods;
+  runs::Provenance provenance;
+  std::vector<runs::RunMethod> method_list;
   std::vector<std::string> kept;
   for (const auto& [name, file] : args.models) {
     ModelMethod m = make_model_method(name, file, protocol, args.threads, args.precision);
@@ -159,13 +143,12 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   for (const auto& [name, path] : args.predictions) {
     std::unique_ptr<io::PredictionSource> source = io::PredictionSource::open(path, name);
     stores.push_back(source.get());
-    methods.push_back(metrics::make_store_predictor(name, std::move(source)));
+    methods.push_back(runs::make_store_predictor(name, std::move(source)));
     method_list.push_back({name, methods.back()->kind(), methods.back()->source(), "", "",
                            fs::absolute(path).lexically_normal().string()});
   }
   for (const std::string& m : args.methods) {
-    methods.push_back(m == "raw" ? metrics::make_raw_predictor()
-                                 : metrics::make_inpaint_predictor());
+    methods.push_back(m == "raw" ? runs::make_raw_predictor() : runs::make_inpaint_predictor());
     method_list.push_back(
         {methods.back()->name(), methods.back()->kind(), methods.back()->source(), "", "", ""});
   }
@@ -177,30 +160,30 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
 
   const std::unique_ptr<io::Dataset> dataset = io::open_dataset(selection);
 
-  metrics::EvaluationOptions options;
+  runs::EvaluationOptions options;
   options.protocol = protocol;
   options.on_error = args.on_error;
   options.threads = args.threads;
   options.shard_index = args.shard_index;
   options.shard_count = args.shard_count;
-  if (!args.exclude.empty()) options.exclude = metrics::read_frame_list(args.exclude);
+  if (!args.exclude.empty()) options.exclude = runs::read_frame_list(args.exclude);
   options.keep_predictions = std::set<std::string>(kept.begin(), kept.end());
   options.extra.enabled = args.extra_metrics || args.aligned;
   options.extra.aligned = args.aligned;
 
   // Everything that decides the results: resuming is allowed only into the same run.
   const std::string on_error = args.on_error == io::OnError::kSkip ? "skip" : "fail";
-  metrics::RunDescription description;
+  runs::RunDescription description;
   description.fingerprint =
-      metrics::run_fingerprint(selection, protocol, method_list, kept, options.exclude, on_error,
-                               args.shard_index, args.shard_count);
+      runs::run_fingerprint(selection, protocol, method_list, kept, options.exclude, on_error,
+                            args.shard_index, args.shard_count);
   if (options.extra.enabled)
-    description.fingerprint.extra_metrics = metrics::RunFingerprint::ExtraMetrics{
+    description.fingerprint.extra_metrics = runs::RunFingerprint::ExtraMetrics{
         options.extra.aligned, options.extra.geometry.max_chamfer_points};
-  const metrics::RunFingerprint& fingerprint = description.fingerprint;
+  const runs::RunFingerprint& fingerprint = description.fingerprint;
 
   EvaluationRunResult run;
-  if (!args.restart && finished_run_is_current(args.out, metrics::to_json(fingerprint), *dataset,
+  if (!args.restart && finished_run_is_current(args.out, runs::to_json(fingerprint), *dataset,
                                                stores, args.write_report)) {
     notice(args.out.string() +
            " already holds the finished result of this command; nothing to do (--restart "
@@ -212,8 +195,8 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   }
   // One run per OUTDIR at a time, for the whole run (journal, outputs, report).
   OutputFolder folder(args.out);
-  folder.claim(kEvaluationKind, metrics::to_json(fingerprint), {.restart = args.restart});
-  metrics::RunJournalOptions journal_options;
+  folder.claim(kEvaluationKind, runs::to_json(fingerprint), {.restart = args.restart});
+  runs::RunJournalOptions journal_options;
   journal_options.methods = methods.size();
   journal_options.bins =
       protocol.depth_bin_edges.size() >= 2 ? protocol.depth_bin_edges.size() - 1 : 0;
@@ -230,7 +213,7 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
       inputs.append(1, '|').append(io::input_fingerprint(store->files(id)));
     return inputs;
   };
-  metrics::RunJournal journal(args.out, metrics::to_json(fingerprint), journal_options);
+  runs::RunJournal journal(args.out, runs::to_json(fingerprint), journal_options);
   if (!journal.changed().empty())
     notice(std::to_string(journal.changed().size()) +
            " finished frame(s) whose input files changed since are scored again (first: " +
@@ -246,16 +229,16 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   };
   options.progress_interval_seconds = args.progress_interval_seconds;
   options.progress = args.progress;
-  run.result = metrics::evaluate(*dataset, methods, options);
+  run.result = runs::evaluate(*dataset, methods, options);
   if (args.progress_done) args.progress_done();
-  const metrics::EvaluationResult& result = run.result;
+  const runs::EvaluationResult& result = run.result;
 
   if (result.unknown_excludes) {
     notice("warning: " + std::to_string(result.unknown_excludes) + " id(s) in " +
            args.exclude.string() + " are not in the selected frames");
   }
   for (const auto& m : result.methods)
-    if (const std::string units = metrics::units_warning(m); !units.empty())
+    if (const std::string units = runs::units_warning(m); !units.empty())
       notice("warning: " + units);
   for (const auto& m : result.methods) {
     if (!m.skipped_frames.empty()) {
@@ -267,9 +250,9 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   provenance.hdc_eval_version = core::hdc_eval_version();
   provenance.git_commit = core::git_commit();
   provenance.dataset_root = fs::absolute(selection.root).lexically_normal().string();
-  provenance.date = metrics::utc_timestamp();
+  provenance.date = runs::utc_timestamp();
   provenance.command = args.command;
-  description.selection = metrics::run_selection(result);
+  description.selection = runs::run_selection(result);
   description.weights = provenance.weights;
   description.report = {args.report.reported, args.report.ablation};
   // Files of an earlier result in OUTDIR (the same command on older inputs, or a report that is
@@ -277,7 +260,7 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   // complete.
   folder.begin_outputs();
   journal.finish(description);
-  metrics::write_evaluation_outputs(result, provenance, args.out);
+  runs::write_evaluation_outputs(result, provenance, args.out);
   run.summary = args.out / "summary.json";
   if (args.write_report) {
     write_evaluation_report(*dataset, fingerprint, protocol, result, provenance, args.out,

@@ -1,6 +1,6 @@
 // The main job (`hdc-eval --dataset ...`, and under `ablate` / `compare`): builds the methods
 // (models first, then stored predictions, then the built-in baselines), runs the resumable
-// evaluation (metrics/run_journal.h) and writes OUTDIR: summary.json, per_frame.csv,
+// evaluation (runs/run_journal.h) and writes OUTDIR: summary.json, per_frame.csv,
 // summary.csv, frames.csv, frame_scores.jsonl, run.json, predictions.h5 (the models'
 // predictions, and every method's with save_predictions) and, with `report`, the report
 // (docs/formats.md). An unfinished run of the same options in OUTDIR is resumed.
@@ -17,11 +17,12 @@
 
 #include "io/dataset.h"
 #include "io/load_policy.h"
-#include "metrics/evaluation.h"
-#include "metrics/provenance.h"
-#include "metrics/run_record.h"
+#include "jobs/shards.h"  // parse_shard, for the callers that build these options
 #include "model/precision.h"
 #include "reports/report.h"
+#include "runs/evaluation.h"
+#include "runs/provenance.h"
+#include "runs/run_record.h"
 
 namespace hdc::jobs {
 
@@ -56,7 +57,7 @@ struct EvaluationRunOptions {
 
   // Progress of the evaluation (called serially at most every progress_interval_seconds) and
   // notices for the user (resuming, skipped frames, unknown excluded ids); all optional.
-  std::function<void(const metrics::EvaluationProgress&)> progress;
+  std::function<void(const runs::EvaluationProgress&)> progress;
   double progress_interval_seconds = 2.0;
   std::function<void()> progress_done;
   std::function<void(const std::string&)> notice;
@@ -66,7 +67,7 @@ struct EvaluationRunOptions {
 };
 
 struct EvaluationRunResult {
-  metrics::EvaluationResult result;
+  runs::EvaluationResult result;
   metrics::Protocol protocol;      // as run (overrides applied, frame set resolved)
   std::size_t resumed_frames = 0;  // frames taken from an interrupted run
   std::filesystem::path summary;   // OUTDIR/summary.json
@@ -79,8 +80,5 @@ struct EvaluationRunResult {
 // Throws JobError for invalid options, and the libraries' errors (io::IoError,
 // metrics::MetricsError, model::ModelError) naming the file or frame.
 EvaluationRunResult run_evaluation(const EvaluationRunOptions& options);
-
-// "K/N" with 1 <= K <= N -> (K - 1, N); empty -> (0, 1). Throws JobError naming --shard.
-std::pair<std::size_t, std::size_t> parse_shard(const std::string& text);
 
 }  // namespace hdc::jobs

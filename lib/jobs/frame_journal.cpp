@@ -6,7 +6,7 @@
 #include "core/durable_lines.h"
 #include "core/file_error.h"
 #include "jobs/error.h"
-#include "metrics/run_journal.h"
+#include "runs/run_journal.h"
 
 namespace hdc::jobs {
 namespace fs = std::filesystem;
@@ -31,7 +31,7 @@ FrameJournal::FrameJournal(fs::path out_dir, nlohmann::json fingerprint, std::st
       if (earlier != fingerprint)
         throw JobError(partial_.string() +
                        " holds an unfinished run of a different command (it differs in: " +
-                       metrics::fingerprint_difference(earlier, fingerprint) +
+                       runs::fingerprint_difference(earlier, fingerprint) +
                        "); run that command again to resume it, or give " + restart_hint +
                        " to discard it and start over");
       const std::vector<std::string> lines = core::read_complete_lines(lines_);

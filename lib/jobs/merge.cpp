@@ -14,12 +14,13 @@
 #include "jobs/evaluation_report.h"
 #include "jobs/evaluation_run.h"
 #include "jobs/output_folder.h"
-#include "metrics/output_writer.h"
+#include "jobs/shards.h"
 #include "metrics/protocol.h"
-#include "metrics/provenance.h"
-#include "metrics/run_journal.h"
-#include "metrics/run_record.h"
 #include "reports/report.h"
+#include "runs/output_writer.h"
+#include "runs/provenance.h"
+#include "runs/run_journal.h"
+#include "runs/run_record.h"
 
 namespace hdc::jobs {
 namespace fs = std::filesystem;
@@ -27,9 +28,9 @@ namespace {
 
 struct ShardRun {
   fs::path dir;
-  nlohmann::json run;                   // run.json as stored (to name what differs)
-  nlohmann::json fingerprint;           // without its shard
-  metrics::RunDescription description;  // run.json, typed
+  nlohmann::json run;                // run.json as stored (to name what differs)
+  nlohmann::json fingerprint;        // without its shard
+  runs::RunDescription description;  // run.json, typed
   std::size_t index = 0, count = 0;
 };
 
@@ -50,7 +51,7 @@ ShardRun read_shard(const fs::path& dir) {
     throw JobError(file.string() + ": not a run description (" + e.what() + ")");
   }
   s.fingerprint.erase("shard");
-  s.description = metrics::run_description_from_json(s.run, file.string());
+  s.description = runs::run_description_from_json(s.run, file.string());
   return s;
 }
 
@@ -68,16 +69,10 @@ MergeResult run_merge(const MergeOptions& options) {
     return merged;
   }
   io::require_utf8_path(out, "--out");  // JSON outputs hold only UTF-8
-  for (const fs::path& dir : inputs) {
-    std::error_code ec;
-    if (fs::equivalent(dir, out, ec))
-      throw JobError("merge: --out " + out.string() + " is one of the inputs (" + dir.string() +
-                     "); write the merged run to a new folder");
-  }
   std::vector<ShardRun> shards;
   for (const auto& dir : inputs) shards.push_back(read_shard(dir));
   const ShardRun& first = shards.front();
-  std::set<std::size_t> indices;
+  std::vector<ShardFolder> folders;
   for (const ShardRun& s : shards) {
     if (s.fingerprint != first.fingerprint || s.run["selection"] != first.run["selection"]) {
       std::string keys;
@@ -87,31 +82,20 @@ MergeResult run_merge(const MergeOptions& options) {
       throw JobError(s.dir.string() + " is not a shard of the same run as " + first.dir.string() +
                      " (differs in: " + (keys.empty() ? std::string("selection") : keys) + ")");
     }
-    if (s.count != first.count)
-      throw JobError(s.dir.string() + " is shard " + std::to_string(s.index) + "/" +
-                     std::to_string(s.count) + ", " + first.dir.string() + " is of " +
-                     std::to_string(first.count));
-    if (!indices.insert(s.index).second)
-      throw JobError(s.dir.string() + ": shard " + std::to_string(s.index) + "/" +
-                     std::to_string(s.count) + " given twice");
+    folders.push_back({s.dir, s.index, s.count});
   }
-  for (std::size_t k = 1; k <= first.count; ++k) {
-    if (!indices.count(k))
-      throw JobError("shard " + std::to_string(k) + "/" + std::to_string(first.count) +
-                     " is missing");
-  }
+  check_shard_set(folders, out);
 
-  const metrics::RunDescription& described = first.description;
-  metrics::EvaluationResult result;
+  const runs::RunDescription& described = first.description;
+  runs::EvaluationResult result;
   result.dataset = described.fingerprint.dataset.dataset;
   result.protocol = described.fingerprint.protocol;
   result.selected = described.selection.selected;
   result.excluded = described.selection.excluded;
   result.unknown_excludes = described.selection.unknown_excludes;
   std::vector<std::string> names;
-  for (const metrics::RunMethod& m : described.fingerprint.methods) {
-    metrics::MethodResult mr =
-        metrics::empty_method_result(m.name, m.kind, m.source, result.protocol);
+  for (const runs::RunMethod& m : described.fingerprint.methods) {
+    runs::MethodResult mr = runs::empty_method_result(m.name, m.kind, m.source, result.protocol);
     names.push_back(mr.name);
     result.methods.push_back(std::move(mr));
   }
@@ -121,7 +105,7 @@ MergeResult run_merge(const MergeOptions& options) {
   std::vector<std::vector<std::string>> shard_ids(shards.size());
   for (std::size_t i = 0; i < shards.size(); ++i) {
     for (auto& f :
-         metrics::read_frame_scores(shards[i].dir / "frame_scores.jsonl", names.size(), bins)) {
+         runs::read_frame_scores(shards[i].dir / "frame_scores.jsonl", names.size(), bins)) {
       if (f.position % first.count != shards[i].index - 1)
         throw JobError((shards[i].dir / "frame_scores.jsonl").string() + ": frame " + f.frame_id +
                        " does not belong to shard " + std::to_string(shards[i].index));
@@ -132,14 +116,14 @@ MergeResult run_merge(const MergeOptions& options) {
   if (frames.size() != result.selected)
     throw JobError("the shards hold " + std::to_string(frames.size()) +
                    " frames, the selection has " + std::to_string(result.selected));
-  metrics::aggregate_frames(result, frames);
+  runs::aggregate_frames(result, frames);
 
-  metrics::RunDescription run = described;
+  runs::RunDescription run = described;
   run.fingerprint.shard_index = 0;
   run.fingerprint.shard_count = 1;
   OutputFolder folder(out);
   // The merged result is the unsharded run's: the same fingerprint.
-  folder.claim(kEvaluationKind, metrics::to_json(run.fingerprint), {.restart = options.restart});
+  folder.claim(kEvaluationKind, runs::to_json(run.fingerprint), {.restart = options.restart});
   folder.begin_outputs();  // an earlier result's files must not outlive it
   const std::vector<std::string>& kept = described.fingerprint.kept_predictions;
   if (!kept.empty()) {
@@ -161,16 +145,16 @@ MergeResult run_merge(const MergeOptions& options) {
   for (const auto& sh : shards)
     run.merged_from.push_back(fs::absolute(sh.dir).lexically_normal().string());
   // In selection order, as a single run writes it.
-  metrics::write_run_record(out, std::move(order), run);
+  runs::write_run_record(out, std::move(order), run);
 
-  metrics::Provenance provenance;
+  runs::Provenance provenance;
   provenance.hdc_eval_version = core::hdc_eval_version();
   provenance.git_commit = core::git_commit();
   provenance.dataset_root = described.fingerprint.dataset.root.string();
-  provenance.date = metrics::utc_timestamp();
+  provenance.date = runs::utc_timestamp();
   provenance.command = options.command;
   provenance.weights = described.weights;
-  metrics::write_evaluation_outputs(result, provenance, out);
+  runs::write_evaluation_outputs(result, provenance, out);
   MergeResult merged;
   merged.shards = shards.size();
 

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "jobs/alignment_run.h"
-#include "metrics/evaluation.h"
+#include "runs/evaluation.h"
 
 namespace hdc::jobs {
 
@@ -27,7 +27,7 @@ struct MergeOptions {
 
 struct MergeResult {
   std::size_t shards = 0;
-  metrics::EvaluationResult result;
+  runs::EvaluationResult result;
   // Set instead of `result` when the shards are align runs (run_alignment_merge).
   std::optional<AlignmentRunResult> alignment;
   std::filesystem::path report;  // OUTDIR/report.html, empty without a report

@@ -18,7 +18,7 @@
 namespace hdc::jobs {
 namespace {
 
-class ModelPredictor final : public metrics::Predictor {
+class ModelPredictor final : public runs::Predictor {
  public:
   ModelPredictor(std::string name, model::Model model, const metrics::Protocol& protocol,
                  int threads)

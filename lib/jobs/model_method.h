@@ -7,15 +7,15 @@
 #include <memory>
 #include <string>
 
-#include "metrics/predictor.h"
-#include "metrics/provenance.h"
 #include "model/precision.h"
+#include "runs/predictor.h"
+#include "runs/provenance.h"
 
 namespace hdc::jobs {
 
 struct ModelMethod {
-  std::unique_ptr<metrics::Predictor> predictor;
-  metrics::WeightsProvenance provenance;  // file, sha256, arch, SMFM / BTMFM flags
+  std::unique_ptr<runs::Predictor> predictor;
+  runs::WeightsProvenance provenance;  // file, sha256, arch, SMFM / BTMFM flags
 };
 
 // Loads `weights` (throws model::ModelError / io::IoError naming the file). Per frame: RGB

@@ -8,7 +8,7 @@
 #include "core/file_error.h"
 #include "jobs/error.h"
 #include "jobs/run_outputs.h"
-#include "metrics/run_journal.h"
+#include "runs/run_journal.h"
 
 namespace hdc::jobs {
 namespace fs = std::filesystem;
@@ -170,7 +170,7 @@ void OutputFolder::claim(std::string kind, nlohmann::json fingerprint,
                      ", this is " + kind_ + ")" + choose);
     if (recorded->fingerprint != fingerprint_)
       throw JobError(where + " holds " + what + " of a different command (it differs in: " +
-                     metrics::fingerprint_difference(recorded->fingerprint, fingerprint_) + ")" +
+                     runs::fingerprint_difference(recorded->fingerprint, fingerprint_) + ")" +
                      choose);
     if (complete && !options.same_may_replace)
       throw JobError(where + " already holds a finished result" + choose);

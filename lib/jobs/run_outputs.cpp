@@ -14,7 +14,7 @@ namespace hdc::jobs {
 namespace fs = std::filesystem;
 namespace {
 
-// The fixed names: metrics/output_writer.h, metrics/run_journal.h (finish), reports/report.h
+// The fixed names: runs/output_writer.h, runs/run_journal.h (finish), reports/report.h
 // (write_report) and calib/alignment_report.h with jobs/alignment_run.h (align). The test
 // EveryFileARunWritesIsARunOutput keeps the lists complete.
 constexpr std::array<std::string_view, 32> kFiles = {

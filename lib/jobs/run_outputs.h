@@ -12,7 +12,7 @@
 namespace hdc::jobs {
 
 // True when `relative` (a path inside OUTDIR, e.g. "summary.json" or "error_maps/raw__a.png")
-// is one a run writes. `.hdc-partial/` (the journal, metrics/run_journal.h) is not among them.
+// is one a run writes. `.hdc-partial/` (the journal, runs/run_journal.h) is not among them.
 bool is_run_output(const std::filesystem::path& relative);
 
 // Removes every run output in `out` (and error_maps/ itself when nothing else is left in it),

@@ -6,6 +6,7 @@
 
 #include "io/normals_reader.h"
 #include "metrics/error.h"
+#include "metrics/frame_results.h"
 #include "metrics/metric_keys.h"
 #include "metrics/valid_depth.h"
 
@@ -16,23 +17,6 @@ io::Intrinsics at_scoring_size(const io::Frame& frame, const cv::Size& size) {
   const io::Intrinsics& k = frame.intrinsics;
   if (!usable_intrinsics(k)) return {};
   return k.scaled_to(size.width, size.height);
-}
-
-nlohmann::json sums_json(const PixelSums& s) {
-  return {{"pixels", s.pixels},           {"sse", s.sum_squared_error},
-          {"sae", s.sum_absolute_error},  {"sre", s.sum_relative_error},
-          {"within", s.within_threshold}, {"invalid", s.invalid_predictions}};
-}
-
-PixelSums sums_from_json(const nlohmann::json& j) {
-  PixelSums s;
-  s.pixels = j.at("pixels").get<std::uint64_t>();
-  s.sum_squared_error = j.at("sse").get<double>();
-  s.sum_absolute_error = j.at("sae").get<double>();
-  s.sum_relative_error = j.at("sre").get<double>();
-  s.within_threshold = j.at("within").get<std::array<std::uint64_t, 3>>();
-  s.invalid_predictions = j.at("invalid").get<std::uint64_t>();
-  return s;
 }
 
 std::vector<double> geometry_values(const ObjectGeometry& g) {
@@ -173,7 +157,7 @@ nlohmann::json to_json(const ExtraFrameScore& s) {
     nlohmann::json a;
     if (s.fit)
       a = {{"scale", s.fit->scale}, {"shift", s.fit->shift}, {"fit_pixels", s.fit->pixels}};
-    if (s.aligned_object) a["object"] = sums_json(*s.aligned_object);
+    if (s.aligned_object) a["object"] = to_json(*s.aligned_object);
     if (!s.aligned_absent.empty()) a["absent"] = s.aligned_absent;
     j["aligned"] = a;
   }
@@ -233,7 +217,8 @@ ExtraFrameScore extra_frame_score_from_json(const nlohmann::json& j, const std::
       if (a.contains("scale"))
         s.fit = ScaleShift{a.at("scale").get<double>(), a.at("shift").get<double>(),
                            a.at("fit_pixels").get<std::uint64_t>()};
-      if (a.contains("object")) s.aligned_object = sums_from_json(a["object"]);
+      if (a.contains("object"))
+        s.aligned_object = pixel_sums_from_json(a["object"], where, "extra.aligned.object");
       if (a.contains("absent")) s.aligned_absent = a["absent"].get<std::string>();
     }
   } catch (const nlohmann::json::exception& e) {

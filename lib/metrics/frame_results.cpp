@@ -5,12 +5,6 @@
 namespace hdc::metrics {
 namespace {
 
-nlohmann::json sums_json(const PixelSums& s) {
-  return {{"pixels", s.pixels},           {"sse", s.sum_squared_error},
-          {"sae", s.sum_absolute_error},  {"sre", s.sum_relative_error},
-          {"within", s.within_threshold}, {"invalid", s.invalid_predictions}};
-}
-
 [[noreturn]] void bad(const std::string& where, const std::string& field, const std::string& what) {
   throw MetricsError(where + ": " + field + " " + what);
 }
@@ -40,8 +34,16 @@ std::string text(const nlohmann::json& j, const char* key, const std::string& wh
   return v.get<std::string>();
 }
 
-PixelSums sums_from_json(const nlohmann::json& j, const std::string& where,
-                         const std::string& field) {
+}  // namespace
+
+nlohmann::json to_json(const PixelSums& s) {
+  return {{"pixels", s.pixels},           {"sse", s.sum_squared_error},
+          {"sae", s.sum_absolute_error},  {"sre", s.sum_relative_error},
+          {"within", s.within_threshold}, {"invalid", s.invalid_predictions}};
+}
+
+PixelSums pixel_sums_from_json(const nlohmann::json& j, const std::string& where,
+                               const std::string& field) {
   PixelSums s;
   s.pixels = count(member(j, "pixels", where, field), where, field + ".pixels");
   s.sum_squared_error = number(member(j, "sse", where, field), where, field + ".sse");
@@ -56,8 +58,6 @@ PixelSums sums_from_json(const nlohmann::json& j, const std::string& where,
   return s;
 }
 
-}  // namespace
-
 nlohmann::json to_json(const FrameResults& frame) {
   nlohmann::json methods = nlohmann::json::array();
   for (const MethodFrameResult& m : frame.methods) {
@@ -66,10 +66,10 @@ nlohmann::json to_json(const FrameResults& frame) {
       continue;
     }
     nlohmann::json bins = nlohmann::json::array();
-    for (const PixelSums& b : m.score->bins) bins.push_back(sums_json(b));
+    for (const PixelSums& b : m.score->bins) bins.push_back(to_json(b));
     methods.push_back({{"score",
-                        {{"object", sums_json(m.score->object)},
-                         {"whole", sums_json(m.score->whole)},
+                        {{"object", to_json(m.score->object)},
+                         {"whole", to_json(m.score->whole)},
                          {"bins", std::move(bins)}}}});
     // Only where the units check found something: other frames' lines stay as they were.
     if (!m.score->units.empty()) methods.back()["score"]["units"] = m.score->units;
@@ -111,13 +111,14 @@ FrameResults frame_results_from_json(const nlohmann::json& json, std::size_t met
     } else {
       const nlohmann::json& s = member(m, "score", where, field);
       FrameScore score;
-      score.object = sums_from_json(member(s, "object", where, field), where, field + ".object");
-      score.whole = sums_from_json(member(s, "whole", where, field), where, field + ".whole");
+      score.object =
+          pixel_sums_from_json(member(s, "object", where, field), where, field + ".object");
+      score.whole = pixel_sums_from_json(member(s, "whole", where, field), where, field + ".whole");
       const nlohmann::json& b = member(s, "bins", where, field);
       if (!b.is_array() || b.size() != bins)
         bad(where, field + ".bins", "must list " + std::to_string(bins) + " depth bin(s)");
       for (std::size_t i = 0; i < bins; ++i)
-        score.bins.push_back(sums_from_json(b[i], where, field + ".bins"));
+        score.bins.push_back(pixel_sums_from_json(b[i], where, field + ".bins"));
       if (const auto u = s.find("units"); u != s.end()) {
         if (!u->is_string()) bad(where, field + ".units", "is not a string");
         score.units = u->get<std::string>();

@@ -37,6 +37,12 @@ struct FrameResults {
 // where the run computed the extra metrics. "objects" (a list of strings, after "scene_type") is
 // written only where the frame has some, and read as empty where absent.
 nlohmann::json to_json(const FrameResults& frame);
+
+// One pixel-sum record {"pixels", "sse", "sae", "sre", "within": [3], "invalid"} (doubles
+// round-trip); the inverse throws MetricsError naming `where` and `field`.
+nlohmann::json to_json(const PixelSums& sums);
+PixelSums pixel_sums_from_json(const nlohmann::json& json, const std::string& where,
+                               const std::string& field);
 // Inverse of to_json. Throws MetricsError naming `where` (file and line) and the field at fault,
 // also when the frame does not have exactly `methods` method entries or `bins` depth bins.
 FrameResults frame_results_from_json(const nlohmann::json& json, std::size_t methods,

@@ -1,6 +1,6 @@
 // The six headline metrics as the OUTDIR files name them (summary.json keys, the columns of
 // per_frame.csv and summary.csv; docs/formats.md), in the tables' order. One table for the
-// writers (metrics/output_writer.h) and the readers (reports/eval_run.h, reports/metric_set.h).
+// writers (runs/output_writer.h) and the readers (reports/eval_run.h, reports/metric_set.h).
 #pragma once
 
 #include <array>

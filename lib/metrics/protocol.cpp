@@ -1,6 +1,10 @@
 #include "metrics/protocol.h"
 
 #include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+#include <utility>
 
 #include "io/dataset_registry.h"
 #include "metrics/error.h"
@@ -154,7 +158,10 @@ RgbInput parse_rgb_input(const std::string& name) {
                      "' (known: u8-bilinear, f32-bilinear, f32-nearest)");
 }
 
-Protocol make_protocol(const std::string& name) {
+namespace {
+
+// The named protocol with its published defaults (make_protocol applies the overrides).
+Protocol preset(const std::string& name) {
   if (name == "transcg") return transcg();
   if (name == "cleargrasp") {
     return cleargrasp(name, {}, "frame set: the subsets selected with --subset (all if none)");
@@ -198,6 +205,70 @@ Protocol make_protocol(const std::string& name) {
   std::string known;
   for (const auto& n : protocol_names()) known += (known.empty() ? "" : ", ") + n;
   throw MetricsError("unknown protocol '" + name + "' (known: " + known + ")");
+}
+
+}  // namespace
+
+std::string ProtocolOverrides::invalid_reason() const {
+  for (const auto& [field, value] : {std::pair{"min_depth", min_depth}, {"max_depth", max_depth}}) {
+    if (!value) continue;
+    if (std::isnan(*value)) return std::string(field) + ": not a number";
+    if (*value < 0.0 || std::isinf(*value))
+      return std::string(field) + ": " + std::to_string(*value) + " is not a depth >= 0 m";
+  }
+  if (min_depth && max_depth && *min_depth > *max_depth)
+    return "min_depth " + std::to_string(*min_depth) + " is above max_depth " +
+           std::to_string(*max_depth);
+  return "";
+}
+
+Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrides) {
+  if (const std::string reason = overrides.invalid_reason(); !reason.empty())
+    throw MetricsError("protocol " + name + ": " + reason);
+  Protocol p = preset(name);
+  const bool transcg_like = p.gt_max_depth > 0.0;
+  if (overrides.min_depth) {
+    p.input_min_depth = *overrides.min_depth;
+    if (transcg_like) p.gt_min_depth = *overrides.min_depth;
+  }
+  if (overrides.max_depth) {
+    p.input_max_depth = *overrides.max_depth;
+    if (transcg_like) p.gt_max_depth = *overrides.max_depth;
+  }
+  if (overrides.compat) {
+    if (!overrides.empty_mask.empty() && overrides.empty_mask != "zero-error-full-delta")
+      throw MetricsError("--compat means --empty-mask zero-error-full-delta; --empty-mask " +
+                         overrides.empty_mask + " contradicts it");
+    p.empty_mask = EmptyMaskRule::kZeroErrorFullDelta;
+  }
+  if (!overrides.empty_mask.empty()) p.empty_mask = parse_empty_mask_rule(overrides.empty_mask);
+  if (!overrides.failed_frame.empty())
+    p.failed_frame = parse_failed_frame_rule(overrides.failed_frame);
+  if (!overrides.rgb_input.empty()) p.rgb_input = parse_rgb_input(overrides.rgb_input);
+  validate(p);
+  return p;
+}
+
+void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset) {
+  // The frame set is in subsets: it means something only to a reader that takes them.
+  const io::DatasetReaderInfo* reader = io::dataset_reader(dataset.dataset);
+  const bool takes_subsets = reader && io::find_option(*reader, io::DatasetOption::kSubsets);
+  if (!protocol.frame_set.empty()) {
+    if (reader && !takes_subsets)
+      throw MetricsError("protocol " + protocol.name +
+                         " defines its frame set as --subset values; the " + reader->name +
+                         " reader takes no --subset option");
+    if (dataset.subsets.empty()) {
+      dataset.subsets = protocol.frame_set;
+    } else if (std::set<std::string>(dataset.subsets.begin(), dataset.subsets.end()) !=
+               std::set<std::string>(protocol.frame_set.begin(), protocol.frame_set.end())) {
+      throw MetricsError("protocol " + protocol.name +
+                         " defines its frame set; --subset disagrees with it");
+    }
+  } else if (takes_subsets) {
+    protocol.frame_set =
+        dataset.subsets.empty() ? std::vector<std::string>{"all"} : dataset.subsets;
+  }
 }
 
 std::string default_protocol_for(const std::string& dataset) {

@@ -2,8 +2,11 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+
+#include <optional>
 #include <string>
 #include <vector>
+#include "io/dataset.h"
 
 namespace hdc::metrics {
 
@@ -97,8 +100,32 @@ std::vector<std::string> rgb_input_names();
 std::string rgb_input_name(RgbInput rule);
 RgbInput parse_rgb_input(const std::string& name);  // MetricsError if unknown
 
-// The named protocol with its published defaults. Throws MetricsError for an unknown name.
-Protocol make_protocol(const std::string& name);
+// The main job's protocol options on top of a named protocol: a depth range (unset: the
+// protocol's default; TransCG-like protocols, which range-limit the GT, apply it to GT and
+// input, the others to the input only) and the official rules by name.
+struct ProtocolOverrides {
+  std::optional<double> min_depth;  // metres, >= 0
+  std::optional<double> max_depth;
+  bool compat = false;     // = empty_mask "zero-error-full-delta" (an error if empty_mask differs)
+  std::string empty_mask;  // EmptyMaskRule name; empty: the preset's
+  std::string failed_frame;  // FailedFrameRule name; empty: the preset's
+  std::string rgb_input;     // RgbInput name; empty: the preset's
+
+  // "" when the overrides can be applied, else the field and the violated constraint
+  // ("min_depth: not a number", "max_depth: -1 is below 0").
+  std::string invalid_reason() const;
+};
+
+// The named protocol with its published defaults and `overrides` applied, validated. The one way
+// to make a protocol (the CLI, the jobs and the Python module). Throws MetricsError for an
+// unknown name or invalid overrides.
+Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrides = {});
+
+// A protocol that names its frame set (the ClearGrasp real protocols) selects it as the
+// dataset's subsets; subsets given explicitly must agree, and a reader that takes no subsets
+// cannot run it (MetricsError otherwise). Another protocol on a reader that takes subsets
+// (cleargrasp) records them (or "all") in protocol.frame_set.
+void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset);
 // The protocol a dataset uses when none is named: its reader's default_protocol
 // (io/dataset_registry.h). Throws MetricsError for an unknown dataset.
 std::string default_protocol_for(const std::string& dataset);

@@ -127,21 +127,21 @@ hid_t open_file(const std::filesystem::path& path) {
 
 }  // namespace
 
-WeightsFile read_weights_file(const std::filesystem::path& path) {
-  core::Hdf5Lock lock;
-  Handle file(open_file(path), H5Fclose);
-  WeightsFile out;
+namespace {
+
+// The root attributes (format, version, arch, config) into `out`; the caller holds the lock.
+void read_header_locked(hid_t file, const std::filesystem::path& path, WeightsHeader& out) {
   out.path = path;
-  std::string format = read_string_attribute(file.get(), "hdc_format", path);
+  std::string format = read_string_attribute(file, "hdc_format", path);
   if (format != "hdc-eval-weights")
     throw ModelError(prefix(path) + "attribute 'hdc_format' is '" + format +
                      "', expected 'hdc-eval-weights'");
-  long long version = read_int_attribute(file.get(), "hdc_format_version", path);
+  long long version = read_int_attribute(file, "hdc_format_version", path);
   if (version != 1)
     throw ModelError(prefix(path) + "attribute 'hdc_format_version' is " + std::to_string(version) +
                      ", this program reads version 1");
-  out.arch = read_string_attribute(file.get(), "arch", path);
-  std::string config_text = read_string_attribute(file.get(), "config_json", path);
+  out.arch = read_string_attribute(file, "arch", path);
+  std::string config_text = read_string_attribute(file, "config_json", path);
   try {
     out.config = nlohmann::json::parse(config_text);
   } catch (const nlohmann::json::exception& e) {
@@ -149,6 +149,23 @@ WeightsFile read_weights_file(const std::filesystem::path& path) {
   }
   if (!out.config.is_object())
     throw ModelError(prefix(path) + "attribute 'config_json' is not a JSON object");
+}
+
+}  // namespace
+
+WeightsHeader read_weights_header(const std::filesystem::path& path) {
+  core::Hdf5Lock lock;
+  Handle file(open_file(path), H5Fclose);
+  WeightsHeader out;
+  read_header_locked(file.get(), path, out);
+  return out;
+}
+
+WeightsFile read_weights_file(const std::filesystem::path& path) {
+  core::Hdf5Lock lock;
+  Handle file(open_file(path), H5Fclose);
+  WeightsFile out;
+  read_header_locked(file.get(), path, out);
   out.tensors = read_group_locked(file.get(), "/tensors", path, true);
   for (const auto& [name, tensor] : out.tensors) {
     std::size_t bad = 0;

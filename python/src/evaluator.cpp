@@ -23,11 +23,11 @@
 #include "jobs/output_folder.h"
 #include "json_values.h"
 #include "metrics/error.h"
-#include "metrics/evaluation.h"
-#include "metrics/output_writer.h"
-#include "metrics/provenance.h"
-#include "metrics/run_record.h"
 #include "protocol_object.h"
+#include "runs/evaluation.h"
+#include "runs/output_writer.h"
+#include "runs/provenance.h"
+#include "runs/run_record.h"
 #include "scoring.h"
 
 namespace hdc::python {
@@ -105,15 +105,15 @@ class Evaluator {
 
   // The evaluation of every frame added so far, aggregated in dataset order as evaluate() does.
   // A method not added for some frame counts that frame as skipped.
-  metrics::EvaluationResult result(std::vector<metrics::FrameResults>* frames_out = nullptr) const {
+  runs::EvaluationResult result(std::vector<metrics::FrameResults>* frames_out = nullptr) const {
     std::lock_guard<std::mutex> lock(mutex_);
     if (frames_.empty()) throw metrics::MetricsError("Evaluator: no frame added yet");
-    metrics::EvaluationResult result;
+    runs::EvaluationResult result;
     result.dataset = dataset_name_;
     result.protocol = resolved_protocol();
     result.selected = frames_.size();
     for (const auto& name : methods_)
-      result.methods.push_back(metrics::empty_method_result(name, kPythonKind, "", result.protocol));
+      result.methods.push_back(runs::empty_method_result(name, kPythonKind, "", result.protocol));
     std::vector<const Entry*> order;
     for (const auto& [id, e] : frames_) order.push_back(&e);
     std::sort(order.begin(), order.end(), [](const Entry* a, const Entry* b) {
@@ -130,12 +130,12 @@ class Evaluator {
       frames.push_back(std::move(r));
     }
     if (frames_out) *frames_out = frames;
-    metrics::aggregate_frames(result, std::move(frames));
+    runs::aggregate_frames(result, std::move(frames));
     return result;
   }
 
-  metrics::Provenance provenance(const std::string& command) const {
-    metrics::Provenance p;
+  runs::Provenance provenance(const std::string& command) const {
+    runs::Provenance p;
     p.hdc_eval_version = hdc::core::hdc_eval_version();
     p.git_commit = hdc::core::git_commit();
     if (selection_) p.dataset_root = fs::absolute(selection_->root).lexically_normal().string();
@@ -145,28 +145,28 @@ class Evaluator {
 
   void write(const fs::path& out, const std::string& command, bool restart) const {
     std::vector<metrics::FrameResults> frames;
-    const metrics::EvaluationResult r = result(&frames);
-    metrics::Provenance p = provenance(command);
-    p.date = metrics::utc_timestamp();
+    const runs::EvaluationResult r = result(&frames);
+    runs::Provenance p = provenance(command);
+    p.date = runs::utc_timestamp();
     std::lock_guard<std::mutex> lock(mutex_);
     io::DatasetOptions dataset = selection_ ? *selection_ : io::DatasetOptions{};
     metrics::Protocol protocol = protocol_;
     metrics::resolve_frame_set(protocol, dataset);
-    std::vector<metrics::RunMethod> methods;
+    std::vector<runs::RunMethod> methods;
     for (const auto& name : methods_) methods.push_back({name, kPythonKind, "", "", "", ""});
     const std::vector<std::string> kept = keep_ ? methods_ : std::vector<std::string>{};
-    metrics::RunDescription run;
-    run.fingerprint = metrics::run_fingerprint(dataset, protocol, methods, kept, {}, "fail", 0, 1);
+    runs::RunDescription run;
+    run.fingerprint = runs::run_fingerprint(dataset, protocol, methods, kept, {}, "fail", 0, 1);
     if (extra_.enabled)
       run.fingerprint.extra_metrics =
-          metrics::RunFingerprint::ExtraMetrics{extra_.aligned, extra_.geometry.max_chamfer_points};
-    run.selection = metrics::run_selection(r);
+          runs::RunFingerprint::ExtraMetrics{extra_.aligned, extra_.geometry.max_chamfer_points};
+    run.selection = runs::run_selection(r);
 
     // The main job's folder life cycle: locked, never over another result unless restart, the
     // marker last. An Evaluator's fingerprint does not cover the frames it was given, so even
     // the same fingerprint does not replace a finished folder silently.
     jobs::OutputFolder folder(out, "write");
-    folder.claim(jobs::kEvaluationKind, metrics::to_json(run.fingerprint),
+    folder.claim(jobs::kEvaluationKind, runs::to_json(run.fingerprint),
                  {.restart = restart, .same_may_replace = false, .restart_hint = "restart=True"});
     folder.begin_outputs();
     if (keep_) {
@@ -185,8 +185,8 @@ class Evaluator {
     }
     std::vector<const metrics::FrameResults*> order;
     for (const auto& f : frames) order.push_back(&f);
-    metrics::write_run_record(out, std::move(order), run);
-    metrics::write_evaluation_outputs(r, p, out);
+    runs::write_run_record(out, std::move(order), run);
+    runs::write_evaluation_outputs(r, p, out);
     folder.mark_complete();
   }
 
@@ -270,7 +270,7 @@ std::string python_command() {
   for (const py::handle a : sys.attr("argv")) args.push_back(py::str(a));
   std::vector<const char*> argv;
   for (const auto& a : args) argv.push_back(a.c_str());
-  return metrics::quoted_command_line(static_cast<int>(argv.size()), argv.data());
+  return runs::quoted_command_line(static_cast<int>(argv.size()), argv.data());
 }
 
 }  // namespace
@@ -312,8 +312,8 @@ void register_evaluator(py::module_& m) {
       .def(
           "summary",
           [](const Evaluator& e) {
-            const metrics::EvaluationResult r = e.result();
-            return to_python(metrics::summary_json(r, e.provenance(python_command())));
+            const runs::EvaluationResult r = e.result();
+            return to_python(runs::summary_json(r, e.provenance(python_command())));
           },
           "summary.json as a dict (methods -> metrics, pooled, whole_image, depth_bins, ...)")
       .def(

@@ -6,8 +6,8 @@
 #include "bindings.h"
 #include "json_values.h"
 #include "metrics/error.h"
-#include "metrics/run_record.h"
 #include "protocol_object.h"
+#include "runs/run_record.h"
 
 namespace hdc::python {
 namespace py = pybind11;

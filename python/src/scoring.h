@@ -1,5 +1,5 @@
 // Scoring one prediction of one frame, exactly as the evaluation loop does it
-// (metrics/evaluation.cpp): the shape check, the protocol's reference, the prediction resized to
+// (runs/evaluation.cpp): the shape check, the protocol's reference, the prediction resized to
 // the scoring size, score_frame() and, where asked, the extra metrics (score_extras()).
 #pragma once
 

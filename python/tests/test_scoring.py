@@ -367,3 +367,13 @@ def test_big_endian_arrays_are_read_by_value(transcg_root):
         pred.astype(np.float64), frame, "transcg")
     ev = hdc_eval.Evaluator("transcg", ["be"])
     assert ev.add("be", frame, pred.astype(">f4")) == expected
+
+
+def test_protocol_overrides_are_checked_not_ignored():
+    with pytest.raises(hdc_eval.MetricsError, match="min_depth: not a number"):
+        hdc_eval.protocol("transcg", min_depth=float("nan"))
+    with pytest.raises(hdc_eval.MetricsError, match="min_depth"):
+        hdc_eval.protocol("transcg", min_depth=-1)
+    with pytest.raises(hdc_eval.MetricsError, match="above max_depth"):
+        hdc_eval.protocol("transcg", min_depth=1.2, max_depth=0.5)
+    assert hdc_eval.protocol("transcg", max_depth=1.0).gt_max_depth == 1.0

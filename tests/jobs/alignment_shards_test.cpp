@@ -57,7 +57,7 @@ hdc::jobs::AlignmentRunOptions align(const fs::path& out, std::size_t k = 0, std
 void stop_after(hdc::jobs::AlignmentRunOptions& o, std::size_t after) {
   auto first = std::make_shared<std::optional<std::size_t>>();
   o.progress_interval_seconds = 0.0;
-  o.progress = [first, after](const hdc::metrics::EvaluationProgress& p) {
+  o.progress = [first, after](const hdc::runs::EvaluationProgress& p) {
     if (!*first) *first = p.done;
     if (p.done >= **first + after) throw std::runtime_error("stopped");
   };

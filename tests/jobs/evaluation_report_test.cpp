@@ -9,10 +9,10 @@
 
 #include "job_fixture.h"
 #include "jobs/evaluation_run.h"
-#include "metrics/provenance.h"
-#include "metrics/summary.h"
 #include "reports/eval_run.h"
 #include "reports/report.h"
+#include "runs/provenance.h"
+#include "runs/summary.h"
 #include "support/test_support.h"
 
 namespace {
@@ -78,8 +78,8 @@ void expect_same_report(const EvalRun& memory, const fs::path& out, const fs::pa
   EXPECT_GE(files, 14u);
 }
 
-hdc::metrics::Provenance written_provenance(const fs::path& out) {
-  return hdc::metrics::provenance_from_json(
+hdc::runs::Provenance written_provenance(const fs::path& out) {
+  return hdc::runs::provenance_from_json(
       nlohmann::json::parse(hdc::test::read_text(out / "summary.json")).at("provenance"));
 }
 

@@ -239,7 +239,7 @@ TEST_P(StoredPredictionChange, AnInterruptedRunScoresTheChangedFrameAgain) {
   interrupted.threads = 1;
   interrupted.checkpoint_seconds = 0.0;  // every finished frame is durable at once
   interrupted.progress_interval_seconds = 0.0;
-  interrupted.progress = [](const hdc::metrics::EvaluationProgress& p) {
+  interrupted.progress = [](const hdc::runs::EvaluationProgress& p) {
     if (p.done >= 3 && p.done < p.total) throw std::runtime_error("interrupted");
   };
   try {

@@ -16,7 +16,8 @@ endfunction()
 
 set(core core/csv.h)
 set(io io/dataset.h)
-set(metrics metrics/summary.h)
+set(metrics metrics/protocol.h)
+set(runs runs/summary.h)
 set(calib calib/alignment.h)
 set(model model/model.h)
 set(model_internals engine/conv.h kernels/direct_conv.h)
@@ -26,27 +27,29 @@ set(cli cli/commands.h)
 set(support support/test_support.h)
 
 hdc_include_visibility_test(hdc_core SEES ${core}
-  HIDES ${io} ${metrics} ${calib} ${model} ${model_internals} ${reports} ${jobs} ${cli})
+  HIDES ${io} ${metrics} ${runs} ${calib} ${model} ${model_internals} ${reports} ${jobs} ${cli})
 hdc_include_visibility_test(hdc_hdf5 SEES ${core} core/hdf5_handle.h
   HIDES ${io} ${metrics} ${model} ${reports})
 hdc_include_visibility_test(hdc_io SEES ${core} ${io}
   HIDES ${metrics} ${calib} ${model} ${model_internals} ${reports} ${jobs} ${cli})
 hdc_include_visibility_test(hdc_metrics SEES ${core} ${io} ${metrics}
-  HIDES ${calib} ${model} ${model_internals} ${reports} ${jobs} ${cli})
+  HIDES ${runs} ${calib} ${model} ${model_internals} ${reports} ${jobs} ${cli})
 hdc_include_visibility_test(hdc_calib SEES ${core} ${io} ${calib}
   HIDES ${metrics} ${model} ${model_internals} ${reports} ${jobs} ${cli})
 hdc_include_visibility_test(hdc_model SEES ${core} ${model} ${model_internals}
   HIDES ${io} ${metrics} ${calib} ${reports} ${jobs} ${cli})
-hdc_include_visibility_test(hdc_reports SEES ${core} ${io} ${metrics} ${reports}
+hdc_include_visibility_test(hdc_runs SEES ${core} ${io} ${metrics} ${runs}
+  HIDES ${calib} ${model} ${model_internals} ${reports} ${jobs} ${cli})
+hdc_include_visibility_test(hdc_reports SEES ${core} ${io} ${metrics} ${runs} ${reports}
   HIDES ${calib} ${model} ${model_internals} ${jobs} ${cli})
-hdc_include_visibility_test(hdc_jobs SEES ${core} ${io} ${metrics} ${calib} ${model} ${reports} ${jobs}
+hdc_include_visibility_test(hdc_jobs SEES ${core} ${io} ${metrics} ${runs} ${calib} ${model} ${reports} ${jobs}
   HIDES ${model_internals} ${cli} ${support})
 hdc_include_visibility_test(hdc-eval SEES ${cli} ${jobs} ${model} ${reports}
   HIDES ${model_internals} ${support})
 hdc_include_visibility_test(hdc_test_support SEES ${support}
   HIDES ${core} ${io} ${reports})
 # A test program sees what its LIBS give it, nothing more.
-hdc_include_visibility_test(reports_tests SEES ${support} ${reports} ${metrics}
+hdc_include_visibility_test(reports_tests SEES ${support} ${reports} ${metrics} ${runs}
   HIDES ${calib} ${model} ${jobs} ${cli})
 if(HDC_PYTHON_MODULE)
   # python/ is added after tests/: the target's properties are read at generate time.

@@ -4,12 +4,12 @@ hdc_add_gtest(metrics_tests
           prediction_store_test.cpp evaluation_test.cpp run_journal_inputs_test.cpp cli_test.cpp
           geometry_metrics_test.cpp gt_normals_test.cpp extra_metrics_cli_test.cpp
           run_record_dataset_test.cpp
-  LIBS hdc_metrics hdc_io opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+  LIBS hdc_metrics hdc_runs hdc_io opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 # Against numpy / OpenCV re-implementations of the upstream rules, and the 3D, normal, boundary
 # and aligned metrics' parity.
 hdc_add_gtest(metrics_python_tests
   SOURCES python_parity_test.cpp geometry_parity_test.cpp
-  LIBS hdc_metrics nlohmann_json::nlohmann_json
+  LIBS hdc_metrics hdc_runs nlohmann_json::nlohmann_json
   LABELS python)
 
 # Throughput benchmark (frames/s on synthetic TransCG data); compare with
@@ -17,5 +17,5 @@ hdc_add_gtest(metrics_python_tests
 if(HDC_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_executable(bench_metrics bench_metrics.cpp)
-  target_link_libraries(bench_metrics PRIVATE hdc_metrics hdc_io benchmark::benchmark)
+  target_link_libraries(bench_metrics PRIVATE hdc_metrics hdc_runs hdc_io benchmark::benchmark)
 endif()

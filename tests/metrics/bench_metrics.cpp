@@ -11,7 +11,7 @@
 //   BM_DecodePart/{0,1,2,3}  one file of a frame: RGB, raw depth, GT depth, mask
 //   BM_DecodeFrame/{0,1}     a whole frame without RGB (scoring-only runs) / with RGB
 //   BM_PrepareAndScore       nearest resize to 320x240, protocol rules, scoring (method `raw`)
-//   BM_ScoringLoop/threads   metrics::evaluate with `raw` (RGB not decoded), 1 and 2 threads;
+//   BM_ScoringLoop/threads   runs::evaluate with `raw` (RGB not decoded), 1 and 2 threads;
 //                            counters: frames_per_cpu_s, frames_per_wall_s, python_frames_per_cpu_s
 //                            (the Python helper's figure, measured once before), per_core_ratio
 #include <benchmark/benchmark.h>
@@ -29,11 +29,11 @@
 #include "io/dataset.h"
 #include "io/image.h"
 #include "io/synth.h"
-#include "metrics/evaluation.h"
 #include "metrics/frame_metrics.h"
-#include "metrics/predictor.h"
 #include "metrics/protocol.h"
 #include "metrics/scoring_reference.h"
+#include "runs/evaluation.h"
+#include "runs/predictor.h"
 
 namespace {
 
@@ -171,7 +171,7 @@ void BM_PrepareAndScore(benchmark::State& state) {
   for (std::size_t i = 0; i < std::min<std::size_t>(ds.size(), 8); ++i)
     frames.push_back(ds.load(i, {.rgb = false}));
   const metrics::Protocol p = metrics::make_protocol("transcg");
-  const auto raw = metrics::make_raw_predictor();
+  const auto raw = runs::make_raw_predictor();
   std::size_t i = 0;
   for (auto _ : state) {
     const io::Frame& f = frames[i++ % frames.size()];
@@ -190,15 +190,15 @@ BENCHMARK(BM_PrepareAndScore)->Unit(benchmark::kMicrosecond);
 void BM_ScoringLoop(benchmark::State& state) {
   const io::Dataset& ds = dataset();
   const double python = python_frames_per_cpu_second();
-  std::vector<std::unique_ptr<metrics::Predictor>> methods;
-  methods.push_back(metrics::make_raw_predictor());
-  metrics::EvaluationOptions o;
+  std::vector<std::unique_ptr<runs::Predictor>> methods;
+  methods.push_back(runs::make_raw_predictor());
+  runs::EvaluationOptions o;
   o.protocol = metrics::make_protocol("transcg");
   o.threads = static_cast<int>(state.range(0));
   const double cpu_start = process_cpu_seconds();
   const auto wall_start = std::chrono::steady_clock::now();
   for (auto _ : state) {
-    metrics::EvaluationResult r = metrics::evaluate(ds, methods, o);
+    runs::EvaluationResult r = runs::evaluate(ds, methods, o);
     benchmark::DoNotOptimize(r.methods.front().summary.frames);
   }
   const double cpu = process_cpu_seconds() - cpu_start;

@@ -1,6 +1,6 @@
 // The evaluation loop and the OUTDIR writers on an in-memory dataset: determinism across thread
 // counts, error policy, exclusion, empty masks, invalid predictions, shard merging.
-#include "metrics/evaluation.h"
+#include "runs/evaluation.h"
 
 #include <gtest/gtest.h>
 
@@ -13,11 +13,11 @@
 
 #include "io/error.h"
 #include "metrics/error.h"
-#include "metrics/output_writer.h"
-#include "metrics/summary.h"
+#include "runs/output_writer.h"
+#include "runs/summary.h"
 #include "support/test_support.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 // Frames at 640x480 with a GT ramp, a rectangular object, raw depth with holes. Frame 3 has an
@@ -374,4 +374,4 @@ TEST(SummaryJson, MalformedFieldsAreNamed) {
 }
 
 }  // namespace
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -6,12 +6,12 @@
 
 #include "io/error.h"
 #include "metrics/error.h"
-#include "metrics/evaluation.h"
 #include "metrics/protocol.h"
 #include "metrics/scoring_reference.h"
+#include "runs/evaluation.h"
 #include "support/test_support.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 std::string shape_error(cv::Size prediction, cv::Size frame, const Protocol& p) {
@@ -57,4 +57,4 @@ TEST(FrameList, NonUtf8LineIsAClearError) {
 }
 
 }  // namespace
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -6,10 +6,10 @@
 
 #include "io/frame.h"
 #include "io/input_fingerprint.h"
-#include "metrics/run_journal.h"
+#include "runs/run_journal.h"
 #include "support/test_support.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 namespace fs = std::filesystem;
@@ -74,4 +74,4 @@ TEST(RunJournalInputs, ChangedInputFilesAreScoredAgain) {
 }
 
 }  // namespace
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -1,4 +1,4 @@
-// The dataset part of run.json (metrics/run_record.h) and the default protocol, as the reader
+// The dataset part of run.json (runs/run_record.h) and the default protocol, as the reader
 // registry (io/dataset_registry.h) decides them: a reader's defaults are recorded, the fields of
 // options a reader does not take keep the values earlier runs recorded, and they read back
 // unset so that the selection opens again.
@@ -9,9 +9,9 @@
 #include "io/dataset_registry.h"
 #include "metrics/error.h"
 #include "metrics/protocol.h"
-#include "metrics/run_record.h"
+#include "runs/run_record.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 using nlohmann::json;
@@ -71,4 +71,4 @@ TEST(RunRecordDataset, DefaultProtocolsComeFromTheRegistry) {
 }
 
 }  // namespace
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -231,6 +231,20 @@ TEST(WeightsFile, NonFloatTensor) {
   EXPECT_CONTAINS(load_error(f.path()), "'/tensors/final.3.bias' is not floating point");
 }
 
+// The header (arch, options) is read without a tensor: a file whose tensors are unusable still
+// says what it is, as ablate's label check needs.
+TEST(WeightsFile, HeaderIsReadWithoutLoadingTensors) {
+  hdc::test::TempDir dir;
+  EditableCopy f(dir, kTdc);
+  f.remove("/tensors/final.3.bias");
+  f.add_int("/tensors/final.3.bias", 1);
+  f.close();
+  const hdc::model::WeightsHeader header = hdc::model::read_weights_header(f.path());
+  EXPECT_EQ(header.arch, "tdcnet");
+  EXPECT_EQ(header.config.at("embed_dim"), 8);
+  EXPECT_CONTAINS(load_error(f.path()), "is not floating point");
+}
+
 TEST(WeightsFile, RecomputedBuffersAreIgnored) {
   hdc::test::TempDir dir;
   EditableCopy f(dir, kTdc);

@@ -1,4 +1,4 @@
-#include "metrics/run_journal.h"
+#include "runs/run_journal.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -12,9 +12,9 @@
 #include "io/error.h"
 #include "io/prediction_store.h"
 #include "metrics/error.h"
-#include "metrics/run_record.h"
+#include "runs/run_record.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace fs = std::filesystem;
 namespace {
 
@@ -293,4 +293,4 @@ void RunJournal::close() {
   if (ec) throw io::IoError(partial_.string(), "cannot remove: " + ec.message());
 }
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

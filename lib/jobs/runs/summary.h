@@ -1,5 +1,5 @@
 // summary.json as one type: what an evaluation's OUTDIR says about its results (docs/formats.md).
-// The OUTDIR writer (metrics/output_writer.h) writes to_json(make_summary(...)); the reports read
+// The OUTDIR writer (runs/output_writer.h) writes to_json(make_summary(...)); the reports read
 // it back with summary_from_json (reports/eval_run.h), or take make_summary's value directly
 // when the report is written by the job that scored the frames.
 #pragma once
@@ -13,10 +13,13 @@
 #include <nlohmann/json.hpp>
 
 #include "metrics/accumulator.h"
-#include "metrics/evaluation.h"
-#include "metrics/provenance.h"
+#include "runs/evaluation.h"
+#include "runs/provenance.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
+
+// The run engine works in lib/metrics' terms (protocols, per-frame metrics, accumulators).
+using namespace hdc::metrics;
 
 // One method of summary.json ("methods" {NAME: ...}).
 struct SummaryMethod {
@@ -67,4 +70,4 @@ nlohmann::json to_json(const Summary& summary);
 // number".
 Summary summary_from_json(const nlohmann::json& json, const std::string& where);
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -8,14 +8,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include "metrics/evaluation.h"
-#include "metrics/provenance.h"
-#include "metrics/summary.h"
+#include "runs/evaluation.h"
+#include "runs/provenance.h"
+#include "runs/summary.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
+
+// The run engine works in lib/metrics' terms (protocols, per-frame metrics, accumulators).
+using namespace hdc::metrics;
 
 // summary.json as a JSON value: to_json(make_summary(result, provenance)); its keys are the
-// fields of metrics::Summary (metrics/summary.h, docs/formats.md).
+// fields of runs::Summary (runs/summary.h, docs/formats.md).
 nlohmann::json summary_json(const EvaluationResult& result, const Provenance& provenance);
 
 // per_frame.csv: `method,frame_id,pixels,rmse,rel,mae,d105,d110,d125`, one row per scored
@@ -35,4 +38,4 @@ void write_evaluation_outputs(const EvaluationResult& result, const Provenance& 
 // Formats a double with enough digits to round-trip (%.17g).
 std::string format_number(double value);
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -1,4 +1,4 @@
-#include "cli/evaluation_run.h"
+#include "cli/evaluation_options.h"
 
 #include <cstdio>
 #include <iostream>
@@ -12,8 +12,8 @@
 #endif
 #include "jobs/command_line.h"
 #include "jobs/evaluation_run.h"
-#include "metrics/evaluation.h"
 #include "metrics/protocol.h"
+#include "runs/evaluation.h"
 
 namespace hdc::cli {
 namespace fs = std::filesystem;
@@ -27,7 +27,7 @@ std::string cell(const std::optional<metrics::MetricValues>& v, double metrics::
   return buffer;
 }
 
-void print_summary(const metrics::EvaluationResult& result, std::ostream& out) {
+void print_summary(const runs::EvaluationResult& result, std::ostream& out) {
   out << "protocol " << result.protocol.name << " (" << result.protocol.description
       << "; empty-mask rule " << metrics::empty_mask_rule_name(result.protocol.empty_mask) << "), "
       << result.frames.size() << " frames";
@@ -181,8 +181,11 @@ jobs::EvaluationRunOptions job_options(const EvaluationArgs& args,
   jobs::EvaluationRunOptions o;
   o.dataset = args.dataset;
   o.protocol = args.protocol;
-  o.overrides = metrics::ProtocolOverrides{args.min_depth,  args.max_depth,    args.compat,
-                                           args.empty_mask, args.failed_frame, args.rgb_input};
+  // CLI11 leaves an option not given at its default, -1: "not given".
+  const auto given = [](double v) { return v == -1.0 ? std::nullopt : std::optional<double>(v); };
+  o.overrides =
+      metrics::ProtocolOverrides{given(args.min_depth), given(args.max_depth), args.compat,
+                                 args.empty_mask,       args.failed_frame,     args.rgb_input};
   o.models = models;
   for (const std::string& spec : args.predictions)
     o.predictions.push_back(split_assignment(spec, "--pred"));
@@ -215,7 +218,7 @@ void run_evaluation_job(jobs::EvaluationRunOptions options, const EvaluationJob&
   ProgressMeter meter("hdc-eval");
   options.command = jobs::process_command_line();
   options.progress_interval_seconds = meter.interval_seconds();
-  options.progress = [&meter](const metrics::EvaluationProgress& p) { meter.update(p); };
+  options.progress = [&meter](const runs::EvaluationProgress& p) { meter.update(p); };
   options.progress_done = [&meter] { meter.finish(); };
   options.notice = [](const std::string& text) { std::cerr << "hdc-eval: " << text << "\n"; };
   const jobs::EvaluationRunResult run = job(options);

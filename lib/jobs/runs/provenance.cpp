@@ -1,8 +1,8 @@
-#include "metrics/provenance.h"
+#include "runs/provenance.h"
 
 #include <ctime>
 
-namespace hdc::metrics {
+namespace hdc::runs {
 
 std::string utc_timestamp() {
   const std::time_t now = std::time(nullptr);
@@ -86,4 +86,4 @@ nlohmann::json to_json(const Provenance& p) {
           {"weights", to_json(p.weights)}};
 }
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

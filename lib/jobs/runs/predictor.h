@@ -11,7 +11,10 @@
 #include "metrics/protocol.h"
 #include "metrics/scoring_reference.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
+
+// The run engine works in lib/metrics' terms (protocols, per-frame metrics, accumulators).
+using namespace hdc::metrics;
 
 class Predictor {
  public:
@@ -54,4 +57,4 @@ std::unique_ptr<Predictor> make_raw_predictor(std::string name = "raw");
 inline constexpr double kInpaintRadius = 5.0;
 std::unique_ptr<Predictor> make_inpaint_predictor(std::string name = "inpaint");
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -1,4 +1,4 @@
-#include "metrics/run_record.h"
+#include "runs/run_record.h"
 
 #include <algorithm>
 
@@ -6,55 +6,8 @@
 #include "io/dataset_registry.h"
 #include "metrics/error.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace fs = std::filesystem;
-
-Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrides) {
-  Protocol p = make_protocol(name);
-  const bool transcg_like = p.gt_max_depth > 0.0;
-  if (overrides.min_depth >= 0.0) {
-    p.input_min_depth = overrides.min_depth;
-    if (transcg_like) p.gt_min_depth = overrides.min_depth;
-  }
-  if (overrides.max_depth >= 0.0) {
-    p.input_max_depth = overrides.max_depth;
-    if (transcg_like) p.gt_max_depth = overrides.max_depth;
-  }
-  if (overrides.compat) {
-    if (!overrides.empty_mask.empty() && overrides.empty_mask != "zero-error-full-delta")
-      throw MetricsError("--compat means --empty-mask zero-error-full-delta; --empty-mask " +
-                         overrides.empty_mask + " contradicts it");
-    p.empty_mask = EmptyMaskRule::kZeroErrorFullDelta;
-  }
-  if (!overrides.empty_mask.empty()) p.empty_mask = parse_empty_mask_rule(overrides.empty_mask);
-  if (!overrides.failed_frame.empty())
-    p.failed_frame = parse_failed_frame_rule(overrides.failed_frame);
-  if (!overrides.rgb_input.empty()) p.rgb_input = parse_rgb_input(overrides.rgb_input);
-  validate(p);
-  return p;
-}
-
-void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset) {
-  // The frame set is in subsets: it means something only to a reader that takes them.
-  const io::DatasetReaderInfo* reader = io::dataset_reader(dataset.dataset);
-  const bool takes_subsets = reader && io::find_option(*reader, io::DatasetOption::kSubsets);
-  if (!protocol.frame_set.empty()) {
-    if (reader && !takes_subsets)
-      throw MetricsError("protocol " + protocol.name +
-                         " defines its frame set as --subset values; the " + reader->name +
-                         " reader takes no --subset option");
-    if (dataset.subsets.empty()) {
-      dataset.subsets = protocol.frame_set;
-    } else if (std::set<std::string>(dataset.subsets.begin(), dataset.subsets.end()) !=
-               std::set<std::string>(protocol.frame_set.begin(), protocol.frame_set.end())) {
-      throw MetricsError("protocol " + protocol.name +
-                         " defines its frame set; --subset disagrees with it");
-    }
-  } else if (takes_subsets) {
-    protocol.frame_set =
-        dataset.subsets.empty() ? std::vector<std::string>{"all"} : dataset.subsets;
-  }
-}
 
 namespace {
 
@@ -64,8 +17,8 @@ namespace {
 constexpr char kSplitNotTaken[] = "test";
 constexpr char kCameraNotTaken[] = "both";
 
-// The inverse of dataset_selection_json: the options a known reader does not take are left unset, so
-// that the selection opens again (merge). An unknown reader's options are kept as recorded.
+// The inverse of dataset_selection_json: the options a known reader does not take are left unset,
+// so that the selection opens again (merge). An unknown reader's options are kept as recorded.
 io::DatasetOptions dataset_from_json(const nlohmann::json& d) {
   io::DatasetOptions o;
   o.dataset = d.at("name").get<std::string>();
@@ -228,4 +181,4 @@ RunDescription read_run_description(const fs::path& out_dir) {
   return run_description_from_json(j, file.string());
 }
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -1,11 +1,11 @@
-#include "metrics/predictor.h"
+#include "runs/predictor.h"
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/photo.hpp>
 
 #include "metrics/error.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 class StorePredictor final : public Predictor {
@@ -88,4 +88,4 @@ std::unique_ptr<Predictor> make_inpaint_predictor(std::string name) {
   return std::make_unique<InpaintPredictor>(std::move(name));
 }
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

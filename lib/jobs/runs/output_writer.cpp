@@ -1,4 +1,4 @@
-#include "metrics/output_writer.h"
+#include "runs/output_writer.h"
 
 #include <cstdio>
 
@@ -6,7 +6,7 @@
 #include "io/atomic_file.h"
 #include "metrics/metric_keys.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 using core::csv_field;
@@ -115,4 +115,4 @@ void write_evaluation_outputs(const EvaluationResult& result, const Provenance& 
                             summary_json(result, provenance).dump(2) + "\n");
 }
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -16,32 +16,15 @@
 #include <nlohmann/json.hpp>
 
 #include "io/dataset.h"
-#include "metrics/evaluation.h"
 #include "metrics/frame_results.h"
 #include "metrics/protocol.h"
-#include "metrics/provenance.h"
+#include "runs/evaluation.h"
+#include "runs/provenance.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 
-// The main job's protocol options on top of a named protocol: a depth range (< 0: the protocol's
-// default; TransCG-like protocols, which range-limit the GT, apply it to GT and input, the
-// others to the input only) and the official empty-mask behaviour. Validated; throws
-// MetricsError.
-struct ProtocolOverrides {
-  double min_depth = -1.0;
-  double max_depth = -1.0;
-  bool compat = false;     // = empty_mask "zero-error-full-delta" (an error if empty_mask differs)
-  std::string empty_mask;  // EmptyMaskRule name; empty: the preset's
-  std::string failed_frame;  // FailedFrameRule name; empty: the preset's
-  std::string rgb_input;     // RgbInput name; empty: the preset's
-};
-Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrides);
-
-// A protocol that names its frame set (the ClearGrasp real protocols) selects it as the
-// dataset's subsets; subsets given explicitly must agree, and a reader that takes no subsets
-// cannot run it (MetricsError otherwise). Another protocol on a reader that takes subsets
-// (cleargrasp) records them (or "all") in protocol.frame_set.
-void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset);
+// The run engine works in lib/metrics' terms (protocols, per-frame metrics, accumulators).
+using namespace hdc::metrics;
 
 // One evaluated method as run.json names it.
 struct RunMethod {
@@ -120,4 +103,4 @@ void write_run_record(const std::filesystem::path& out_dir, std::vector<const Fr
 // Reads OUTDIR/run.json. Throws io::IoError (missing, unreadable) or MetricsError (malformed).
 RunDescription read_run_description(const std::filesystem::path& out_dir);
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -1,4 +1,4 @@
-#include "metrics/evaluation.h"
+#include "runs/evaluation.h"
 
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
@@ -17,7 +17,7 @@
 #include "io/path_checks.h"
 #include "metrics/error.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 // Everything the parallel stage produces for one frame, handed to the ordered stage.
@@ -136,8 +136,18 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
 
 MethodResult empty_method_result(std::string name, std::string kind, std::string source,
                                  const Protocol& protocol) {
-  return MethodResult{std::move(name), std::move(kind), std::move(source), {}, {},
-                      DatasetAccumulator(protocol), {}, {}, 0, false, {}, {}};
+  return MethodResult{std::move(name),
+                      std::move(kind),
+                      std::move(source),
+                      {},
+                      {},
+                      DatasetAccumulator(protocol),
+                      {},
+                      {},
+                      0,
+                      false,
+                      {},
+                      {}};
 }
 
 EvaluationResult evaluate(const io::Dataset& dataset,
@@ -347,4 +357,4 @@ EvaluationResult evaluate(const io::Dataset& dataset,
   return result;
 }
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -1,4 +1,4 @@
-#include "metrics/summary.h"
+#include "runs/summary.h"
 
 #include <cmath>
 #include <limits>
@@ -7,7 +7,7 @@
 #include "metrics/error.h"
 #include "metrics/metric_keys.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -178,8 +178,8 @@ std::string units_warning(const MethodResult& r) {
   if (j.is_null()) return "";
   std::size_t scored = 0;
   for (const FrameOutcome& f : r.frames) scored += f.scored ? 1 : 0;
-  return "method " + r.name + ": the predictions of " + std::to_string(j["frames"].get<std::uint64_t>()) +
-         " of " + std::to_string(scored) +
+  return "method " + r.name + ": the predictions of " +
+         std::to_string(j["frames"].get<std::uint64_t>()) + " of " + std::to_string(scored) +
          " scored frame(s) look like the wrong depth unit (first " + r.units_first_frame + ": " +
          j["likely_cause"].get<std::string>() +
          "); the metrics are as scored, nothing was converted (summary.json: units_check)";
@@ -296,4 +296,4 @@ Summary summary_from_json(const nlohmann::json& j, const std::string& where) {
   return s;
 }
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

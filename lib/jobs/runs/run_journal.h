@@ -20,9 +20,12 @@
 #include <opencv2/core.hpp>
 
 #include "metrics/frame_results.h"
-#include "metrics/run_record.h"
+#include "runs/run_record.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
+
+// The run engine works in lib/metrics' terms (protocols, per-frame metrics, accumulators).
+using namespace hdc::metrics;
 
 struct RunJournalOptions {
   std::size_t methods = 0;                // method count of every frame's results
@@ -101,4 +104,4 @@ std::string fingerprint_difference(const nlohmann::json& a, const nlohmann::json
 std::vector<FrameResults> read_frame_scores(const std::filesystem::path& path, std::size_t methods,
                                             std::size_t bins);
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

@@ -19,10 +19,13 @@
 #include "metrics/extra_metrics.h"
 #include "metrics/frame_metrics.h"
 #include "metrics/frame_results.h"
-#include "metrics/predictor.h"
 #include "metrics/protocol.h"
+#include "runs/predictor.h"
 
-namespace hdc::metrics {
+namespace hdc::runs {
+
+// The run engine works in lib/metrics' terms (protocols, per-frame metrics, accumulators).
+using namespace hdc::metrics;
 
 struct EvaluationProgress {
   std::size_t done = 0;    // frames finished (all methods), reused ones included
@@ -136,4 +139,4 @@ void aggregate_frames(EvaluationResult& result, std::vector<FrameResults> frames
 // are ignored, surrounding whitespace trimmed. Throws io::IoError naming the file.
 std::set<std::string> read_frame_list(const std::filesystem::path& path);
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs

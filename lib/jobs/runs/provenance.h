@@ -6,7 +6,10 @@
 
 #include <nlohmann/json.hpp>
 
-namespace hdc::metrics {
+namespace hdc::runs {
+
+// The run engine works in lib/metrics' terms (protocols, per-frame metrics, accumulators).
+using namespace hdc::metrics;
 
 struct WeightsProvenance {
   std::string file;
@@ -44,4 +47,4 @@ MethodWeights method_weights_from_json(const nlohmann::json& json);
 // weights_provenance_from_json. Throws nlohmann::json::exception on a field of the wrong type.
 Provenance provenance_from_json(const nlohmann::json& json);
 
-}  // namespace hdc::metrics
+}  // namespace hdc::runs
