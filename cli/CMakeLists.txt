@@ -10,6 +10,7 @@ add_executable(hdc-eval
   evaluation_options.cpp
   dataset_options.cpp
   progress_meter.cpp
+  number_options.cpp
   merge_command.cpp
   ablate_command.cpp
   compare_command.cpp

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/number_options.h"
 #include "jobs/report_run.h"
 #include "reports/error.h"
 #include "reports/report.h"
@@ -43,7 +44,8 @@ void add_report_command(CLI::App& app) {
       ->check(CLI::Range(10, 1000000))
       ->capture_default_str();
   cmd->add_option("--seed", options->seed, "bootstrap seed (std::mt19937_64)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(unsigned_integer());
   cmd->add_option("--pair", options->pairs,
                   "A,B: paired difference A - B (repeatable; default: every pair of methods)");
   cmd->add_option("--out", options->out, "report folder (created if missing)")->required();

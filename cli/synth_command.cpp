@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "cli/commands.h"
+#include "cli/number_options.h"
 #include "io/synth.h"
 
 namespace hdc::cli {
@@ -46,7 +47,8 @@ void add_synth_command(CLI::App& app) {
       ->check(CLI::IsMember({"transcg", "cleargrasp"}));
   cmd->add_option("--out", args->out, "Output folder (created; must be empty)")->required();
   cmd->add_option("--seed", args->options.seed, "Random seed (output is deterministic for it)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(unsigned_integer());
   cmd->add_option("--scenes", args->scenes,
                   "TransCG: scenes (default 3); ClearGrasp: scenes per subset folder (default 1)")
       ->check(CLI::Range(1, 1000));

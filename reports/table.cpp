@@ -34,14 +34,17 @@ std::string measured_source(const EvalRun& run, const MethodSummary& m) {
   return source;
 }
 
-// Runs grouped by (dataset, protocol): each group is one measured block.
+// Runs grouped by (dataset, protocol, frames): each group is one measured block.
 std::vector<std::vector<const EvalRun*>> group_runs(const std::vector<EvalRun>& runs) {
   std::vector<std::vector<const EvalRun*>> groups;
   for (const auto& run : runs) {
     bool placed = false;
     for (auto& group : groups) {
+      // Best values are ranked within a block: only rows over the same frames compare.
       if (group.front()->dataset() == run.dataset() &&
-          group.front()->protocol() == run.protocol()) {
+          group.front()->protocol() == run.protocol() &&
+          group.front()->summary.frames_total == run.summary.frames_total &&
+          group.front()->summary.frames_selected == run.summary.frames_selected) {
         group.push_back(&run);
         placed = true;
         break;
@@ -54,9 +57,9 @@ std::vector<std::vector<const EvalRun*>> group_runs(const std::vector<EvalRun>& 
 
 std::string group_note(const std::vector<const EvalRun*>& group, bool several) {
   const EvalRun& first = *group.front();
-  std::string note = several
-                         ? "Measured block (" + first.dataset() + ", " + first.protocol_name() + ")"
-                         : "Measured rows";
+  std::string note = several ? "Measured block (" + first.dataset() + ", " + first.protocol_name() +
+                                   ", " + std::to_string(first.summary.frames_total) + " frames)"
+                             : "Measured rows";
   note +=
       ": dataset " + first.dataset() + ", protocol " + describe_protocol(first.protocol()) + ".";
   return note;
@@ -76,9 +79,10 @@ std::string frames_note(const EvalRun& run, const MethodSummary& m, bool name_ru
 TableSection measured_section(const EvalRun& first, bool several) {
   TableSection section;
   section.origin = RowOrigin::Measured;
-  section.title =
-      several ? "Measured (hdc-eval): " + first.dataset() + ", protocol " + first.protocol_name()
-              : "Measured (hdc-eval)";
+  section.title = several ? "Measured (hdc-eval): " + first.dataset() + ", protocol " +
+                                first.protocol_name() + ", " +
+                                std::to_string(first.summary.frames_total) + " frames"
+                          : "Measured (hdc-eval)";
   return section;
 }
 

@@ -1,7 +1,9 @@
 #include "model/model.h"
 
 #include <omp.h>
+#include <sys/resource.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <new>
@@ -18,17 +20,64 @@
 namespace hdc::model {
 namespace {
 
-// MemAvailable from /proc/meminfo, in bytes; 0 where the system does not say.
-std::int64_t available_memory() {
-  std::ifstream in("/proc/meminfo");
-  std::string key;
-  std::int64_t kb = 0;
-  std::string unit;
-  while (in >> key >> kb) {
-    std::getline(in, unit);
-    if (key == "MemAvailable:") return kb * 1024;
+// Bytes from the first line of `file` ("max" or unreadable: -1).
+std::int64_t read_bytes(const std::string& file) {
+  std::ifstream in(file);
+  std::string text;
+  if (!(in >> text) || text == "max") return -1;
+  try {
+    return std::stoll(text);
+  } catch (const std::exception&) {
+    return -1;
   }
-  return 0;
+}
+
+// A value of /proc/<file> ("MemAvailable:", "VmSize:"), in bytes; -1 where it does not say.
+std::int64_t proc_kilobytes(const std::string& file, const std::string& wanted) {
+  std::ifstream in(file);
+  std::string key, unit;
+  std::int64_t kb = 0;
+  while (in >> key) {
+    if (key == wanted && in >> kb) return kb * 1024;
+    std::getline(in, unit);
+  }
+  return -1;
+}
+
+// What a forward pass may use, and which limit says so: the system's available memory, the
+// address-space limit (ulimit -v) less what the process maps already, or the cgroup's
+// memory.max less its use, whichever is least. A message about running out names that limit.
+struct MemoryBudget {
+  std::int64_t bytes = 0;  // 0: nothing known
+  std::string limit;
+};
+
+MemoryBudget memory_budget() {
+  MemoryBudget b;
+  const auto consider = [&b](std::int64_t bytes, std::string limit) {
+    if (bytes < 0) return;
+    if (b.bytes == 0 || bytes < b.bytes) b = {std::max<std::int64_t>(bytes, 1), std::move(limit)};
+  };
+  consider(proc_kilobytes("/proc/meminfo", "MemAvailable:"), "the system's available memory");
+  rlimit as{};
+  if (::getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY) {
+    const std::int64_t mapped =
+        std::max<std::int64_t>(proc_kilobytes("/proc/self/status", "VmSize:"), 0);
+    consider(static_cast<std::int64_t>(as.rlim_cur) - mapped,
+             "the address-space limit RLIMIT_AS (ulimit -v " +
+                 std::to_string(static_cast<long long>(as.rlim_cur / 1024)) + ")");
+  }
+  // cgroup v2: "0::/path" in /proc/self/cgroup.
+  std::ifstream cgroup("/proc/self/cgroup");
+  for (std::string line; std::getline(cgroup, line);) {
+    if (line.rfind("0::", 0) != 0) continue;
+    const std::string dir = "/sys/fs/cgroup" + line.substr(3);
+    const std::int64_t max = read_bytes(dir + "/memory.max");
+    const std::int64_t current = read_bytes(dir + "/memory.current");
+    if (max > 0 && current >= 0)
+      consider(max - current, "the cgroup memory limit (" + dir + "/memory.max)");
+  }
+  return b;
 }
 
 std::string megabytes(double bytes) {
@@ -143,8 +192,9 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats
   for (std::int64_t i = 0; i < depth.size(); ++i)
     if (!std::isfinite(depth[i])) depth[i] = 0.0f;  // NaN/inf = no depth, like 0
   Tensor out;
+  const MemoryBudget budget = options_.memory_limit > 0 ? MemoryBudget{} : memory_budget();
   const std::int64_t limit =
-      options_.memory_limit > 0 ? options_.memory_limit : (plan_memory_ ? available_memory() : 0);
+      options_.memory_limit > 0 ? options_.memory_limit : (plan_memory_ ? budget.bytes : 0);
   const std::string size = std::to_string(w) + "x" + std::to_string(h);
   // 0 = all cores, at most kMaxThreads of them.
   const int threads = options_.threads == 0 && omp_get_max_threads() > RunOptions::kMaxThreads
@@ -168,11 +218,15 @@ Tensor Model::forward(const Tensor& rgb_in, const Tensor& depth_in, ForwardStats
                      megabytes(static_cast<double>(e.needed)) + " of memory, " +
                      (options_.memory_limit > 0 ? "above the limit of " : "and only ") +
                      megabytes(static_cast<double>(e.limit)) +
-                     (options_.memory_limit > 0 ? "" : " is available"));
+                     (options_.memory_limit > 0 ? "" : " is left under " + budget.limit));
   } catch (const std::bad_alloc&) {
     throw ModelError(
         "input " + size + ": out of memory during the forward pass" +
-        (limit > 0 ? " (" + megabytes(static_cast<double>(limit)) + " available)" : std::string()));
+        (options_.memory_limit > 0
+             ? " (limit " + megabytes(static_cast<double>(limit)) + ")"
+             : (budget.bytes > 0 ? " (" + megabytes(static_cast<double>(budget.bytes)) +
+                                       " was left under " + budget.limit + ")"
+                                 : std::string())));
   }
   return out.reshaped({1, h, w});
 }

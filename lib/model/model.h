@@ -32,9 +32,11 @@ struct RunOptions {
   static constexpr int kMaxThreads = 1024;  // as the main job caps --threads
   // 1..kMaxThreads, or 0 = all cores (at most kMaxThreads).
   int threads = 0;
-  // The most bytes a pass's planned buffers may hold at once; 0 = the memory the system has
-  // available when an input size is first planned (MemAvailable). An input that needs more is
-  // a ModelError instead of std::bad_alloc or the out-of-memory killer.
+  // The most bytes a pass's planned buffers may hold at once; 0 = what is left when an input size
+  // is first planned: the least of the system's available memory (MemAvailable), the
+  // address-space limit (RLIMIT_AS, ulimit -v) less what the process maps and the cgroup's
+  // memory.max less its use. An input that needs more is a ModelError naming that limit
+  // instead of std::bad_alloc or the out-of-memory killer.
   std::int64_t memory_limit = 0;
   bool is_valid(std::string* error) const;
 };

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <vector>
 
 #include "io/npy.h"
 #include "support/test_support.h"
@@ -97,6 +98,51 @@ TEST(MainJob, NonUtf8OutdirIsRefusedBeforeScoring) {
   EXPECT_TRUE(contains(log, "out-\\xFF")) << log;
   EXPECT_FALSE(contains(log, "json")) << log;
   EXPECT_FALSE(fs::exists(out));  // refused before anything was created or scored
+}
+
+// An unsigned option given a sign or beyond 2^64 - 1 is refused, not wrapped or saturated.
+TEST(NumberOptions, SeedsThatAreNotWholeNumbersAreRefused) {
+  TempDir dir;
+  std::string log;
+  for (const char* seed : {"-1", "99999999999999999999", "+3", "1e3"}) {
+    EXPECT_NE(
+        run_command(exe() + " synth --layout transcg --seed " + seed + " --out " + q(dir / "s"),
+                    &log),
+        0)
+        << seed;
+    EXPECT_TRUE(contains(log, "--seed")) << seed << ": " << log;
+    EXPECT_FALSE(fs::exists(dir / "s")) << seed;
+  }
+  EXPECT_EQ(run_command(exe() +
+                            " synth --layout transcg --scenes 1 --perspectives 1 --width 64 "
+                            "--height 48 --seed 18446744073709551615 --out " +
+                            q(dir / "s"),
+                        &log),
+            0)
+      << log;
+}
+
+// Out of memory under `ulimit -v`: the message names that limit, not the system's memory.
+TEST(MemoryLimits, RunningOutUnderUlimitNamesTheLimit) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves its shadow memory beyond any ulimit -v";
+#else
+  TempDir dir;
+  std::vector<float> rgb(3 * 2048 * 2048, 0.5f), depth(2048 * 2048, 0.8f);
+  hdc::io::write_npy(dir / "rgb.npy", {3, 2048, 2048}, rgb.data());
+  hdc::io::write_npy(dir / "depth.npy", {2048, 2048}, depth.data());
+  const fs::path weights =
+      hdc::test::source_dir() / "tests" / "model" / "golden" / "hdcnet-smfm0-btmfm0-240x320.h5";
+  std::string log;
+  EXPECT_EQ(run_command("ulimit -v 900000; exec " + exe() + " run-model --weights " + q(weights) +
+                            " --rgb " + q(dir / "rgb.npy") + " --depth " + q(dir / "depth.npy") +
+                            " --out " + q(dir / "p.npy") + " --threads 1",
+                        &log),
+            1)
+      << log;
+  EXPECT_TRUE(contains(log, "RLIMIT_AS (ulimit -v 900000)")) << log;
+  EXPECT_FALSE(contains(log, "available)")) << log;
+#endif
 }
 
 }  // namespace

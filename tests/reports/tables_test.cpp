@@ -184,6 +184,22 @@ TEST(ReportsTables, AblationTakesOnlyFusionVariantsWithFlags) {
   EXPECT_FALSE(*t.sections[0].rows[1].btmfm);
 }
 
+// Rows over different frames are not ranked against each other: one block per frame count.
+TEST(ReportsTables, RunsOverDifferentFramesFormSeparateBlocks) {
+  EvalRun all = load_eval_run(data_dir() / "eval_a");
+  EvalRun fewer = all;
+  fewer.summary.frames_total = all.summary.frames_total - 1;
+  fewer.summary.frames_selected = all.summary.frames_selected - 1;
+  const ComparisonTable t = build_comparison_table({all, fewer}, "");
+  ASSERT_EQ(t.sections.size(), 2u);
+  EXPECT_NE(t.sections[0].title.find(std::to_string(all.summary.frames_total) + " frames"),
+            std::string::npos)
+      << t.sections[0].title;
+  EXPECT_NE(t.sections[1].title.find(std::to_string(fewer.summary.frames_total) + " frames"),
+            std::string::npos)
+      << t.sections[1].title;
+}
+
 TEST(ReportsTables, RunsWithDifferentProtocolsFormSeparateBlocks) {
   const std::vector<EvalRun> runs = {load_eval_run(data_dir() / "eval_a"),
                                      load_eval_run(data_dir() / "eval_b")};
