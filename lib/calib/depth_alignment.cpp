@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "calib/error.h"
+#include "calib/option_checks.h"
 #include "depth_fit/camera.h"
 #include "depth_fit/depth_level.h"
 #include "depth_fit/fit.h"
@@ -18,9 +19,23 @@ using depth_fit::Camera;
 using depth_fit::Pose;
 using depth_fit::PreparedFrame;
 
+std::string DepthAlignmentOptions::invalid_reason() const {
+  return first_reason({at_least("min_points", min_points, 8, "the fewest the fit solves with"),
+                       at_least("max_points", max_points, min_points,
+                                "min_points (a level could never have enough points)"),
+                       at_least("pyramid_levels", pyramid_levels, 1, "one level at least"),
+                       at_least("outer_iterations", outer_iterations, 1, "one round at least"),
+                       at_least("fine_iterations", fine_iterations, outer_iterations,
+                                "outer_iterations (the finest level gets at least as many rounds)"),
+                       positive("huber_m", huber_m), positive("gate_m", gate_m),
+                       positive("inlier_m", inlier_m)});
+}
+
 DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,
                                     const cv::Mat& mask, const io::Intrinsics& intrinsics,
                                     const DepthAlignmentOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw CalibError("depth alignment options: " + reason);
   const PreparedFrame frame = depth_fit::prepare_frame(raw_in, gt_in, mask, intrinsics, options);
   if (!frame.ready) return frame.result;
   Pose pose;

@@ -108,6 +108,11 @@ struct DepthAlignmentOptions {
   // than huber_m RMS within the directions they observe. 0 = off.
   double second_fit_reach_m = 0.05;
   DepthUnitsOptions units;  // mask_dilation_px is taken from above
+
+  // "" when the fit can run with these options, else the first field and the constraint it
+  // violates ("min_points: 3 is below 8, the fewest the fit solves with"). Nothing is clamped:
+  // align_depth_to_depth refuses invalid options (CalibError).
+  std::string invalid_reason() const;
 };
 
 struct DepthAlignment {

@@ -45,6 +45,9 @@ DepthUnits check_depth_units(const cv::Mat& raw, const cv::Mat& gt, const cv::Ma
       (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != raw.size()))) {
     throw CalibError("depth units: raw/GT must be CV_32FC1 of one size, the mask CV_8UC1 there");
   }
+  if (options.min_pixels < 1)
+    throw CalibError("depth units options: min_pixels: " + std::to_string(options.min_pixels) +
+                     " is below 1, one pixel at least");
   DepthUnits result;
   const cv::Mat usable = usable_depth_region(mask, raw.size(), options.mask_dilation_px);
   std::vector<double> log_ratio, gt_values;
@@ -62,7 +65,7 @@ DepthUnits check_depth_units(const cv::Mat& raw, const cv::Mat& gt, const cv::Ma
     }
   }
   result.pixels = static_cast<int>(log_ratio.size());
-  if (result.pixels < std::max(options.min_pixels, 1)) {
+  if (result.pixels < options.min_pixels) {
     result.reason = "only " + std::to_string(result.pixels) +
                     " pixels have depth in both raw and GT outside the mask";
     return result;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "calib/error.h"
+#include "calib/option_checks.h"
 #include "calib/solver_options.h"
 
 namespace hdc::calib {
@@ -125,9 +126,9 @@ struct GridSearch {
 // no minimum: the cost may fall further outside).
 GridSearch grid_search(const cv::Mat& field, const std::vector<cv::Point2d>& points,
                        const EdgeAlignmentOptions& options) {
-  const int r = std::max(options.search_radius_px, 1);
+  const int r = options.search_radius_px;
   GridSearch g;
-  g.limit = std::max(options.max_search_radius_px, r);
+  g.limit = options.max_search_radius_px;
   const int limit = g.limit;
   const int side = 2 * limit + 1;
   g.cost.assign(static_cast<std::size_t>(side) * side, std::numeric_limits<double>::quiet_NaN());
@@ -324,8 +325,19 @@ std::string two_decimals(double v) {
 
 }  // namespace
 
+std::string EdgeAlignmentOptions::invalid_reason() const {
+  return first_reason(
+      {at_least("search_radius_px", search_radius_px, 1, "one pixel at least"),
+       at_least("max_search_radius_px", max_search_radius_px, search_radius_px, "search_radius_px"),
+       at_least("min_points", min_points, 3, "the fewest an offset is fitted with"),
+       at_least("max_points", max_points, min_points, "min_points"),
+       positive("truncation_px", truncation_px)});
+}
+
 EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
                               const EdgeAlignmentOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw CalibError("edge alignment options: " + reason);
   if (reference.edges.type() != CV_8UC1 || moving.edges.type() != CV_8UC1 ||
       reference.edges.size() != moving.edges.size() || reference.edges.empty()) {
     throw CalibError("edge alignment: edge maps must be non-empty CV_8UC1 images of one size");
@@ -336,13 +348,14 @@ EdgeAlignment align_edge_maps(const EdgeMap& reference, const EdgeMap& moving,
   const std::vector<EdgePoint> all = edge_points(moving, margin);
   result.reference_edges = static_cast<int>(reference_points.size());
   result.moving_edges = static_cast<int>(all.size());
-  const int min_points = std::max(options.min_points, 3);
+  const int min_points = options.min_points;
   if (result.reference_edges < min_points || result.moving_edges < min_points) {
     result.reason = "too few edges: " + std::to_string(result.reference_edges) + " RGB, " +
                     std::to_string(result.moving_edges) + " depth/mask edge points";
     return result;
   }
-  const std::size_t count = std::min<std::size_t>(all.size(), std::max(options.max_points, 1));
+  const std::size_t count =
+      std::min<std::size_t>(all.size(), static_cast<std::size_t>(options.max_points));
   std::vector<cv::Point2d> points;
   points.reserve(count);
   for (std::size_t i = 0; i < count; ++i) {

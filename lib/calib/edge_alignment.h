@@ -60,6 +60,10 @@ struct EdgeAlignmentOptions {
   // applies it to rgb-to-depth only: a mask is drawn on the colour image, so its edges that
   // disagree are a distorted mask, a finding.)
   double max_offset_error_px = 0.5;
+
+  // "" when the offset fit can run with these options, else the first field and the violated
+  // constraint; align_edge_maps refuses invalid options (CalibError).
+  std::string invalid_reason() const;
 };
 
 struct EdgeAlignment {

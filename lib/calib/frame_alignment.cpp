@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "calib/error.h"
 
@@ -105,7 +106,21 @@ void apply_thresholds(FrameAlignment& a, const AlignmentThresholds& t) {
   }
 }
 
+std::string AlignmentOptions::invalid_reason() const {
+  for (const auto& [field, value] : {std::pair{"thresholds.rot_deg", thresholds.rot_deg},
+                                     {"thresholds.trans_mm", thresholds.trans_mm},
+                                     {"thresholds.scale", thresholds.scale},
+                                     {"thresholds.px", thresholds.px}})
+    if (!(std::isfinite(value) && value > 0.0))
+      return std::string(field) + ": " + std::to_string(value) + " is not a positive number";
+  if (std::string r = depth.invalid_reason(); !r.empty()) return "depth." + r;
+  if (std::string r = edges.invalid_reason(); !r.empty()) return "edges." + r;
+  return "";
+}
+
 FrameAlignment check_frame(const io::Frame& frame, const AlignmentOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw CalibError("alignment options: " + reason);
   check_sizes(frame);
   FrameAlignment a;
   a.frame_id = frame.id;

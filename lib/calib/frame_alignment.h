@@ -30,6 +30,11 @@ struct AlignmentOptions {
   EdgeAlignmentOptions edges;
   IntrinsicsCheckOptions intrinsics;
   AlignmentThresholds thresholds;
+
+  // "" when the checks can run with these options, else the first field and the constraint it
+  // violates (as Ceres' Options::IsValid), e.g. "depth.min_points: 3 is below 8, the fewest
+  // the fit solves with". Nothing is clamped: check_frame refuses invalid options.
+  std::string invalid_reason() const;
 };
 
 struct FrameAlignment {

@@ -192,6 +192,8 @@ std::string AlignmentRunOptions::invalid_reason() const {
            ": expected K/N with 1 <= K <= N";
   if (!std::isfinite(checkpoint_seconds) || checkpoint_seconds < 0.0)
     return "--checkpoint-seconds must be a number >= 0";
+  if (const std::string reason = checks.invalid_reason(); !reason.empty())
+    return "alignment option " + reason;
   return {};
 }
 

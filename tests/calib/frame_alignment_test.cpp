@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "calib/error.h"
 #include "calib/intrinsics_check.h"
 #include "tabletop_frames.h"
 
@@ -180,3 +181,24 @@ TEST(CalibFrameAlignment, InseparableScaleIsJudgedByTheDepthChange) {
 
 }  // namespace
 }  // namespace hdc::calib
+
+// Options are checked, never clamped: a bound the fit needs is named with the field.
+TEST(AlignmentOptionsCheck, OptionsOutsideTheirBoundsAreRefusedByName) {
+  hdc::calib::AlignmentOptions o;
+  EXPECT_EQ(o.invalid_reason(), "");
+  o.depth.min_points = 3;
+  EXPECT_NE(o.invalid_reason().find("depth.min_points"), std::string::npos) << o.invalid_reason();
+  o = {};
+  o.edges.search_radius_px = 0;
+  EXPECT_NE(o.invalid_reason().find("edges.search_radius_px"), std::string::npos);
+  o = {};
+  o.depth.fine_iterations = 2;
+  EXPECT_NE(o.invalid_reason().find("depth.fine_iterations"), std::string::npos);
+  o = {};
+  o.thresholds.scale = -1.0;
+  EXPECT_NE(o.invalid_reason().find("thresholds.scale"), std::string::npos);
+  hdc::io::Frame frame;
+  o = {};
+  o.depth.pyramid_levels = 0;
+  EXPECT_THROW(hdc::calib::check_frame(frame, o), hdc::calib::CalibError);
+}

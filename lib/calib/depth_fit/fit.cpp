@@ -30,7 +30,7 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
   const LevelData& finest = levels[0];
   const Gauge& gauge = frame.gauge;
   const std::vector<double>& at_start = frame.at_start;
-  const int min_points = std::max(options.min_points, 8);
+  const int min_points = options.min_points;
 
   // (3) Coarse to fine from `start` (identity unless seeded; the units factor is already
   // applied).
@@ -54,8 +54,8 @@ DepthAlignment fit_prepared(const PreparedFrame& frame, const DepthAlignmentOpti
     if (!fine && static_cast<int>(d.points.size()) < min_points) continue;
     ++result.levels;
     converged = false;
-    const int budget = fine ? std::max(options.fine_iterations, options.outer_iterations)
-                            : options.outer_iterations;
+    // fine_iterations >= outer_iterations (DepthAlignmentOptions::invalid_reason).
+    const int budget = fine ? options.fine_iterations : options.outer_iterations;
     for (int round = 0; round < budget && !converged; ++round) {
       ++result.rounds;
       const Pose previous = pose;

@@ -56,7 +56,7 @@ PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const c
   // (1) Units, before any geometry.
   DepthUnitsOptions units_options = options.units;
   units_options.mask_dilation_px = options.mask_dilation_px;
-  units_options.min_pixels = std::max(options.min_points, 8);
+  units_options.min_pixels = options.min_points;
   result.units = check_depth_units(raw_in, gt_in, mask, units_options);
   result.valid_pixels = result.units.pixels;
   result.initial_scale = result.units.ratio;
@@ -88,7 +88,7 @@ PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const c
   }
   levels[0].level.usable = usable_depth_region(mask, raw_in.size(), options.mask_dilation_px);
   levels[0].level.cam = cam;
-  while (static_cast<int>(levels.size()) < std::max(options.pyramid_levels, 1) &&
+  while (static_cast<int>(levels.size()) < options.pyramid_levels &&
          levels.back().level.cam.width / 2 >= options.min_level_width) {
     LevelData next;
     next.level = half_level(levels.back().level);
@@ -99,12 +99,12 @@ PreparedFrame prepare_frame(const cv::Mat& raw_in, const cv::Mat& gt_in, const c
                                          d.level.gt.cols);
     d.interp = std::make_unique<DepthInterpolator>(*d.grid);
     const double reach_px = reach_m > 0.0 ? pixels_at_median_depth(d.level, reach_m) : 0.0;
-    sample_points(d.level, std::max(options.max_points, 1), options.normal_bins, reach_px,
-                  sample_pose, &d.points, &d.normals);
+    sample_points(d.level, options.max_points, options.normal_bins, reach_px, sample_pose,
+                  &d.points, &d.normals);
     if (reach_m > 0.0) d.surface = gt_surface(d.level, &d == &levels.front() ? 2 : 1);
   }
   const LevelData& finest = levels[0];
-  if (static_cast<int>(finest.points.size()) < std::max(options.min_points, 8)) {
+  if (static_cast<int>(finest.points.size()) < options.min_points) {
     result.reason = "only " + std::to_string(finest.points.size()) +
                     " pixels with a GT normal have depth in both raw and GT outside the mask";
     return frame;

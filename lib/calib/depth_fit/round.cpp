@@ -98,7 +98,7 @@ Round run_round(const LevelData& d, Pose& pose, const Gauge& gauge, double gate,
     }
   }
   round.matches = static_cast<int>(matches.size());
-  if (round.matches < std::max(o.min_points, 8)) return round;
+  if (round.matches < o.min_points) return round;
 
   Subspace space;
   space.gauge = gauge;
