@@ -1,219 +1,49 @@
-// `hdc-eval bench`: times the model runner's whole forward pass on a weights file (warm-up, then
-// N timed runs) and reports median/min wall seconds, CPU seconds, the model's GFLOP as counted by
-// the layers, achieved GFLOP/s and peak resident memory; --profile adds time per layer kind.
-// The input is the same synthetic RGB-D pattern tools/bench_torch.py feeds PyTorch.
-#include <sys/resource.h>
-
-#include <algorithm>
-#include <chrono>
-#include <cmath>
-#include <fstream>
+// `hdc-eval bench`: the options of the model bench (jobs/model_bench.h) and its record printed
+// as text or JSON.
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <vector>
 
 #include "cli/commands.h"
-#include "model/buffer_pool.h"
-#include "model/model.h"
+#include "jobs/model_bench.h"
+#include "model/precision.h"
 
 namespace hdc::cli {
 namespace {
 
-struct BenchOptions {
-  std::string weights;
-  std::int64_t width = 320, height = 240;
-  int threads = 2, iters = 10, warmup = 2;
+struct BenchArgs {
+  jobs::ModelBenchOptions options;
   std::string format = "text";
   std::string precision = "fp32";
-  bool profile = false;
   bool no_memory_plan = false;
 };
 
-// rgb = 0.5 + 0.5 sin(0.05 x + 0.07 y + c); depth = 0.5 + 0.3 y/H + 0.1 cos(0.03 x) with a
-// zero hole over [H/3, H/2) x [W/3, W/2) (tools/bench_torch.py builds the same arrays).
-void bench_input(std::int64_t h, std::int64_t w, model::Tensor& rgb, model::Tensor& depth) {
-  rgb = model::Tensor::map(3, h, w);
-  depth = model::Tensor({1, h, w});
-  for (std::int64_t c = 0; c < 3; ++c)
-    for (std::int64_t y = 0; y < h; ++y)
-      for (std::int64_t x = 0; x < w; ++x)
-        rgb.at(c, y, x) = static_cast<float>(0.5 + 0.5 * std::sin(0.05 * static_cast<double>(x) +
-                                                                  0.07 * static_cast<double>(y) +
-                                                                  static_cast<double>(c)));
-  for (std::int64_t y = 0; y < h; ++y)
-    for (std::int64_t x = 0; x < w; ++x) {
-      const bool hole = y >= h / 3 && y < h / 2 && x >= w / 3 && x < w / 2;
-      depth[y * w + x] =
-          hole ? 0.0f
-               : static_cast<float>(0.5 + 0.3 * static_cast<double>(y) / static_cast<double>(h) +
-                                    0.1 * std::cos(0.03 * static_cast<double>(x)));
-    }
-}
-
-double cpu_seconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-// VmHWM of /proc/self/status: this process's peak resident memory. (getrusage's ru_maxrss also
-// counts the pre-exec image of a process started by a large parent, e.g. bench_torch.py.)
-// Minor page faults of this process so far (getrusage).
-long minor_faults() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_minflt;
-}
-
-double peak_rss_mb() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / 1024.0;  // KiB on Linux
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-void run_bench(const BenchOptions& o) {
-  const auto load_start = std::chrono::steady_clock::now();
-  model::Model m = model::Model::load(o.weights);
-  const double load_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count();
-  m.set_threads(o.threads);
-  if (o.no_memory_plan) m.set_memory_planning(false);
-  const double loaded_rss_mb = peak_rss_mb();
-  model::Tensor rgb, depth;
-  bench_input(o.height, o.width, rgb, depth);
-
-  // bf16 is measured against the float32 output of the same weights and input.
-  const model::Precision precision = model::parse_precision(o.precision);
-  model::Tensor reference;
-  if (precision != model::Precision::F32) {
-    reference = m.forward(rgb, depth);
-    m.set_precision(precision);
-  }
-
-  // The FLOP count (and, with --profile, the per-kind times of the timed runs) come from the
-  // layers themselves.
-  // The first pass at a size also plans its memory and prepares each layer for it (weight
-  // layouts, kernels): a fixed cost a run pays once, reported apart from the steady state.
-  model::ForwardStats counted;
-  const auto first_start = std::chrono::steady_clock::now();
-  const model::Tensor first = m.forward(rgb, depth, &counted);
-  const double first_pass_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - first_start).count();
-  for (int i = 1; i < o.warmup; ++i) m.forward(rgb, depth);
-
-  model::ForwardStats profile;
-  std::vector<double> wall, cpu;
-  const long faults_before = minor_faults();
-  for (int i = 0; i < o.iters; ++i) {
-    const double c0 = cpu_seconds();
-    const auto t0 = std::chrono::steady_clock::now();
-    m.forward(rgb, depth, o.profile ? &profile : nullptr);
-    wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    cpu.push_back(cpu_seconds() - c0);
-  }
-  const double faults_per_pass =
-      static_cast<double>(minor_faults() - faults_before) / static_cast<double>(o.iters);
-  const double med = median(wall), gflop = counted.total_flop() / 1e9;
-  double wall_total = 0.0;
-  for (double t : wall) wall_total += t;
-
-  nlohmann::json j;
-  j["median_s"] = med;
-  j["min_s"] = *std::min_element(wall.begin(), wall.end());
-  j["cpu_s"] = median(cpu);
-  j["times_s"] = wall;
-  j["gflop"] = gflop;
-  j["gflops_per_s"] = gflop / med;
-  j["peak_rss_mb"] = peak_rss_mb();
-  j["peak_rss_after_load_mb"] = loaded_rss_mb;
-  j["load_s"] = load_s;
-  j["first_pass_s"] = first_pass_s;
-  j["page_faults_per_pass"] = faults_per_pass;
-  {
-    const model::MemoryPlanStats ms = m.memory_stats();
-    j["arena_mb"] = static_cast<double>(ms.arena_bytes) / 1048576.0;
-    j["memory_plan"] = {{"plans", ms.plans},
-                        {"peak_live_mb", static_cast<double>(ms.peak_live_bytes) / 1048576.0},
-                        {"buffers_from_arena", ms.last_from_arena},
-                        {"buffers_from_pool", ms.last_from_pool},
-                        {"replans", ms.replans}};
-  }
-  {
-    const BufferPool::Counters pc = model::buffer_pool().counters();
-    j["pool"] = {{"system_allocs", pc.system_allocs},
-                 {"reuses", pc.reuses},
-                 {"idle_mb", pc.idle_bytes / 1048576.0}};
-  }
-  j["precision"] = model::precision_name(precision);
-  if (precision != model::Precision::F32) {
-    double worst = 0.0, total = 0.0;
-    for (std::int64_t i = 0; i < first.size(); ++i) {
-      const double d = std::fabs(static_cast<double>(first[i]) - reference[i]);
-      worst = std::max(worst, d);
-      total += d;
-    }
-    j["vs_fp32"] = {
-        {"max_abs_m", worst},
-        {"mean_abs_m", total / static_cast<double>(std::max<std::int64_t>(1, first.size()))}};
-  }
-  j["weights"] = o.weights;
-  j["arch"] = m.arch();
-  j["smfm"] = m.config().value("smfm", false);
-  j["btmfm"] = m.config().value("btmfm", false);
-  j["height"] = o.height;
-  j["width"] = o.width;
-  j["threads"] = o.threads;
-  j["iters"] = o.iters;
-  if (o.profile) {
-    nlohmann::json p = nlohmann::json::object();
-    const double per_run = 1.0 / static_cast<double>(o.iters);
-    for (const auto& [kind, s] : profile.kinds)
-      p[kind] = {{"s", s.seconds * per_run},
-                 {"share", s.seconds / wall_total},
-                 {"gflop", s.flop * per_run / 1e9},
-                 {"gflops_per_s", s.seconds > 0 ? s.flop / s.seconds / 1e9 : 0.0},
-                 {"calls", s.calls / o.iters}};
-    const double rest = wall_total - profile.total_seconds();
-    p["untimed"] = {{"s", rest * per_run}, {"share", rest / wall_total}};
-    j["profile"] = p;
-  }
-
-  if (o.format == "json") {
-    std::cout << j.dump() << "\n";
-    return;
-  }
-  std::cout << std::fixed << std::setprecision(4) << m.arch() << " " << o.height << "x" << o.width
-            << ", " << o.threads << " threads, " << o.iters << " runs: median " << med << " s, min "
-            << j["min_s"].get<double>() << " s, cpu " << j["cpu_s"].get<double>() << " s\n"
-            << std::setprecision(2) << gflop << " GFLOP, " << gflop / med << " GFLOP/s, peak RSS "
-            << j["peak_rss_mb"].get<double>() << " MB, arena " << j["arena_mb"].get<double>()
-            << " MB, " << std::setprecision(1) << faults_per_pass << " page faults per pass\n";
+// The bench record as text: the headline numbers, bf16's error, the per-kind profile.
+void print_bench(const nlohmann::json& j, std::ostream& out) {
+  const double med = j["median_s"].get<double>(), gflop = j["gflop"].get<double>();
+  out << std::fixed << std::setprecision(4) << j["arch"].get<std::string>() << " "
+      << j["height"].get<std::int64_t>() << "x" << j["width"].get<std::int64_t>() << ", "
+      << j["threads"].get<int>() << " threads, " << j["iters"].get<int>() << " runs: median " << med
+      << " s, min " << j["min_s"].get<double>() << " s, cpu " << j["cpu_s"].get<double>() << " s\n"
+      << std::setprecision(2) << gflop << " GFLOP, " << gflop / med << " GFLOP/s, peak RSS "
+      << j["peak_rss_mb"].get<double>() << " MB, arena " << j["arena_mb"].get<double>() << " MB, "
+      << std::setprecision(1) << j["page_faults_per_pass"].get<double>()
+      << " page faults per pass\n";
   if (j.contains("vs_fp32"))
-    std::cout << std::setprecision(6) << j["precision"].get<std::string>()
-              << " vs fp32 output: max |diff| " << j["vs_fp32"]["max_abs_m"].get<double>()
-              << " m, mean |diff| " << j["vs_fp32"]["mean_abs_m"].get<double>() << " m\n";
-  if (o.profile) {
-    std::cout << "per layer kind (seconds per run, share of wall time, GFLOP/s):\n";
+    out << std::setprecision(6) << j["precision"].get<std::string>()
+        << " vs fp32 output: max |diff| " << j["vs_fp32"]["max_abs_m"].get<double>()
+        << " m, mean |diff| " << j["vs_fp32"]["mean_abs_m"].get<double>() << " m\n";
+  if (j.contains("profile")) {
+    out << "per layer kind (seconds per run, share of wall time, GFLOP/s):\n";
     for (const auto& [kind, v] : j["profile"].items()) {
-      std::cout << "  " << std::left << std::setw(16) << kind << std::right << std::setprecision(4)
-                << std::setw(9) << v["s"].get<double>() << " s " << std::setprecision(1)
-                << std::setw(6) << 100.0 * v["share"].get<double>() << " %";
+      out << "  " << std::left << std::setw(16) << kind << std::right << std::setprecision(4)
+          << std::setw(9) << v["s"].get<double>() << " s " << std::setprecision(1) << std::setw(6)
+          << 100.0 * v["share"].get<double>() << " %";
       if (v.contains("gflops_per_s") && v["gflop"].get<double>() > 0)
-        std::cout << std::setw(9) << v["gflops_per_s"].get<double>() << " GFLOP/s";
-      std::cout << "\n";
+        out << std::setw(9) << v["gflops_per_s"].get<double>() << " GFLOP/s";
+      out << "\n";
     }
   }
 }
@@ -221,7 +51,8 @@ void run_bench(const BenchOptions& o) {
 }  // namespace
 
 void add_bench_command(CLI::App& app) {
-  auto opts = std::make_shared<BenchOptions>();
+  auto args = std::make_shared<BenchArgs>();
+  jobs::ModelBenchOptions* opts = &args->options;
   CLI::App* cmd = app.add_subcommand(
       "bench", "Time the CPU model runner's forward pass on a weights file (not a test)");
   cmd->add_option("--weights", opts->weights, "weights file (.h5, format v1)")
@@ -233,15 +64,25 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--iters", opts->iters, "timed runs")->check(CLI::Range(1, 100000));
   cmd->add_option("--warmup", opts->warmup, "untimed runs first (at least 1)")
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--format", opts->format, "text or json")->check(CLI::IsMember({"text", "json"}));
+  cmd->add_option("--format", args->format, "text or json")->check(CLI::IsMember({"text", "json"}));
   cmd->add_flag("--profile", opts->profile, "time per layer kind over the timed runs");
-  cmd->add_flag("--no-memory-plan", opts->no_memory_plan,
+  cmd->add_flag("--no-memory-plan", args->no_memory_plan,
                 "buffers from the pool in every pass instead of a planned arena (for comparison)");
-  cmd->add_option("--precision", opts->precision,
+  cmd->add_option("--precision", args->precision,
                   "fp32, or bf16 (convolutions and linear layers on the CPU's bf16 units; its "
                   "error against the fp32 output is reported)")
       ->check(CLI::IsMember({"fp32", "bf16"}));
-  cmd->callback([opts] { run_bench(*opts); });
+  cmd->callback([args] {
+    jobs::ModelBenchOptions options = args->options;
+    options.precision = model::parse_precision(args->precision);
+    options.memory_planning = !args->no_memory_plan;
+    const nlohmann::json record = jobs::run_model_bench(options);
+    if (args->format == "json") {
+      std::cout << record.dump() << "\n";
+    } else {
+      print_bench(record, std::cout);
+    }
+  });
 }
 
 }  // namespace hdc::cli

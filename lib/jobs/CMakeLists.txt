@@ -6,15 +6,18 @@ add_library(hdc_jobs STATIC
   alignment_run.cpp
   command_line.cpp
   comparison.cpp
+  evaluation_methods.cpp
   evaluation_report.cpp
   evaluation_run.cpp
   frame_journal.cpp
   info.cpp
   input_changes.cpp
   merge.cpp
+  model_bench.cpp
   model_method.cpp
   model_tensor.cpp
   output_folder.cpp
+  protocol_effects.cpp
   report_run.cpp
   run_outputs.cpp
   shards.cpp

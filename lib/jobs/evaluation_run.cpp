@@ -17,9 +17,9 @@
 #include "io/path_checks.h"
 #include "io/prediction_store.h"
 #include "jobs/error.h"
+#include "jobs/evaluation_methods.h"
 #include "jobs/evaluation_report.h"
 #include "jobs/input_changes.h"
-#include "jobs/model_method.h"
 #include "jobs/output_folder.h"
 #include "jobs/run_outputs.h"
 #include "metrics/protocol.h"
@@ -67,23 +67,8 @@ void refuse_inputs_among_outputs(const EvaluationRunOptions& args) {
   }
 }
 
-// Method names become file names (error maps) and HDF5 groups: each must be usable, and no two
-// may give the same file name. Checked before any work, so no model runs for a name that would
-// fail at the end.
-void check_method_names(const EvaluationRunOptions& args) {
-  std::vector<std::string> names;
-  const auto add = [&names](const std::string& option, const std::string& name) {
-    if (const std::string why = core::invalid_method_name(name); !why.empty())
-      throw JobError(option + " " + name + "=...: " + why);
-    names.push_back(name);
-  };
-  for (const auto& [name, file] : args.models) add("--weights", name);
-  for (const auto& [name, path] : args.predictions) add("--pred", name);
-  for (const std::string& m : args.methods) names.push_back(m);
-  if (const auto clash = core::file_name_collision(names))
-    throw JobError("methods '" + clash->first + "' and '" + clash->second +
-                   "' would share their error-map files (" + core::file_name_part(clash->first) +
-                   "__*.png); rename one");
+MethodSpecs method_specs(const EvaluationRunOptions& args) {
+  return {args.models, args.predictions, args.methods, args.threads, args.precision};
 }
 
 }  // namespace
@@ -105,17 +90,13 @@ std::string EvaluationRunOptions::invalid_reason() const {
   }
   if (!std::isfinite(checkpoint_seconds) || checkpoint_seconds < 0.0)
     return "--checkpoint-seconds must be a number >= 0";
-  for (const std::string& m : methods)
-    if (m != "raw" && m != "inpaint")
-      return "--method '" + m + "': built-in methods are raw and inpaint";
-  return {};
+  return method_specs(*this).invalid_reason();
 }
 
 EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   if (const std::string reason = args.invalid_reason(); !reason.empty()) throw JobError(reason);
   io::require_utf8_path(args.out, "OUTDIR");  // before any scoring: JSON outputs hold UTF-8
   refuse_inputs_among_outputs(args);
-  check_method_names(args);
   const auto notice = [&args](const std::string& text) {
     if (args.notice) args.notice(text);
   };
@@ -127,32 +108,13 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   metrics::resolve_frame_set(protocol, selection);
 
   // Methods: models first, then stored predictions, then the built-in baselines.
-  std::vector<std::unique_ptr<runs::Predictor>> methods;
+  const EvaluationMethods evaluated(method_specs(args), protocol);
+  const auto& methods = evaluated.predictors();
+  const std::vector<runs::RunMethod>& method_list = evaluated.list();
+  const std::vector<const io::PredictionSource*> stores = evaluated.stores();
   runs::Provenance provenance;
-  std::vector<runs::RunMethod> method_list;
-  std::vector<std::string> kept;
-  for (const auto& [name, file] : args.models) {
-    ModelMethod m = make_model_method(name, file, protocol, args.threads, args.precision);
-    provenance.weights[name] = m.provenance;
-    method_list.push_back(
-        {name, "model", m.predictor->source(), m.provenance.sha256, m.provenance.precision, ""});
-    kept.push_back(name);
-    methods.push_back(std::move(m.predictor));
-  }
-  std::vector<const io::PredictionSource*> stores;  // owned by their methods; for fingerprints
-  for (const auto& [name, path] : args.predictions) {
-    std::unique_ptr<io::PredictionSource> source = io::PredictionSource::open(path, name);
-    stores.push_back(source.get());
-    methods.push_back(runs::make_store_predictor(name, std::move(source)));
-    method_list.push_back({name, methods.back()->kind(), methods.back()->source(), "", "",
-                           fs::absolute(path).lexically_normal().string()});
-  }
-  for (const std::string& m : args.methods) {
-    methods.push_back(m == "raw" ? runs::make_raw_predictor() : runs::make_inpaint_predictor());
-    method_list.push_back(
-        {methods.back()->name(), methods.back()->kind(), methods.back()->source(), "", "", ""});
-  }
-  if (methods.empty()) throw JobError("no method to evaluate (give --weights, --pred or --method)");
+  provenance.weights = evaluated.weights();
+  std::vector<std::string> kept = evaluated.model_names();
   if (args.save_predictions) {
     kept.clear();
     for (const auto& m : methods) kept.push_back(m->name());

@@ -17,7 +17,8 @@
 
 #include "io/dataset.h"
 #include "io/load_policy.h"
-#include "jobs/shards.h"  // parse_shard, for the callers that build these options
+#include "jobs/evaluation_methods.h"  // NamedPath
+#include "jobs/shards.h"              // parse_shard, for the callers that build these options
 #include "model/precision.h"
 #include "reports/report.h"
 #include "runs/evaluation.h"
@@ -25,10 +26,6 @@
 #include "runs/run_record.h"
 
 namespace hdc::jobs {
-
-// A method given by name and file: a model (NAME, weights .h5) or stored predictions (NAME,
-// folder or .h5).
-using NamedPath = std::pair<std::string, std::filesystem::path>;
 
 struct EvaluationRunOptions {
   io::DatasetOptions dataset;

@@ -11,6 +11,10 @@
 #include "runs/predictor.h"
 #include "runs/provenance.h"
 
+namespace hdc::model {
+class Model;
+}
+
 namespace hdc::jobs {
 
 struct ModelMethod {
@@ -31,6 +35,22 @@ struct ModelMethod {
 ModelMethod make_model_method(const std::string& name, const std::filesystem::path& weights,
                               const metrics::Protocol& protocol, int threads,
                               model::Precision precision = model::Precision::F32);
+
+// A weights file loaded and hashed once, for jobs that build its predictor for several protocols
+// (protocols --diff).
+struct LoadedWeights {
+  std::shared_ptr<model::Model> model;
+  runs::WeightsProvenance provenance;
+};
+// Loads `weights` at `precision` (errors as make_model_method's).
+LoadedWeights load_method_weights(const std::filesystem::path& weights,
+                                  model::Precision precision = model::Precision::F32);
+// The predictor make_model_method builds, over a loaded model. A later predictor of the same
+// model replaces it: the two must not run at the same time.
+std::unique_ptr<runs::Predictor> make_model_predictor(const std::string& name,
+                                                      std::shared_ptr<model::Model> model,
+                                                      const metrics::Protocol& protocol,
+                                                      int threads);
 
 // Hex SHA-256 of a file (throws io::IoError naming it).
 std::string file_sha256(const std::filesystem::path& file);

@@ -4,4 +4,5 @@ hdc_add_gtest(hdc_jobs_tests
           comparison_test.cpp alignment_run_test.cpp info_test.cpp model_tensor_test.cpp
           run_description_test.cpp evaluation_report_test.cpp
           outdir_reuse_test.cpp output_folder_test.cpp alignment_shards_test.cpp
+          protocol_effects_test.cpp model_bench_test.cpp
   LIBS hdc_jobs hdc_io nlohmann_json::nlohmann_json)
