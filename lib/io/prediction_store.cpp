@@ -377,6 +377,9 @@ void PredictionStoreWriter::write(const std::string& id, const cv::Mat& metres) 
   H5Pset_chunk(dcpl.get(), 2, dims.data());
   H5Pset_shuffle(dcpl.get());
   H5Pset_deflate(dcpl.get(), 1);
+  // No modification time in the dataset's header: the same predictions give the same bytes
+  // (a rerun, a merge of shards, the Python Evaluator and the main job).
+  H5Pset_obj_track_times(dcpl.get(), 0);
   Hdf5Handle dset(H5Dcreate2(impl_->file, slash(id).c_str(), H5T_IEEE_F32LE, space.get(),
                              lcpl.get(), dcpl.get(), H5P_DEFAULT),
                   H5Dclose);

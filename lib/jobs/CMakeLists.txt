@@ -7,6 +7,7 @@ add_library(hdc_jobs STATIC
   command_line.cpp
   comparison.cpp
   evaluation_methods.cpp
+  evaluation_outdir.cpp
   evaluation_report.cpp
   evaluation_run.cpp
   frame_journal.cpp

@@ -18,7 +18,7 @@
 #include "io/prediction_store.h"
 #include "jobs/error.h"
 #include "jobs/evaluation_methods.h"
-#include "jobs/evaluation_report.h"
+#include "jobs/evaluation_outdir.h"
 #include "jobs/input_changes.h"
 #include "jobs/output_folder.h"
 #include "jobs/run_outputs.h"
@@ -220,16 +220,12 @@ EvaluationRunResult run_evaluation(const EvaluationRunOptions& args) {
   // Files of an earlier result in OUTDIR (the same command on older inputs, or a report that is
   // not written this time) must not outlive it; from here until the marker the folder is not
   // complete.
-  folder.begin_outputs();
-  journal.finish(description);
-  runs::write_evaluation_outputs(result, provenance, args.out);
+  EvaluationOutputs outputs{&result, &provenance, &fingerprint,
+                            args.write_report ? dataset.get() : nullptr, args.report};
+  finish_evaluation_outdir(
+      folder, [&] { journal.finish(description); }, outputs);
   run.summary = args.out / "summary.json";
-  if (args.write_report) {
-    write_evaluation_report(*dataset, fingerprint, protocol, result, provenance, args.out,
-                            args.report);
-    run.report = args.out / "report.html";
-  }
-  folder.mark_complete();
+  if (args.write_report) run.report = args.out / "report.html";
   journal.close();
   run.protocol = protocol;
   return run;

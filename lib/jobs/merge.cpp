@@ -11,7 +11,7 @@
 #include "io/path_checks.h"
 #include "io/prediction_store.h"
 #include "jobs/error.h"
-#include "jobs/evaluation_report.h"
+#include "jobs/evaluation_outdir.h"
 #include "jobs/evaluation_run.h"
 #include "jobs/output_folder.h"
 #include "jobs/shards.h"
@@ -124,29 +124,6 @@ MergeResult run_merge(const MergeOptions& options) {
   OutputFolder folder(out);
   // The merged result is the unsharded run's: the same fingerprint.
   folder.claim(kEvaluationKind, runs::to_json(run.fingerprint), {.restart = options.restart});
-  folder.begin_outputs();  // an earlier result's files must not outlive it
-  const std::vector<std::string>& kept = described.fingerprint.kept_predictions;
-  if (!kept.empty()) {
-    io::PredictionStoreWriter writer(out / "predictions.h5");
-    writer.set_methods(kept);
-    for (std::size_t i = 0; i < shards.size(); ++i) {
-      for (const std::string& method : kept) {
-        const auto source = io::PredictionSource::open(shards[i].dir / "predictions.h5", method);
-        for (const std::string& id : shard_ids[i]) {
-          if (source->contains(id)) writer.write(method + "/" + id, source->read(id));
-        }
-      }
-    }
-    writer.finish();
-  }
-  std::vector<const metrics::FrameResults*> order;
-  for (const auto& f : frames) order.push_back(&f);
-  run.merged_from.clear();
-  for (const auto& sh : shards)
-    run.merged_from.push_back(fs::absolute(sh.dir).lexically_normal().string());
-  // In selection order, as a single run writes it.
-  runs::write_run_record(out, std::move(order), run);
-
   runs::Provenance provenance;
   provenance.hdc_eval_version = core::hdc_eval_version();
   provenance.git_commit = core::git_commit();
@@ -154,20 +131,42 @@ MergeResult run_merge(const MergeOptions& options) {
   provenance.date = runs::utc_timestamp();
   provenance.command = options.command;
   provenance.weights = described.weights;
-  runs::write_evaluation_outputs(result, provenance, out);
+  run.merged_from.clear();
+  for (const auto& sh : shards)
+    run.merged_from.push_back(fs::absolute(sh.dir).lexically_normal().string());
+
+  const auto write_run_files = [&] {
+    const std::vector<std::string>& kept = described.fingerprint.kept_predictions;
+    if (!kept.empty()) {
+      io::PredictionStoreWriter writer(out / "predictions.h5");
+      writer.set_methods(kept);
+      for (std::size_t i = 0; i < shards.size(); ++i) {
+        for (const std::string& method : kept) {
+          const auto source = io::PredictionSource::open(shards[i].dir / "predictions.h5", method);
+          for (const std::string& id : shard_ids[i]) {
+            if (source->contains(id)) writer.write(method + "/" + id, source->read(id));
+          }
+        }
+      }
+      writer.finish();
+    }
+    std::vector<const metrics::FrameResults*> order;
+    for (const auto& f : frames) order.push_back(&f);
+    // In selection order, as a single run writes it.
+    runs::write_run_record(out, std::move(order), run);
+  };
+  std::unique_ptr<io::Dataset> dataset;
+  EvaluationOutputs outputs{&result, &provenance, &run.fingerprint, nullptr, {}};
+  if (options.write_report) {
+    dataset = io::open_dataset(described.fingerprint.dataset);
+    outputs.report_dataset = dataset.get();
+    outputs.report.reported = described.report.reported;
+    outputs.report.ablation = described.report.ablation;
+  }
+  finish_evaluation_outdir(folder, write_run_files, outputs);
   MergeResult merged;
   merged.shards = shards.size();
-
-  if (options.write_report) {
-    const auto dataset = io::open_dataset(described.fingerprint.dataset);
-    reports::ReportOptions report_options;
-    report_options.reported = described.report.reported;
-    report_options.ablation = described.report.ablation;
-    write_evaluation_report(*dataset, run.fingerprint, result.protocol, result, provenance, out,
-                            report_options);
-    merged.report = out / "report.html";
-  }
-  folder.mark_complete();
+  if (options.write_report) merged.report = out / "report.html";
   merged.result = std::move(result);
   return merged;
 }

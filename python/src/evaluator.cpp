@@ -20,6 +20,8 @@
 #include "core/file_names.h"
 #include "frame_object.h"
 #include "io/prediction_store.h"
+#include "jobs/error.h"
+#include "jobs/evaluation_outdir.h"
 #include "jobs/output_folder.h"
 #include "json_values.h"
 #include "metrics/error.h"
@@ -143,7 +145,7 @@ class Evaluator {
     return p;
   }
 
-  void write(const fs::path& out, const std::string& command, bool restart) const {
+  void write(const fs::path& out, const std::string& command, bool restart, bool report) const {
     std::vector<metrics::FrameResults> frames;
     const runs::EvaluationResult r = result(&frames);
     runs::Provenance p = provenance(command);
@@ -165,29 +167,43 @@ class Evaluator {
     // The main job's folder life cycle: locked, never over another result unless restart, the
     // marker last. An Evaluator's fingerprint does not cover the frames it was given, so even
     // the same fingerprint does not replace a finished folder silently.
+    std::unique_ptr<io::Dataset> report_dataset;
+    if (report) {
+      // The error maps show the predictions, and their panels the frames as scored.
+      if (!keep_)
+        throw jobs::JobError("write(" + out.string() +
+                             ", report=True): the report's error maps need the predictions; "
+                             "create the Evaluator with keep_predictions=True");
+      if (!selection_)
+        throw jobs::JobError("write(" + out.string() +
+                             ", report=True): the frames come from no dataset reader, so the "
+                             "report's panels cannot be loaded");
+      report_dataset = io::open_dataset(*selection_);
+    }
     jobs::OutputFolder folder(out, "write");
     folder.claim(jobs::kEvaluationKind, runs::to_json(run.fingerprint),
                  {.restart = restart, .same_may_replace = false, .restart_hint = "restart=True"});
-    folder.begin_outputs();
-    if (keep_) {
-      io::PredictionStoreWriter writer(out / "predictions.h5");
-      writer.set_methods(kept);
-      for (const auto& f : frames) {
-        const Entry& e = frames_.at(f.frame_id);
-        for (std::size_t k = 0; k < methods_.size(); ++k) {
-          if (!e.added[k]) continue;
-          cv::Mat m = e.predictions[k];
-          if (m.type() != CV_32FC1) m.convertTo(m, CV_32F);
-          writer.write(methods_[k] + "/" + f.frame_id, m);
+    const auto write_run_files = [&] {
+      if (keep_) {
+        io::PredictionStoreWriter writer(out / "predictions.h5");
+        writer.set_methods(kept);
+        for (const auto& f : frames) {
+          const Entry& e = frames_.at(f.frame_id);
+          for (std::size_t k = 0; k < methods_.size(); ++k) {
+            if (!e.added[k]) continue;
+            cv::Mat m = e.predictions[k];
+            if (m.type() != CV_32FC1) m.convertTo(m, CV_32F);
+            writer.write(methods_[k] + "/" + f.frame_id, m);
+          }
         }
+        writer.finish();
       }
-      writer.finish();
-    }
-    std::vector<const metrics::FrameResults*> order;
-    for (const auto& f : frames) order.push_back(&f);
-    runs::write_run_record(out, std::move(order), run);
-    runs::write_evaluation_outputs(r, p, out);
-    folder.mark_complete();
+      std::vector<const metrics::FrameResults*> order;
+      for (const auto& f : frames) order.push_back(&f);
+      runs::write_run_record(out, std::move(order), run);
+    };
+    jobs::finish_evaluation_outdir(folder, write_run_files,
+                                   {&r, &p, &run.fingerprint, report_dataset.get(), {}});
   }
 
   std::size_t frames() const {
@@ -201,6 +217,7 @@ class Evaluator {
     return units_warned_.insert(method).second;
   }
   const std::vector<std::string>& methods() const { return methods_; }
+  bool keeps_predictions() const { return keep_; }
   const metrics::Protocol& protocol() const { return protocol_; }
 
  private:
@@ -318,17 +335,20 @@ void register_evaluator(py::module_& m) {
           "summary.json as a dict (methods -> metrics, pooled, whole_image, depth_bins, ...)")
       .def(
           "write",
-          [](const Evaluator& e, const std::string& out, bool restart) {
+          [](const Evaluator& e, const std::string& out, bool restart,
+             const std::optional<bool>& report) {
             const std::string command = python_command();
             py::gil_scoped_release release;
-            e.write(out, command, restart);
+            e.write(out, command, restart, report.value_or(e.keeps_predictions()));
           },
-          py::arg("outdir"), py::arg("restart") = false,
+          py::arg("outdir"), py::arg("restart") = false, py::arg("report") = py::none(),
           "writes OUTDIR as the main job does: summary.json, per_frame.csv, summary.csv, "
-          "frames.csv, frame_scores.jsonl, run.json (and predictions.h5 with keep_predictions), "
-          "then complete.json. A folder holding a result (this Evaluator's or another run's) "
-          "or locked by a running job is refused (hdc_eval.JobError) unless restart=True, "
-          "which first removes the files the earlier run wrote")
+          "frames.csv, frame_scores.jsonl, run.json, with keep_predictions predictions.h5 and "
+          "the report (report.html, its tables and error_maps/; report=False leaves it out, as "
+          "--no-report; report=True needs keep_predictions), then complete.json. A folder "
+          "holding a result (this Evaluator's or another run's) or locked by a running job is "
+          "refused (hdc_eval.JobError) unless restart=True, which first removes the files the "
+          "earlier run wrote")
       .def("__len__", &Evaluator::frames, "frames added")
       .def_property_readonly("methods", &Evaluator::methods)
       .def_property_readonly("protocol", &Evaluator::protocol);

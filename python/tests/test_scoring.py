@@ -377,3 +377,59 @@ def test_protocol_overrides_are_checked_not_ignored():
     with pytest.raises(hdc_eval.MetricsError, match="above max_depth"):
         hdc_eval.protocol("transcg", min_depth=1.2, max_depth=0.5)
     assert hdc_eval.protocol("transcg", max_depth=1.0).gt_max_depth == 1.0
+
+
+def test_evaluator_outdir_equals_the_main_jobs(transcg_root, tmp_path):
+    """With kept predictions, Evaluator.write gives the main job's OUTDIR for the same frames
+    and predictions: the same files (report, tables and error maps included), byte for byte,
+    except where the two runs are described (the command, the date, and the method's kind and
+    source: python here, a store there)."""
+    ds = hdc_eval.TransCG(transcg_root, split="test")
+    ev = hdc_eval.Evaluator("transcg", ["mine"], keep_predictions=True)
+    for i, frame in enumerate(ds):
+        ev.add("mine", frame, biased_prediction(frame, 40 + i))
+    # The same folder name: the report names its plots after it.
+    py_out = tmp_path / "py" / "out"
+    ev.write(str(py_out))
+    cli_out = tmp_path / "cli" / "out"
+    run_cli("--dataset", "transcg", "--root", transcg_root, "--split", "test",
+            "--pred", f"mine={py_out / 'predictions.h5'}", "--save-predictions",
+            "--out", cli_out, "--threads", "2")
+
+    def listing(out):
+        with open(out / "complete.json") as f:
+            return {e["path"]: e["bytes"] for e in json.load(f)["files"]}
+
+    ours, theirs = listing(py_out), listing(cli_out)
+    assert set(ours) == set(theirs)
+    assert "report.html" in ours and any(p.startswith("error_maps/") for p in ours)
+    described = {"summary.json", "run.json", "report.html"}
+    for path in sorted(set(ours) - described):
+        assert (py_out / path).read_bytes() == (cli_out / path).read_bytes(), path
+
+    def without_description(j):
+        if isinstance(j, dict):
+            return {k: without_description(v) for k, v in j.items()
+                    if k not in ("command", "date", "kind", "source", "file")}
+        if isinstance(j, list):
+            return [without_description(v) for v in j]
+        return j
+
+    for name in ("summary.json", "run.json"):
+        a = json.loads((py_out / name).read_text())
+        b = json.loads((cli_out / name).read_text())
+        assert without_description(a) == without_description(b), name
+    # report.html differs only in the rows that say where and when each run was made.
+    a = (py_out / "report.html").read_text().splitlines()
+    b = (cli_out / "report.html").read_text().splitlines()
+    assert len(a) == len(b)
+    rows = ("<tr><th>evaluation folder</th>", "<tr><th>date</th>", "<tr><th>command</th>")
+    differing = [x for x, y in zip(a, b) if x != y]
+    assert differing and all(x.startswith(rows) for x in differing), differing
+    # Without kept predictions there is nothing to draw the error maps with.
+    bare = hdc_eval.Evaluator("transcg", ["mine"])
+    bare.add("mine", ds[0], biased_prediction(ds[0], 1))
+    with pytest.raises(hdc_eval.JobError, match="keep_predictions=True"):
+        bare.write(str(tmp_path / "bare"), report=True)
+    bare.write(str(tmp_path / "bare"))
+    assert not (tmp_path / "bare" / "report.html").exists()
