@@ -1,8 +1,15 @@
+# The readers, writers and the command line. No OpenCV codecs here: they pull in GDAL and ~80
+# other libraries that each test process would load at start (0.5 s, more under ASan).
 hdc_add_gtest(hdc_io_tests
-  SOURCES npy_test.cpp image_test.cpp dataset_fixture_test.cpp synth_test.cpp bad_input_test.cpp
+  SOURCES npy_test.cpp dataset_fixture_test.cpp synth_test.cpp bad_input_test.cpp
           cli_test.cpp load_parts_test.cpp hostile_input_test.cpp cli_hostile_test.cpp
           dataset_registry_test.cpp lsan_suppressions.cpp
-  LIBS hdc_io opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
+  LIBS hdc_io opencv_imgproc nlohmann_json::nlohmann_json)
+
+# The image decoders and writers against OpenCV's codecs, an independent implementation.
+hdc_add_gtest(hdc_io_image_tests
+  SOURCES image_test.cpp lsan_suppressions.cpp
+  LIBS hdc_io opencv_imgcodecs opencv_imgproc)
 
 # The general image codec module, loaded on first use (io/image_codec.h). Links neither
 # OpenImageIO nor OpenCV's codecs, so that the test can see when the module comes in.

@@ -3,13 +3,13 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "io/dataset.h"
 #include "io/error.h"
 #include "io/image.h"
 #include "io/load_policy.h"
 #include "io/npy.h"
+#include "io/png_libpng.h"
 #include "io/synth.h"
 #include "support/json_files.h"
 #include "support/test_support.h"
@@ -174,14 +174,14 @@ TEST_F(TransCgBadInput, BrokenImagesAreNamedWithTheFrame) {
   const fs::path folder = dir / "scene1" / "0";
   truncate_file(folder / "depth1.png", 0.5);
   expect_error([&] { dataset->load("scene1/0/d435"); }, folder / "depth1.png", "scene1/0/d435");
-  cv::imwrite((folder / "depth2-gt.png").string(), cv::Mat(54, 96, CV_8UC1, cv::Scalar(100)));
+  hdc::io::write_png(folder / "depth2-gt.png", cv::Mat(54, 96, CV_8UC1, cv::Scalar(100)));
   expect_error([&] { dataset->load("scene1/0/l515"); }, folder / "depth2-gt.png",
                "8-bit image where 16-bit depth is expected");
   const fs::path f3 = dir / "scene3" / "0";
-  cv::imwrite((f3 / "depth1.png").string(), cv::Mat(50, 96, CV_16UC1, cv::Scalar(700)));
+  hdc::io::write_png(f3 / "depth1.png", cv::Mat(50, 96, CV_16UC1, cv::Scalar(700)));
   expect_error([&] { dataset->load("scene3/0/d435"); }, f3 / "depth1.png",
                "raw depth is 96x50 but the RGB image");
-  cv::imwrite((f3 / "depth2-gt-mask.png").string(), cv::Mat(54, 95, CV_8UC1, cv::Scalar(1)));
+  hdc::io::write_png(f3 / "depth2-gt-mask.png", cv::Mat(54, 95, CV_8UC1, cv::Scalar(1)));
   expect_error([&] { dataset->load("scene3/0/l515"); }, f3 / "depth2-gt-mask.png", "mask is 95x54");
   const fs::path f2 = dir / "scene2" / "0";
   fs::remove(f2 / "rgb1.png");
@@ -266,12 +266,12 @@ TEST_F(ClearGraspBadInput, BrokenExrJsonAndMasks) {
                "missing key 'field_of_view'");
   const fs::path mask = dir / "synthetic-test" / "star-bath-bomb-test" / "segmentation-masks" /
                         "000000000-segmentation-mask.png";
-  cv::imwrite(mask.string(), cv::Mat(48, 64, CV_16UC1, cv::Scalar(1)));
+  hdc::io::write_png(mask, cv::Mat(48, 64, CV_16UC1, cv::Scalar(1)));
   expect_error([&] { dataset->load("synthetic-test/star-bath-bomb-test/000000000"); }, mask,
                "expected an 8-bit mask");
   const fs::path d435 = dir / "real-test" / "d435";
-  cv::imwrite((d435 / "000000000-transparent-rgb-img.jpg").string(),
-              cv::Mat(40, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
+  hdc::io::write_rgb(d435 / "000000000-transparent-rgb-img.jpg",
+                     cv::Mat(40, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
   expect_error([&] { dataset->load("real-test/d435/000000000"); },
                d435 / "000000000-transparent-depth-img.exr", "but the RGB image");
 }

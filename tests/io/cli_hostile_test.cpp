@@ -14,12 +14,6 @@ namespace fs = std::filesystem;
 using hdc::test::run_command;
 using hdc::test::TempDir;
 
-std::string exe() {
-  std::string quoted(1, '\'');
-  quoted.append(hdc::test::hdc_eval_exe()).append(1, '\'');
-  return quoted;
-}
-
 std::string q(const fs::path& p) {
   std::string quoted(1, '\'');
   quoted.append(p.string()).append(1, '\'');
@@ -44,8 +38,9 @@ class RunModelInputs : public ::testing::Test {
     hdc::io::write_npy(dir / "depth_mm.npy", {128, 160}, depth.data());
   }
   int run(const std::string& rgb, const std::string& depth, const fs::path& out, std::string* log) {
-    return run_command(exe() + " run-model --weights " + q(weights) + " --rgb " + q(dir / rgb) +
-                           " --depth " + q(dir / depth) + " --out " + q(out) + " --threads 1",
+    return run_command(hdc::test::hdc_eval_command() + " run-model --weights " + q(weights) +
+                           " --rgb " + q(dir / rgb) + " --depth " + q(dir / depth) + " --out " +
+                           q(out) + " --threads 1",
                        log);
   }
   TempDir dir;
@@ -84,14 +79,14 @@ TEST_F(RunModelInputs, OutEqualToAnInputIsRefused) {
 TEST(MainJob, NonUtf8OutdirIsRefusedBeforeScoring) {
   TempDir dir;
   std::string log;
-  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out " + q(dir / "t") +
-                            " --scenes 2 --perspectives 1 --width 64 --height 36",
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " synth --layout transcg --out " +
+                            q(dir / "t") + " --scenes 2 --perspectives 1 --width 64 --height 36",
                         &log),
             0)
       << log;
   const fs::path out = dir.path().string() + "/out-\xff";
-  EXPECT_NE(run_command(exe() + " --dataset transcg --root " + q(dir / "t") +
-                            " --split all --method raw --out " + q(out),
+  EXPECT_NE(run_command(hdc::test::hdc_eval_command() + " --dataset transcg --root " +
+                            q(dir / "t") + " --split all --method raw --out " + q(out),
                         &log),
             0);
   EXPECT_TRUE(contains(log, "OUTDIR path is not valid UTF-8")) << log;
@@ -105,15 +100,15 @@ TEST(NumberOptions, SeedsThatAreNotWholeNumbersAreRefused) {
   TempDir dir;
   std::string log;
   for (const char* seed : {"-1", "99999999999999999999", "+3", "1e3"}) {
-    EXPECT_NE(
-        run_command(exe() + " synth --layout transcg --seed " + seed + " --out " + q(dir / "s"),
-                    &log),
-        0)
+    EXPECT_NE(run_command(hdc::test::hdc_eval_command() + " synth --layout transcg --seed " + seed +
+                              " --out " + q(dir / "s"),
+                          &log),
+              0)
         << seed;
     EXPECT_TRUE(contains(log, "--seed")) << seed << ": " << log;
     EXPECT_FALSE(fs::exists(dir / "s")) << seed;
   }
-  EXPECT_EQ(run_command(exe() +
+  EXPECT_EQ(run_command(hdc::test::hdc_eval_command() +
                             " synth --layout transcg --scenes 1 --perspectives 1 --width 64 "
                             "--height 48 --seed 18446744073709551615 --out " +
                             q(dir / "s"),
@@ -134,9 +129,10 @@ TEST(MemoryLimits, RunningOutUnderUlimitNamesTheLimit) {
   const fs::path weights =
       hdc::test::source_dir() / "tests" / "model" / "golden" / "hdcnet-smfm0-btmfm0-240x320.h5";
   std::string log;
-  EXPECT_EQ(run_command("ulimit -v 900000; exec " + exe() + " run-model --weights " + q(weights) +
-                            " --rgb " + q(dir / "rgb.npy") + " --depth " + q(dir / "depth.npy") +
-                            " --out " + q(dir / "p.npy") + " --threads 1",
+  EXPECT_EQ(run_command("ulimit -v 900000; exec " + hdc::test::hdc_eval_command() +
+                            " run-model --weights " + q(weights) + " --rgb " + q(dir / "rgb.npy") +
+                            " --depth " + q(dir / "depth.npy") + " --out " + q(dir / "p.npy") +
+                            " --threads 1",
                         &log),
             1)
       << log;

@@ -19,22 +19,16 @@ using hdc::test::run_command;
 using hdc::test::TempDir;
 using nlohmann::json;
 
-std::string exe() {
-  std::string quoted(1, '\'');  // appended piecewise: GCC 12 warns falsely on "'" + string
-  quoted.append(hdc::test::hdc_eval_exe()).append(1, '\'');
-  return quoted;
-}
-
 TEST(InfoCommand, ReportsGeneratedTransCg) {
   TempDir dir;
   const std::string root = (dir / "t").string();
   std::string out;
-  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out '" + root +
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " synth --layout transcg --out '" + root +
                             "' --seed 3 --scenes 3 --perspectives 2 --width 96 --height 54",
                         &out),
             0)
       << out;
-  ASSERT_EQ(run_command(exe() + " info --dataset transcg --root '" + root +
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset transcg --root '" + root +
                             "' --split all --format json 2>/dev/null",
                         &out),
             0)
@@ -59,14 +53,16 @@ TEST(InfoCommand, ReportsGeneratedTransCg) {
   EXPECT_GT(f["gt_min"].get<double>(), 0.2);
   EXPECT_LT(f["gt_max"].get<double>(), 3.0);
 
-  ASSERT_EQ(run_command(exe() + " info --dataset transcg --root '" + root +
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset transcg --root '" + root +
                             "' --split test --camera l515 --format json 2>/dev/null",
                         &out),
             0);
   EXPECT_EQ(json::parse(out)["frames"].size(), 2u);
   // Text output works too.
-  ASSERT_EQ(
-      run_command(exe() + " info --dataset transcg --root '" + root + "' --format text", &out), 0);
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset transcg --root '" + root +
+                            "' --format text",
+                        &out),
+            0);
   EXPECT_NE(out.find("scene3/0/d435"), std::string::npos);
 }
 
@@ -74,8 +70,8 @@ TEST(InfoCommand, ClearGraspSampleFrame80) {
   const auto sample = hdc::test::shared_fixture("cleargrasp-sample");
   if (!sample) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is not present";
   std::string out;
-  ASSERT_EQ(run_command(exe() + " info --dataset cleargrasp --root '" + sample->string() +
-                            "' --subset real-val/d435 --format json 2>/dev/null",
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset cleargrasp --root '" +
+                            sample->string() + "' --subset real-val/d435 --format json 2>/dev/null",
                         &out),
             0)
       << out;
@@ -95,8 +91,8 @@ TEST(InfoCommand, BadInputFailsWithOneLineNamingTheFile) {
   TempDir dir;
   const std::string root = (dir / "c").string();
   std::string out;
-  ASSERT_EQ(run_command(exe() + " synth --layout cleargrasp --out '" + root +
-                            "' --scenes 1 --perspectives 1 --width 64 --height 48",
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " synth --layout cleargrasp --out '" +
+                            root + "' --scenes 1 --perspectives 1 --width 64 --height 48",
                         &out),
             0)
       << out;
@@ -104,7 +100,9 @@ TEST(InfoCommand, BadInputFailsWithOneLineNamingTheFile) {
   std::ofstream(broken, std::ios::trunc) << "not an exr";
   // Only stderr is captured: ( ... 2>&1 >/dev/null ) inside run_command's own 2>&1.
   std::string command(1, '(');
-  command.append(exe()).append(" info --dataset cleargrasp --root '").append(root);
+  command.append(hdc::test::hdc_eval_command())
+      .append(" info --dataset cleargrasp --root '")
+      .append(root);
   command.append("' --format json 2>&1 >/dev/null)");
   const int rc = run_command(command, &out);
   EXPECT_NE(rc, 0);
@@ -114,8 +112,8 @@ TEST(InfoCommand, BadInputFailsWithOneLineNamingTheFile) {
   EXPECT_NE(out.find(broken), std::string::npos) << out;
 
   // --on-error skip: the frame is counted and reported, the others are read.
-  ASSERT_EQ(run_command(exe() + " info --dataset cleargrasp --root '" + root +
-                            "' --on-error skip --format json 2>/dev/null",
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset cleargrasp --root '" +
+                            root + "' --on-error skip --format json 2>/dev/null",
                         &out),
             0)
       << out;
@@ -127,7 +125,9 @@ TEST(InfoCommand, BadInputFailsWithOneLineNamingTheFile) {
   EXPECT_NE(report["skipped"][0]["error"].get<std::string>().find(broken), std::string::npos);
 
   // A missing root is one named line too.
-  EXPECT_NE(run_command(exe() + " info --dataset transcg --root '" + root + "/nowhere' 2>&1", &out),
+  EXPECT_NE(run_command(hdc::test::hdc_eval_command() + " info --dataset transcg --root '" + root +
+                            "/nowhere' 2>&1",
+                        &out),
             0);
   EXPECT_NE(out.find(root + "/nowhere/metadata.json"), std::string::npos) << out;
 }
@@ -138,7 +138,7 @@ TEST(InfoCommand, TextColumnsStaySeparatedForHugeValues) {
   TempDir dir;
   const std::string root = (dir / "t").string();
   std::string out;
-  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out '" + root +
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " synth --layout transcg --out '" + root +
                             "' --seed 3 --scenes 1 --perspectives 1 --width 96 --height 54",
                         &out),
             0)
@@ -146,7 +146,7 @@ TEST(InfoCommand, TextColumnsStaySeparatedForHugeValues) {
   const double k[9] = {1e15, 0, 2e14, 0, 3e15, 4e14, 0, 0, 1};
   for (const char* file : {"1-camIntrinsics-D435.npy", "2-camIntrinsics-L515.npy"})
     hdc::io::write_npy_f64(dir / "t" / "camera_intrinsics" / file, {3, 3}, k);
-  ASSERT_EQ(run_command(exe() + " info --dataset transcg --root '" + root +
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset transcg --root '" + root +
                             "' --split all --format text 2>/dev/null",
                         &out),
             0)
@@ -176,7 +176,10 @@ TEST(InfoCommand, TextColumnsStaySeparatedForHugeValues) {
 // Only stderr of `args` run through hdc-eval (run_command captures both; stdout is dropped).
 int run_stderr(const std::string& args, std::string* err) {
   std::string command(1, '(');
-  command.append(exe()).append(" ").append(args).append(" 2>&1 >/dev/null)");
+  command.append(hdc::test::hdc_eval_command())
+      .append(" ")
+      .append(args)
+      .append(" 2>&1 >/dev/null)");
   return run_command(command, err);
 }
 
@@ -186,12 +189,12 @@ TEST(DatasetOptions, AnotherReadersOptionIsRefusedByEveryCommand) {
   TempDir dir;
   const std::string t = "'" + (dir / "t").string() + "'", c = "'" + (dir / "c").string() + "'";
   std::string out;
-  ASSERT_EQ(run_command(exe() + " synth --layout transcg --out " + t +
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " synth --layout transcg --out " + t +
                             " --scenes 1 --perspectives 1 --width 64 --height 36",
                         &out),
             0)
       << out;
-  ASSERT_EQ(run_command(exe() + " synth --layout cleargrasp --out " + c +
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " synth --layout cleargrasp --out " + c +
                             " --scenes 1 --perspectives 1 --width 64 --height 48",
                         &out),
             0)
@@ -224,17 +227,18 @@ TEST(DatasetOptions, AnotherReadersOptionIsRefusedByEveryCommand) {
     EXPECT_FALSE(std::filesystem::exists(dir / "out")) << args;
   }
   // Each reader's own options still work.
-  EXPECT_EQ(run_command(exe() + " info --dataset cleargrasp --root " + c +
+  EXPECT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset cleargrasp --root " + c +
                         " --subset real-val --format json >/dev/null 2>&1"),
             0);
-  EXPECT_EQ(run_command(exe() + " info --dataset transcg --root " + t +
+  EXPECT_EQ(run_command(hdc::test::hdc_eval_command() + " info --dataset transcg --root " + t +
                         " --split all --camera l515 --format json >/dev/null 2>&1"),
             0);
 }
 
 TEST(InfoCommand, WithoutADatasetListsTheReaders) {
   std::string out;
-  ASSERT_EQ(run_command(exe() + " info --format json 2>/dev/null", &out), 0) << out;
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info --format json 2>/dev/null", &out), 0)
+      << out;
   const json readers = json::parse(out);
   ASSERT_GE(readers.size(), 2u);  // transcg and cleargrasp first
   EXPECT_EQ(readers[0]["name"], "transcg");
@@ -247,7 +251,7 @@ TEST(InfoCommand, WithoutADatasetListsTheReaders) {
   ASSERT_EQ(readers[1]["options"].size(), 1u);
   EXPECT_EQ(readers[1]["options"][0]["flag"], "--subset");
   EXPECT_TRUE(readers[1]["frames"]["gt_normals"].get<bool>());
-  ASSERT_EQ(run_command(exe() + " info", &out), 0) << out;
+  ASSERT_EQ(run_command(hdc::test::hdc_eval_command() + " info", &out), 0) << out;
   for (const char* part : {"transcg: ", "cleargrasp: ", "--split", "--camera", "--subset",
                            "default protocol: cleargrasp", "frames carry: "})
     EXPECT_NE(out.find(part), std::string::npos) << part << " in " << out;
@@ -257,8 +261,10 @@ TEST(SynthCommand, RefusesANonEmptyFolder) {
   TempDir dir;
   std::ofstream(dir / "keep.txt") << "x";
   std::string out;
-  EXPECT_NE(
-      run_command(exe() + " synth --layout transcg --out '" + dir.path().string() + "'", &out), 0);
+  EXPECT_NE(run_command(hdc::test::hdc_eval_command() + " synth --layout transcg --out '" +
+                            dir.path().string() + "'",
+                        &out),
+            0);
   EXPECT_NE(out.find("not empty"), std::string::npos) << out;
 }
 

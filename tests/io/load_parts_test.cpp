@@ -4,11 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
 
 #include "io/dataset.h"
 #include "io/error.h"
 #include "io/load_policy.h"
+#include "io/png_libpng.h"
 #include "io/synth.h"
 #include "support/test_support.h"
 
@@ -92,7 +92,7 @@ TEST(LoadParts, TransCgWithoutRgbMatchesTheWholeFrame) {
   EXPECT_THROW(dataset->load("scene1/0/d435"), IoError);
 
   // Sizes are still checked, against the GT depth.
-  cv::imwrite((folder / "depth2-gt-mask.png").string(), cv::Mat(90, 150, CV_8UC1, cv::Scalar(1)));
+  hdc::io::write_png(folder / "depth2-gt-mask.png", cv::Mat(90, 150, CV_8UC1, cv::Scalar(1)));
   try {
     dataset->load("scene1/0/l515", kNoRgb);
     ADD_FAILURE() << "no IoError for a mask of the wrong size";
@@ -102,7 +102,7 @@ TEST(LoadParts, TransCgWithoutRgbMatchesTheWholeFrame) {
     EXPECT_NE(message.find("mask is 150x90 but the GT depth"), std::string::npos) << message;
     EXPECT_NE(message.find("depth2-gt.png) is 160x90"), std::string::npos) << message;
   }
-  cv::imwrite((folder / "depth2.png").string(), cv::Mat(80, 160, CV_16UC1, cv::Scalar(900)));
+  hdc::io::write_png(folder / "depth2.png", cv::Mat(80, 160, CV_16UC1, cv::Scalar(900)));
   EXPECT_THROW(dataset->load("scene1/0/l515", kNoRgb), IoError);
 }
 

@@ -4,7 +4,7 @@ hdc_add_gtest(metrics_tests
           prediction_store_test.cpp evaluation_test.cpp run_journal_inputs_test.cpp cli_test.cpp
           geometry_metrics_test.cpp gt_normals_test.cpp extra_metrics_cli_test.cpp
           run_record_dataset_test.cpp
-  LIBS hdc_metrics hdc_runs hdc_io opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+  LIBS hdc_metrics hdc_runs hdc_io opencv_imgproc nlohmann_json::nlohmann_json)
 # Against numpy / OpenCV re-implementations of the upstream rules, and the 3D, normal, boundary
 # and aligned metrics' parity.
 hdc_add_gtest(metrics_python_tests

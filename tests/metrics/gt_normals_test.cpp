@@ -5,12 +5,12 @@
 
 #include <cmath>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
 
 #include "io/dataset.h"
 #include "io/error.h"
 #include "io/image.h"
 #include "io/normals_reader.h"
+#include "io/png_libpng.h"
 #include "metrics/object_geometry.h"
 #include "metrics/surface_normals.h"
 #include "support/test_support.h"
@@ -40,7 +40,7 @@ TEST(GtNormals, TransCGPngIsOpenCvBgrOfHalfRange) {
   // camera, tilted up) is B 128 (rounded), G 51, R 25.5 -> 26.
   cv::Mat bgr(2, 2, CV_8UC3, cv::Scalar(128, 51, 26));
   bgr.at<cv::Vec3b>(1, 1) = {0, 0, 0};
-  ASSERT_TRUE(cv::imwrite((dir / "depth1-gt-sn.png").string(), bgr));
+  hdc::io::write_png(dir / "depth1-gt-sn.png", bgr, hdc::io::PngOrder::bgr);
   const cv::Mat n = io::read_transcg_normals(dir / "depth1-gt-sn.png");
   const cv::Vec3f a = n.at<cv::Vec3f>(0, 0);
   EXPECT_NEAR(a[0], 0.0, 0.01);

@@ -22,7 +22,7 @@ hdc_add_gtest(hdc_model_weight_transform_tests
 # full-width goldens made at test time, and the run-model command; these drive python/torch.
 hdc_add_gtest(hdc_model_python_tests
   SOURCES upstream_parity_test.cpp
-  LIBS hdc_model hdc_io opencv_imgcodecs
+  LIBS hdc_model hdc_io
   LABELS python)
 
 # These test the engine's layers and kernels directly: they see lib/model's private include root

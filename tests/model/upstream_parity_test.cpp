@@ -5,10 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 
 #include "io/image.h"
 #include "io/npy.h"
+#include "io/png_libpng.h"
 #include "model/model.h"
 #include "model/weights_file.h"
 #include "support/test_support.h"
@@ -151,8 +151,8 @@ TEST(RunModelCommand, ImageInputsAndPngOutput) {
       mm.at<std::uint16_t>(y, x) = d;
       depth[static_cast<std::int64_t>(y) * w + x] = static_cast<float>(d * 0.001);
     }
-  ASSERT_TRUE(cv::imwrite((tmp / "rgb.png").string(), bgr));
-  ASSERT_TRUE(cv::imwrite((tmp / "depth.png").string(), mm));
+  hdc::io::write_png(tmp / "rgb.png", bgr, hdc::io::PngOrder::bgr);
+  hdc::io::write_png(tmp / "depth.png", mm);
   std::string log;
   ASSERT_EQ(hdc::test::run_command(
                 hdc::test::hdc_eval_exe() + " run-model --weights " + quote(weights) + " --rgb " +

@@ -2,4 +2,4 @@
 hdc_add_gtest(reports_tests
   SOURCES tables_test.cpp statistics_test.cpp error_map_test.cpp html_report_test.cpp
           svg_plot_test.cpp
-  LIBS hdc_reports nlohmann_json::nlohmann_json opencv_imgcodecs)
+  LIBS hdc_reports hdc_io opencv_imgproc nlohmann_json::nlohmann_json)

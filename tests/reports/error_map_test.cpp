@@ -2,9 +2,9 @@
 // known errors map to the stated colours, invalid pixels grey, PNG output; and frame selection.
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "read_png_bgr.h"
 #include "reports/error.h"
 #include "reports/error_map.h"
 #include "support/test_support.h"
@@ -130,7 +130,7 @@ TEST(ReportsErrorMap, WritesPngAndRejectsMismatchedInput) {
   const auto frame = synthetic_frame();
   const cv::Mat panel = render_error_panel(frame, frame.gt_depth.clone(), {});
   write_png(temp / "a/panel.png", panel);
-  const cv::Mat back = cv::imread((temp / "a/panel.png").string(), cv::IMREAD_COLOR);
+  const cv::Mat back = hdc::test::read_png_bgr(temp / "a/panel.png");
   ASSERT_FALSE(back.empty());
   EXPECT_EQ(cv::norm(back, panel, cv::NORM_INF), 0.0);
   EXPECT_THROW(render_error_panel(frame, cv::Mat(10, 10, CV_32FC1, 1.0f), {}), ReportsError);
@@ -205,7 +205,7 @@ TEST(ReportsErrorMap, WritesTheSelectedGallery) {
   EXPECT_EQ(loaded.front(), "HDCNet scene3/0/d435");
   EXPECT_EQ(files.front(), temp / "error_maps" / "HDCNet__scene3_0_d435.png");
   for (const auto& f : files) {
-    const cv::Mat image = cv::imread(f.string(), cv::IMREAD_COLOR);
+    const cv::Mat image = hdc::test::read_png_bgr(f);
     ASSERT_FALSE(image.empty()) << f;
     EXPECT_EQ(image.size(), error_panel_layout({64, 48}).panel);
   }

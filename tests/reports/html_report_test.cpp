@@ -3,8 +3,7 @@
 // table sorts, and the error-map gallery is embedded.
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
-
+#include "read_png_bgr.h"
 #include "reports/csv.h"
 #include "reports/error_map.h"
 #include "reports/report.h"
@@ -121,7 +120,7 @@ TEST_F(ReportsHtml, ScreenshotIsNotBlank) {
                      temp_ / "profile-shot", &out),
             "")
       << out;
-  const cv::Mat image = cv::imread(shot.string(), cv::IMREAD_COLOR);
+  const cv::Mat image = hdc::test::read_png_bgr(shot);
   ASSERT_FALSE(image.empty()) << "no screenshot decoded from " << shot;
   EXPECT_EQ(image.cols, 1280);
   cv::Scalar mean, stddev;

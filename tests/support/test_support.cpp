@@ -21,6 +21,7 @@ std::optional<std::filesystem::path> shared_fixture(const std::string& relative)
 std::filesystem::path source_dir() { return HDC_SOURCE_DIR; }
 std::string python3() { return HDC_PYTHON3; }
 std::string hdc_eval_exe() { return HDC_EVAL_EXE; }
+std::string hdc_eval_command() { return "'" + hdc_eval_exe() + "'"; }
 
 std::string read_text(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

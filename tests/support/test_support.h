@@ -17,6 +17,8 @@ std::filesystem::path source_dir();
 // The Debian python3 found at configure time, and the built hdc-eval binary.
 std::string python3();
 std::string hdc_eval_exe();
+// hdc_eval_exe() in single quotes, to start a shell command line with.
+std::string hdc_eval_command();
 
 // The whole file's bytes ("" where it cannot be read).
 std::string read_text(const std::filesystem::path& path);
