@@ -1,4 +1,5 @@
-// `hdc-eval synth`: writes a small synthetic dataset in the TransCG or ClearGrasp layout.
+// `hdc-eval synth`: writes a small synthetic dataset in the TransCG, ClearGrasp, DREDS or STD
+// layout.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -28,9 +29,15 @@ void run_synth(const SynthArgs& args) {
                              "into it anyway)");
   io::synth::SynthOptions options = args.options;
   options.scenes = args.scenes > 0 ? args.scenes : (args.layout == "transcg" ? 3 : 1);
-  const io::synth::SynthSummary summary = args.layout == "transcg"
-                                              ? io::synth::write_transcg(args.out, options)
-                                              : io::synth::write_cleargrasp(args.out, options);
+  io::synth::SynthSummary summary;
+  if (args.layout == "transcg")
+    summary = io::synth::write_transcg(args.out, options);
+  else if (args.layout == "cleargrasp")
+    summary = io::synth::write_cleargrasp(args.out, options);
+  else if (args.layout == "dreds")
+    summary = io::synth::write_dreds(args.out, options);
+  else
+    summary = io::synth::write_std(args.out, options);
   std::cout << "wrote " << summary.frame_ids.size() << " " << args.layout << " frames ("
             << options.width << "x" << options.height << ", seed " << options.seed << ") to "
             << args.out.string() << "\n";
@@ -44,13 +51,14 @@ void add_synth_command(CLI::App& app) {
       "synth", "Write a small synthetic dataset (tabletop scenes, ray cast) in a real layout");
   cmd->add_option("--layout", args->layout, "On-disk layout")
       ->required()
-      ->check(CLI::IsMember({"transcg", "cleargrasp"}));
+      ->check(CLI::IsMember({"transcg", "cleargrasp", "dreds", "std"}));
   cmd->add_option("--out", args->out, "Output folder (created; must be empty)")->required();
   cmd->add_option("--seed", args->options.seed, "Random seed (output is deterministic for it)")
       ->capture_default_str()
       ->check(unsigned_integer());
   cmd->add_option("--scenes", args->scenes,
-                  "TransCG: scenes (default 3); ClearGrasp: scenes per subset folder (default 1)")
+                  "TransCG: scenes (default 3); ClearGrasp: scenes per subset folder, DREDS, STD: "
+                  "scenes per split folder (default 1)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--perspectives", args->options.perspectives, "Views per scene")
       ->capture_default_str()

@@ -16,9 +16,11 @@ add_library(hdc_io STATIC
   dataset_readers.cpp
   transcg_dataset.cpp
   cleargrasp_dataset.cpp
+  dreds_dataset.cpp
   synth_renderer.cpp
   synth_transcg_writer.cpp
   synth_cleargrasp_writer.cpp
+  synth_dreds_writer.cpp
   prediction_store.cpp
   normals_reader.cpp
 )

@@ -103,6 +103,12 @@ void check_frame_consistency(const Frame& frame) {
         "raw depth");
   check(frame.gt_depth, frame.sources.gt_depth, "GT depth");
   check(frame.mask, frame.sources.mask, "mask");
+  // The instance map is optional (readers without instances leave it empty), never stale.
+  if (!frame.instances.empty()) {
+    check(frame.instances, frame.sources.mask, "instance map");
+    if (frame.instances.type() != CV_32SC1)
+      throw IoError(frame.sources.mask, "instance map is not CV_32SC1", frame.id);
+  }
 }
 
 void check_intrinsics(const Intrinsics& k, const std::string& file) {

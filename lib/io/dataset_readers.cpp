@@ -6,9 +6,11 @@
 namespace hdc::io {
 namespace detail {
 
-// Defined in transcg_dataset.cpp and cleargrasp_dataset.cpp.
+// Defined in transcg_dataset.cpp, cleargrasp_dataset.cpp and dreds_dataset.cpp.
 const DatasetReaderInfo& transcg_reader();
 const DatasetReaderInfo& cleargrasp_reader();
+const DatasetReaderInfo& dreds_reader();
+const DatasetReaderInfo& std_reader();
 
 }  // namespace detail
 
@@ -16,6 +18,8 @@ const std::vector<DatasetReaderInfo>& dataset_readers() {
   static const std::vector<DatasetReaderInfo> readers = {
       detail::transcg_reader(),
       detail::cleargrasp_reader(),
+      detail::dreds_reader(),
+      detail::std_reader(),
   };
   return readers;
 }

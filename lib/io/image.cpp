@@ -226,6 +226,29 @@ cv::Mat read_mask(const std::filesystem::path& path) {
   return mask;
 }
 
+cv::Mat read_float_channel_r(const std::filesystem::path& path) {
+  OpenedImage image = open_image(path);
+  const auto& spec = image.spec;
+  if (spec.sample != Sample::f16 && spec.sample != Sample::f32 && spec.sample != Sample::f64)
+    throw IoError(path.string(), "expected a half/float image, got " + describe(spec));
+  if (spec.channel_r < 0) throw IoError(path.string(), "no channel named R", "", "R");
+  cv::Mat out(spec.height, spec.width, CV_32FC1);
+  read_channels(image, path, spec.channel_r, spec.channel_r + 1, Sample::f32, out);
+  return out;
+}
+
+cv::Mat read_label_png(const std::filesystem::path& path) {
+  require_regular_file(path);
+  if (!has_png_extension(path)) throw IoError(path.string(), "expected a PNG label image");
+  const cv::Mat png = read_png_libpng(path);
+  if (png.channels() != 1)
+    throw IoError(path.string(),
+                  "expected a 1-channel 8- or 16-bit label image, got " + describe(png));
+  cv::Mat labels;
+  png.convertTo(labels, CV_32S);  // exact: every 8/16-bit value is an int32
+  return labels;
+}
+
 cv::Size read_image_size(const std::filesystem::path& path) {
   if (has_png_extension(path)) {
     require_regular_file(path);

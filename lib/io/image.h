@@ -42,6 +42,16 @@ cv::Mat read_depth(const std::filesystem::path& path, DepthUnits units,
 // 8-bit mask (first channel if several) -> CV_8UC1, nonzero -> 255. 16-bit/float is an error.
 cv::Mat read_mask(const std::filesystem::path& path);
 
+// Channel R of a floating-point file (EXR half or float) -> CV_32FC1 as stored, NaN and
+// infinities kept: what OpenEXR's InputFile::channel("R", FLOAT) gives (the DREDS loader reads
+// its mask.exr so). A file without a channel named R, or with integer samples, is an error.
+cv::Mat read_float_channel_r(const std::filesystem::path& path);
+
+// Label image (e.g. instance ids): a 1-channel 8- or 16-bit PNG -> CV_32SC1 with the stored
+// integers, what numpy gives for a grey PNG opened with PIL. Colour, grey+alpha and palette files
+// are errors (a palette's indices are not kept by the decoder).
+cv::Mat read_label_png(const std::filesystem::path& path);
+
 // Resolution of an image file without decoding pixels. Throws IoError.
 cv::Size read_image_size(const std::filesystem::path& path);
 

@@ -5,9 +5,9 @@
 //     spheres, each opaque, "transparent" or "reflective") seen by a pinhole Camera gives a
 //     RenderedView: an io::Frame (shaded RGB with specular highlights, simulated sensor depth,
 //     ideal GT depth, object mask, intrinsics) plus the normals, object ids and the exact camera.
-//  2. Dataset writers that store such views in exactly the on-disk layouts of TransCG and
-//     ClearGrasp (file names, bit depths, units, metadata, intrinsics files), so the dataset
-//     readers can be tested end to end (`hdc-eval synth`).
+//  2. Dataset writers that store such views in exactly the on-disk layouts of TransCG,
+//     ClearGrasp, DREDS and STD (file names, bit depths, units, metadata, intrinsics files), so the
+//     dataset readers can be tested end to end (`hdc-eval synth`).
 // Everything is deterministic for a seed: randomness comes from hashing (seed, pixel, ...), not
 // from a sequential generator, so parallel rendering gives identical bytes.
 #pragma once
@@ -123,7 +123,7 @@ bool intersect(const Shape& shape, const Eigen::Vector3d& origin, const Eigen::V
 
 struct SynthOptions {
   std::uint64_t seed = 1;
-  int scenes = 3;        // TransCG: scenes; ClearGrasp: scenes per subset folder
+  int scenes = 3;        // TransCG: scenes; ClearGrasp, DREDS, STD: scenes per split folder
   int perspectives = 2;  // views per scene
   int width = 640;       // written image size; intrinsics are scaled to it
   int height = 360;
@@ -153,5 +153,22 @@ SynthSummary write_transcg(const std::filesystem::path& out, const SynthOptions&
 // outlines, variant-masks). Real GT pixels without depth are NaN in odd frames, 0 in even ones.
 SynthSummary write_cleargrasp(const std::filesystem::path& out, const SynthOptions& options,
                               const FrameCallback& on_frame = {});
+
+// DREDS layout under `out`: DREDS-CatKnown/{train,val,test}/<scene>/ and DREDS-CatNovel/<scene>/
+// (`scenes` scene folders each, five-digit names numbered across the splits, `perspectives`
+// frames NNNN per scene): NNNN_color.png, NNNN_simDepthImage.exr and NNNN_depth_120.exr (float32
+// EXR, metres, R = G = B), NNNN_mask.exr (R = instance id / 255 as float32, G = B = 0; id 255 =
+// background, as the DREDS renderer paints it) and NNNN_meta.txt (13-field lines, materials:
+// transparent 2, reflective 3, opaque 0 or 1 by id parity). In odd frames GT pixels without depth
+// are NaN and raw ones +Inf. frame_ids: the catknown-train, -val, -test, catnovel frames in turn.
+SynthSummary write_dreds(const std::filesystem::path& out, const SynthOptions& options,
+                         const FrameCallback& on_frame = {});
+
+// STD layout under `out`: STD-CatKnown/test_<n>/ (GT in NNNN_gt_depth.exr) and
+// STD-CatNovel/test_novel_<n>-1/ (GT in NNNN_depth_0.exr), with NNNN_color.png,
+// NNNN_depth_415.exr, NNNN_mask.png (8-bit instance ids, 0 = background) and NNNN_meta.txt in
+// the short form "index label material". frame_ids: catknown, then catnovel.
+SynthSummary write_std(const std::filesystem::path& out, const SynthOptions& options,
+                       const FrameCallback& on_frame = {});
 
 }  // namespace hdc::io::synth

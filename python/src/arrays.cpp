@@ -1,5 +1,6 @@
 #include "arrays.h"
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -12,7 +13,8 @@ py::array native_array(const py::handle& value) {
   py::array a = py::module_::import("numpy").attr("asarray")(value);
   // '=' native, '|' not applicable (uint8), '<' / '>' explicit: native when it is this machine's.
   const char order = py::cast<std::string>(a.dtype().attr("byteorder")).front();
-  const char native = py::cast<std::string>(py::module_::import("sys").attr("byteorder")) == "little" ? '<' : '>';
+  const char native =
+      py::cast<std::string>(py::module_::import("sys").attr("byteorder")) == "little" ? '<' : '>';
   if ((order == '<' || order == '>') && order != native)
     a = a.attr("astype")(a.dtype().attr("newbyteorder")("="));
   return a;
@@ -20,7 +22,9 @@ py::array native_array(const py::handle& value) {
 
 py::object to_numpy(const cv::Mat& mat) {
   if (mat.empty()) return py::none();
-  py::dtype dtype = mat.depth() == CV_32F ? py::dtype::of<float>() : py::dtype::of<std::uint8_t>();
+  py::dtype dtype = mat.depth() == CV_32F   ? py::dtype::of<float>()
+                    : mat.depth() == CV_32S ? py::dtype::of<std::int32_t>()
+                                            : py::dtype::of<std::uint8_t>();
   std::vector<py::ssize_t> shape = {mat.rows, mat.cols};
   std::vector<py::ssize_t> strides = {static_cast<py::ssize_t>(mat.step[0]),
                                       static_cast<py::ssize_t>(mat.elemSize())};
@@ -38,12 +42,17 @@ cv::Mat mat_from_numpy(const py::object& value, int type, const std::string& wha
   if (value.is_none()) return {};
   const int channels = CV_MAT_CN(type);
   const bool is_float = CV_MAT_DEPTH(type) == CV_32F;
+  const bool is_int = CV_MAT_DEPTH(type) == CV_32S;  // instance maps
   py::array a = native_array(value);
   const bool dtype_ok = is_float ? a.dtype().equal(py::dtype::of<float>())
+                        : is_int ? a.dtype().equal(py::dtype::of<std::int32_t>())
                                  : a.dtype().equal(py::dtype::of<std::uint8_t>());
   const bool shape_ok = channels == 1 ? a.ndim() == 2 : (a.ndim() == 3 && a.shape(2) == channels);
   if (!a || !dtype_ok || !shape_ok)
-    throw metrics::MetricsError(what + ": expected a " + (is_float ? "float32" : "uint8") +
+    throw metrics::MetricsError(what + ": expected a " +
+                                (is_float ? "float32"
+                                 : is_int ? "int32"
+                                          : "uint8") +
                                 " array of shape (H, W" + (channels > 1 ? ", 3)" : ")"));
   a = py::array::ensure(a, py::array::c_style);
   cv::Mat view(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), type,

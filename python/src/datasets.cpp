@@ -195,6 +195,46 @@ std::shared_ptr<const io::DatasetOptions> selection_from_state(const py::tuple& 
   return std::make_shared<const io::DatasetOptions>(std::move(o));
 }
 
+const char* const kMaterialNames[] = {"unknown", "diffuse", "transparent", "specular"};
+
+std::string material_name(io::InstanceMaterial m) { return kMaterialNames[static_cast<int>(m)]; }
+
+io::InstanceMaterial material_from_name(const std::string& name) {
+  for (int k = 0; k < 4; ++k)
+    if (name == kMaterialNames[k]) return static_cast<io::InstanceMaterial>(k);
+  throw py::value_error("unknown instance material '" + name + "'");
+}
+
+py::list instance_table_list(const std::vector<io::Instance>& table) {
+  py::list out;
+  for (const io::Instance& i : table) {
+    py::dict d;
+    d["id"] = i.id;
+    d["label"] = i.label;
+    d["name"] = i.name;
+    d["material"] = material_name(i.material);
+    out.append(d);
+  }
+  return out;
+}
+
+py::list instance_table_state(const std::vector<io::Instance>& table) {
+  py::list out;
+  for (const io::Instance& i : table)
+    out.append(py::make_tuple(i.id, i.label, i.name, material_name(i.material)));
+  return out;
+}
+
+std::vector<io::Instance> instance_table_from_state(const py::list& state) {
+  std::vector<io::Instance> table;
+  for (const py::handle& h : state) {
+    const py::tuple e = h.cast<py::tuple>();
+    table.push_back({e[0].cast<int>(), e[1].cast<int>(), e[2].cast<std::string>(),
+                     material_from_name(e[3].cast<std::string>())});
+  }
+  return table;
+}
+
 // Pickled frames carry their pixels as numpy arrays (DataLoader workers send frames this way).
 py::tuple frame_state(const FrameObject& f) {
   const io::Frame& x = f.frame;
@@ -206,11 +246,13 @@ py::tuple frame_state(const FrameObject& f) {
                      to_numpy(x.mask)),
       py::make_tuple(k.fx, k.fy, k.cx, k.cy, k.width, k.height),
       py::make_tuple(s.rgb, s.raw_depth, s.gt_depth, s.mask, s.intrinsics, s.metadata),
-      py::make_tuple(x.raw_non_finite, x.gt_non_finite, f.index), selection_state(f.selection));
+      py::make_tuple(x.raw_non_finite, x.gt_non_finite, f.index), selection_state(f.selection),
+      py::make_tuple(to_numpy(x.instances), instance_table_state(x.instance_table)));
 }
 
 FrameObject frame_from_state(const py::tuple& t) {
-  if (t.size() != 6) throw py::value_error("not a pickled hdc_eval.Frame");
+  // 6 entries: a frame pickled before frames carried instances.
+  if (t.size() != 6 && t.size() != 7) throw py::value_error("not a pickled hdc_eval.Frame");
   FrameObject f;
   io::Frame& x = f.frame;
   const py::tuple names = t[0], pixels = t[1], k = t[2], s = t[3], counts = t[4];
@@ -231,6 +273,11 @@ FrameObject frame_from_state(const py::tuple& t) {
   x.gt_non_finite = counts[1].cast<std::size_t>();
   f.index = counts[2].cast<std::size_t>();
   f.selection = selection_from_state(t[5]);
+  if (t.size() == 7) {
+    const py::tuple instances = t[6];
+    x.instances = mat_from_numpy(instances[0], CV_32SC1, "frame " + x.id + " instances");
+    x.instance_table = instance_table_from_state(instances[1].cast<py::list>());
+  }
   return f;
 }
 
@@ -268,6 +315,15 @@ void bind_frame(py::module_& m) {
       .def_property_readonly(
           "intrinsics", [](const FrameObject& f) { return intrinsics_matrix(f.frame.intrinsics); },
           "3x3 float64 [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] at the frame's size")
+      .def_property_readonly(
+          "instances", [](const FrameObject& f) { return to_numpy(f.frame.instances); },
+          "HxW int32 instance ids as the dataset stores them (DREDS, STD), or None; a pixel is "
+          "of an instance when its id is in instance_table")
+      .def_property_readonly(
+          "instance_table",
+          [](const FrameObject& f) { return instance_table_list(f.frame.instance_table); },
+          "the frame's instances (DREDS/STD meta.txt), dicts with id, label, name and material "
+          "('diffuse', 'transparent', 'specular'); [] where the dataset has none")
       .def_property_readonly("width", [](const FrameObject& f) { return f.frame.width(); })
       .def_property_readonly("height", [](const FrameObject& f) { return f.frame.height(); })
       .def_property_readonly("sources",

@@ -1,7 +1,7 @@
 hdc_add_gtest(hdc_io_tests
   SOURCES npy_test.cpp image_test.cpp dataset_fixture_test.cpp synth_test.cpp bad_input_test.cpp
           cli_test.cpp load_parts_test.cpp hostile_input_test.cpp cli_hostile_test.cpp
-          dataset_registry_test.cpp lsan_suppressions.cpp
+          dataset_registry_test.cpp dreds_dataset_test.cpp lsan_suppressions.cpp
   LIBS hdc_io opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 
 # The general image codec module, loaded on first use (io/image_codec.h). Links neither
@@ -17,7 +17,7 @@ hdc_add_gtest(hdc_io_png_tests
 
 # Cross-checks against an independent decoder run by Debian's python3 (OpenCV).
 hdc_add_gtest(hdc_io_python_tests
-  SOURCES python_crosscheck_test.cpp
+  SOURCES python_crosscheck_test.cpp dreds_python_test.cpp
   LIBS hdc_io nlohmann_json::nlohmann_json
   LABELS python)
 
