@@ -36,7 +36,7 @@ struct DredsLayout {
   std::string display_name;
   std::vector<DredsSplit> splits;
   std::string input_suffix;              // the sensor (simulated or real) depth
-  std::vector<std::string> gt_suffixes;  // exactly one must be there; the first by default
+  std::vector<std::string> gt_suffixes;  // at most one per frame; none: the first is missing
   std::string mask_suffix;               // the instance map
   bool mask_is_exr;                      // id / 255 as float (DREDS), else integer PNG
   std::string camera;

@@ -70,6 +70,36 @@ TEST(InfoCommand, ReportsGeneratedTransCg) {
   EXPECT_NE(out.find("scene3/0/d435"), std::string::npos);
 }
 
+TEST(InfoCommand, ReportsGeneratedDredsAndStd) {
+  TempDir dir;
+  for (const std::string layout : {"dreds", "std"}) {
+    SCOPED_TRACE(layout);
+    const std::string root = (dir / layout).string();
+    std::string out;
+    ASSERT_EQ(run_command(exe() + " synth --layout " + layout + " --out '" + root +
+                              "' --seed 2 --perspectives 2 --width 80 --height 45",
+                          &out),
+              0)
+        << out;
+    ASSERT_EQ(run_command(exe() + " info --dataset " + layout + " --root '" + root +
+                              "' --split catnovel --format json 2>/dev/null",
+                          &out),
+              0)
+        << out;
+    const json report = json::parse(out);
+    EXPECT_EQ(report["dataset"], layout);
+    ASSERT_EQ(report["frames"].size(), 2u);  // one scene per split folder by default
+    EXPECT_EQ(report["summary"]["skipped"], 0);
+    EXPECT_EQ(report["summary"]["by_split"]["catnovel"], 2);
+    const json& f = report["frames"][1];
+    EXPECT_EQ(f["width"], 80);
+    EXPECT_GT(f["mask_pixels"].get<int>(), 0);
+    EXPECT_GT(f["gt_nan"].get<int>(), 0);  // odd frames store NaN where there is no GT depth
+    EXPECT_DOUBLE_EQ(f["fx"].get<double>(),
+                     layout == "dreds" ? 446.31 * 80 / 640 : 918.295227050781 * 80 / 1280);
+  }
+}
+
 TEST(InfoCommand, ClearGraspSampleFrame80) {
   const auto sample = hdc::test::shared_fixture("cleargrasp-sample");
   if (!sample) GTEST_SKIP() << "../shared/fixtures/cleargrasp-sample is not present";
