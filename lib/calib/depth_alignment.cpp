@@ -19,16 +19,32 @@ using depth_fit::Camera;
 using depth_fit::Pose;
 using depth_fit::PreparedFrame;
 
+namespace {
+
+// The units check runs with the fit's mask_dilation_px and min_points (prepare_frame): only its
+// own ratios can be at fault here.
+std::string units_reason(const DepthAlignmentOptions& o) {
+  DepthUnitsOptions effective = o.units;
+  effective.mask_dilation_px = o.mask_dilation_px;
+  effective.min_pixels = o.min_points;
+  const std::string reason = effective.invalid_reason();
+  return reason.empty() ? "" : "units." + reason;
+}
+
+}  // namespace
+
 std::string DepthAlignmentOptions::invalid_reason() const {
-  return first_reason({at_least("min_points", min_points, 8, "the fewest the fit solves with"),
-                       at_least("max_points", max_points, min_points,
-                                "min_points (a level could never have enough points)"),
-                       at_least("pyramid_levels", pyramid_levels, 1, "one level at least"),
-                       at_least("outer_iterations", outer_iterations, 1, "one round at least"),
-                       at_least("fine_iterations", fine_iterations, outer_iterations,
-                                "outer_iterations (the finest level gets at least as many rounds)"),
-                       positive("huber_m", huber_m), positive("gate_m", gate_m),
-                       positive("inlier_m", inlier_m)});
+  return first_reason(
+      {at_least("min_points", min_points, 8, "the fewest the fit solves with"),
+       at_least("max_points", max_points, min_points,
+                "min_points (a level could never have enough points)"),
+       at_least("pyramid_levels", pyramid_levels, 1, "one level at least"),
+       at_least("outer_iterations", outer_iterations, 1, "one round at least"),
+       at_least("fine_iterations", fine_iterations, outer_iterations,
+                "outer_iterations (the finest level gets at least as many rounds)"),
+       at_least("mask_dilation_px", mask_dilation_px, 0, "0 leaves the mask as it is"),
+       positive("huber_m", huber_m), positive("gate_m", gate_m), positive("inlier_m", inlier_m),
+       units_reason(*this)});
 }
 
 DepthAlignment align_depth_to_depth(const cv::Mat& raw_in, const cv::Mat& gt_in,

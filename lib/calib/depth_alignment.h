@@ -107,7 +107,7 @@ struct DepthAlignmentOptions {
   // raises the robust cost over the first fit's points (equal_cost_*) and moves them by more
   // than huber_m RMS within the directions they observe. 0 = off.
   double second_fit_reach_m = 0.05;
-  DepthUnitsOptions units;  // mask_dilation_px is taken from above
+  DepthUnitsOptions units;  // its mask_dilation_px and min_pixels are taken from above
 
   // "" when the fit can run with these options, else the first field and the constraint it
   // violates ("min_points: 3 is below 8, the fewest the fit solves with"). Nothing is clamped:

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "calib/error.h"
+#include "calib/option_checks.h"
 #include "core/units_mixups.h"
 
 namespace hdc::calib {
@@ -39,15 +40,23 @@ cv::Mat usable_depth_region(const cv::Mat& mask, const cv::Size& size, int dilat
   return excluded == 0;
 }
 
+std::string DepthUnitsOptions::invalid_reason() const {
+  // A ratio bound below 1 would flag every frame (|ln ratio| <= ln bound never holds).
+  return first_reason(
+      {at_least("min_pixels", min_pixels, 1, "one pixel at least"),
+       at_least("mask_dilation_px", mask_dilation_px, 0, "0 leaves the mask as it is"),
+       at_least("units_ratio", units_ratio, 1.0, "a ratio of 1 is no units error"),
+       at_least("snap_ratio", snap_ratio, 1.0, "1 snaps only to the exact factor")});
+}
+
 DepthUnits check_depth_units(const cv::Mat& raw, const cv::Mat& gt, const cv::Mat& mask,
                              const DepthUnitsOptions& options) {
   if (raw.type() != CV_32FC1 || gt.type() != CV_32FC1 || raw.size() != gt.size() ||
       (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != raw.size()))) {
     throw CalibError("depth units: raw/GT must be CV_32FC1 of one size, the mask CV_8UC1 there");
   }
-  if (options.min_pixels < 1)
-    throw CalibError("depth units options: min_pixels: " + std::to_string(options.min_pixels) +
-                     " is below 1, one pixel at least");
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw CalibError("depth units options: " + reason);
   DepthUnits result;
   const cv::Mat usable = usable_depth_region(mask, raw.size(), options.mask_dilation_px);
   std::vector<double> log_ratio, gt_values;

@@ -17,6 +17,10 @@ struct DepthUnitsOptions {
   int mask_dilation_px = 7;   // the object mask is grown by this much and excluded
   double units_ratio = 1.25;  // a ratio outside [1/units_ratio, units_ratio] is a units error
   double snap_ratio = 1.15;   // within this factor of a known cause, the cause's exact factor
+
+  // "" when valid, else the field and its bound ("units_ratio: 0.8 is below 1, ..."); the check
+  // refuses invalid options (CalibError).
+  std::string invalid_reason() const;
 };
 
 struct DepthUnits {

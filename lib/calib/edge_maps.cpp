@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib/error.h"
+#include "calib/option_checks.h"
 
 namespace hdc::calib {
 namespace {
@@ -24,10 +25,26 @@ float magnitude_at(const cv::Mat& gx, const cv::Mat& gy, double x, double y) {
                             fy * ((1 - fx) * mag(x0, y0 + 1) + fx * mag(x0 + 1, y0 + 1)));
 }
 
+void check_options(const EdgeMapOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw CalibError("edge map options: " + reason);
+}
+
 }  // namespace
+
+std::string EdgeMapOptions::invalid_reason() const {
+  return first_reason(
+      {at_least("rgb_low", rgb_low, 0.0, "a gradient magnitude is never negative"),
+       at_least("rgb_high", rgb_high, rgb_low, "rgb_low (Canny would swap the two)"),
+       at_least("rgb_blur_sigma", rgb_blur_sigma, 0.0, "0 = no blur"),
+       positive("depth_low_step", depth_low_step),
+       at_least("depth_high_step", depth_high_step, depth_low_step,
+                "depth_low_step (Canny would swap the two)")});
+}
 
 EdgeMap rgb_edges(const cv::Mat& rgb, const EdgeMapOptions& options) {
   if (rgb.empty() || rgb.type() != CV_8UC3) throw CalibError("rgb_edges: image must be CV_8UC3");
+  check_options(options);
   // Colour gradients (Canny keeps, per pixel, the channel with the strongest one): a red box on
   // a brown table has little contrast in grey but plenty in colour.
   // A new buffer for the blur: `blurred = rgb` would share the caller's pixels and blur them.
@@ -69,6 +86,7 @@ EdgeMap depth_edges(const cv::Mat& depth, const EdgeMapOptions& options) {
   if (depth.empty() || depth.type() != CV_32FC1) {
     throw CalibError("depth_edges: depth must be CV_32FC1");
   }
+  check_options(options);
   cv::Mat log_depth(depth.size(), CV_32FC1);
   cv::Mat missing(depth.size(), CV_8UC1);
   for (int y = 0; y < depth.rows; ++y) {
@@ -101,6 +119,7 @@ EdgeMap depth_edges(const cv::Mat& depth, const EdgeMapOptions& options) {
 
 EdgeMap mask_edges(const cv::Mat& mask, const EdgeMapOptions& options) {
   if (mask.empty() || mask.type() != CV_8UC1) throw CalibError("mask_edges: mask must be CV_8UC1");
+  check_options(options);
   // Blurred like the RGB, so that both edge maps see the same staircase on slanted boundaries.
   cv::Mat binary = mask > 0;
   if (options.rgb_blur_sigma > 0.0)

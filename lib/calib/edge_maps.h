@@ -5,6 +5,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 namespace hdc::calib {
@@ -17,6 +18,10 @@ struct EdgeMapOptions {
   // depth steps between neighbours (5% = an edge).
   double depth_low_step = 0.025;
   double depth_high_step = 0.05;
+
+  // "" when valid, else the field and its bound; the edge functions refuse invalid options
+  // (CalibError).
+  std::string invalid_reason() const;
 };
 
 struct EdgeMap {

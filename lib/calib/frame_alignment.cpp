@@ -114,7 +114,9 @@ std::string AlignmentOptions::invalid_reason() const {
     if (!(std::isfinite(value) && value > 0.0))
       return std::string(field) + ": " + std::to_string(value) + " is not a positive number";
   if (std::string r = depth.invalid_reason(); !r.empty()) return "depth." + r;
+  if (std::string r = edge_maps.invalid_reason(); !r.empty()) return "edge_maps." + r;
   if (std::string r = edges.invalid_reason(); !r.empty()) return "edges." + r;
+  if (std::string r = intrinsics.invalid_reason(); !r.empty()) return "intrinsics." + r;
   return "";
 }
 

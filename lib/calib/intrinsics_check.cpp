@@ -5,6 +5,9 @@
 #include <numbers>
 #include <sstream>
 
+#include "calib/error.h"
+#include "calib/option_checks.h"
+
 namespace hdc::calib {
 namespace {
 
@@ -19,13 +22,28 @@ bool same(double a, double b, double tolerance) {
   return std::abs(a - b) <= tolerance * std::max({1.0, std::abs(a), std::abs(b)});
 }
 
+void check_options(const IntrinsicsCheckOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw CalibError("intrinsics check options: " + reason);
+}
+
 }  // namespace
+
+std::string IntrinsicsCheckOptions::invalid_reason() const {
+  return first_reason(
+      {at_least("max_centre_offset", max_centre_offset, 0.0, "an offset is never negative"),
+       at_least("max_aspect_deviation", max_aspect_deviation, 0.0, "a deviation is never negative"),
+       positive("min_fov_deg", min_fov_deg),
+       at_least("max_fov_deg", max_fov_deg, min_fov_deg, "min_fov_deg (no field of view passes)"),
+       at_least("identical_tolerance", identical_tolerance, 0.0, "0 = exactly equal")});
+}
 
 std::vector<IntrinsicsFinding> check_frame_intrinsics(const std::string& frame_id,
                                                       const std::string& camera,
                                                       const io::Intrinsics& k, int width,
                                                       int height,
                                                       const IntrinsicsCheckOptions& options) {
+  check_options(options);
   std::vector<IntrinsicsFinding> out;
   auto add = [&](const std::string& check, const std::string& message) {
     out.push_back({frame_id, camera, check, message});
@@ -66,6 +84,10 @@ std::vector<IntrinsicsFinding> check_frame_intrinsics(const std::string& frame_i
                    std::to_string(at.fx) + " at width " + std::to_string(width));
   }
   return out;
+}
+
+IntrinsicsConsistency::IntrinsicsConsistency(IntrinsicsCheckOptions options) : options_(options) {
+  check_options(options_);
 }
 
 void IntrinsicsConsistency::add(const std::string& frame_id, const std::string& camera,

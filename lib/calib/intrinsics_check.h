@@ -17,6 +17,10 @@ struct IntrinsicsCheckOptions {
   double min_fov_deg = 20.0;           // horizontal field of view
   double max_fov_deg = 150.0;
   double identical_tolerance = 1e-6;  // relative, for the across-dataset comparison
+
+  // "" when valid, else the field and its bound (a NaN bound would pass every frame); the checks
+  // below refuse invalid options (CalibError).
+  std::string invalid_reason() const;
 };
 
 struct IntrinsicsFinding {
@@ -38,7 +42,7 @@ std::vector<IntrinsicsFinding> check_frame_intrinsics(const std::string& frame_i
 // (compared at a common resolution). Not thread-safe: add from one thread.
 class IntrinsicsConsistency {
  public:
-  explicit IntrinsicsConsistency(IntrinsicsCheckOptions options = {}) : options_(options) {}
+  explicit IntrinsicsConsistency(IntrinsicsCheckOptions options = {});
   void add(const std::string& frame_id, const std::string& camera, const io::Intrinsics& k);
   // One finding per frame that differs from the first frame seen for its camera.
   std::vector<IntrinsicsFinding> findings() const;

@@ -30,12 +30,22 @@ std::string label_for(const Flags& f) {
   return "?";
 }
 
+// What is wrong with the labels (unknown, or given twice), or "": checked before any file is read.
+std::string labels_reason(const std::vector<NamedPath>& variants) {
+  std::map<std::string, int> seen;
+  for (const auto& [label, file] : variants) {
+    if (!variant_labels().contains(label))
+      return "--variant '" + label + "=" + file.string() +
+             "': the label must be none, smfm, btmfm or both";
+    if (++seen[label] > 1)
+      return "--variant '" + label + "=" + file.string() + "': label given twice";
+  }
+  return "";
+}
+
 NamedPath check_variant(const std::string& label, const std::filesystem::path& path) {
   const std::string file = path.string();
   const auto it = variant_labels().find(label);
-  if (it == variant_labels().end())
-    throw JobError("--variant '" + label + "=" + file +
-                   "': the label must be none, smfm, btmfm or both");
   // The header alone: the tensors are loaded once, by the run's model method.
   const model::WeightsHeader m = model::read_weights_header(path);
   // HDCNet with both modules off is TDCNet (models.md), so `none` may be a tdcnet file.
@@ -56,19 +66,21 @@ NamedPath check_variant(const std::string& label, const std::filesystem::path& p
 
 }  // namespace
 
+std::string AblationOptions::invalid_reason() const {
+  if (variants.empty()) return "ablate: give at least one --variant LABEL=WEIGHTS";
+  if (std::string reason = labels_reason(variants); !reason.empty()) return reason;
+  return run.invalid_reason();
+}
+
 std::vector<NamedPath> ablation_models(const std::vector<NamedPath>& variants) {
+  if (const std::string reason = labels_reason(variants); !reason.empty()) throw JobError(reason);
   std::vector<NamedPath> models;
-  std::map<std::string, std::string> seen;
-  for (const auto& [label, file] : variants) {
-    NamedPath spec = check_variant(label, file);
-    if (!seen.emplace(spec.first, label).second)
-      throw JobError("--variant '" + label + "=" + file.string() + "': label given twice");
-    models.push_back(std::move(spec));
-  }
+  for (const auto& [label, file] : variants) models.push_back(check_variant(label, file));
   return models;
 }
 
 EvaluationRunResult run_ablation(const AblationOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty()) throw JobError(reason);
   EvaluationRunOptions run = options.run;
   run.models = ablation_models(options.variants);
   run.report.ablation = true;

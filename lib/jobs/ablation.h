@@ -16,6 +16,10 @@ struct AblationOptions {
   // Everything else of the run (stored predictions, built-in methods, dataset, OUTDIR...);
   // its models and report.ablation are set by the job.
   EvaluationRunOptions run;
+
+  // "" when the ablation can run, else what is wrong: no --variant, an unknown or repeated
+  // label, or the run's own invalid_reason(). (The weights files are checked by the job.)
+  std::string invalid_reason() const;
 };
 
 // The variants checked (labels known and given once, architecture hdcnet, or tdcnet as 'none';

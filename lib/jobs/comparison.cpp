@@ -17,24 +17,32 @@ std::string table_for(const EvaluationRunOptions& run) {
   return "";
 }
 
+// What is wrong with `reported` for this selection, or "".
+std::string reported_reason(const ComparisonOptions& options) {
+  if (options.reported != "auto" && options.reported != "none" && options.reported != "transcg" &&
+      options.reported != "cleargrasp_real")
+    return "--reported '" + options.reported + "': expected auto, transcg, cleargrasp_real or none";
+  if (options.reported == "auto" && table_for(options.run).empty())
+    return "compare: no paper table for this selection (Table I is TransCG, Table II ClearGrasp "
+           "real); give --reported none to compare measured methods only";
+  return "";
+}
+
 }  // namespace
 
+std::string ComparisonOptions::invalid_reason() const {
+  if (std::string reason = reported_reason(*this); !reason.empty()) return reason;
+  return run.invalid_reason();
+}
+
 std::string reported_table(const ComparisonOptions& options) {
+  if (const std::string reason = reported_reason(options); !reason.empty()) throw JobError(reason);
   if (options.reported == "none") return "";
-  if (options.reported == "transcg" || options.reported == "cleargrasp_real")
-    return options.reported;
-  if (options.reported != "auto")
-    throw JobError("--reported '" + options.reported +
-                   "': expected auto, transcg, cleargrasp_real or none");
-  const std::string table = table_for(options.run);
-  if (table.empty())
-    throw JobError(
-        "compare: no paper table for this selection (Table I is TransCG, Table II ClearGrasp "
-        "real); give --reported none to compare measured methods only");
-  return table;
+  return options.reported == "auto" ? table_for(options.run) : options.reported;
 }
 
 EvaluationRunResult run_comparison(const ComparisonOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty()) throw JobError(reason);
   EvaluationRunOptions run = options.run;
   run.report.reported = reported_table(options);
   return run_evaluation(run);

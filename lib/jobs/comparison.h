@@ -14,10 +14,14 @@ struct ComparisonOptions {
   // none (measured methods only).
   std::string reported = "auto";
   EvaluationRunOptions run;  // its report.reported is set by the job
+
+  // "" when the comparison can run, else what is wrong: an unknown --reported, auto where no
+  // paper table fits the selection, or the run's own invalid_reason().
+  std::string invalid_reason() const;
 };
 
 // The paper table `reported` names for this run (empty for none). Throws JobError for auto when
-// no table fits the selection, or for an unknown name.
+// no table fits the selection, or for an unknown name (the run itself is not checked).
 std::string reported_table(const ComparisonOptions& options);
 
 EvaluationRunResult run_comparison(const ComparisonOptions& options);

@@ -23,6 +23,7 @@
 #include "jobs/output_folder.h"
 #include "jobs/run_outputs.h"
 #include "metrics/protocol.h"
+#include "model/model.h"
 #include "runs/output_writer.h"
 #include "runs/predictor.h"
 #include "runs/run_journal.h"
@@ -105,6 +106,12 @@ std::string EvaluationRunOptions::invalid_reason() const {
   }
   if (!std::isfinite(checkpoint_seconds) || checkpoint_seconds < 0.0)
     return "--checkpoint-seconds must be a number >= 0";
+  // The models run with these threads (model::RunOptions' range).
+  if (threads < 0 || threads > model::RunOptions::kMaxThreads)
+    return "--threads " + std::to_string(threads) + ": expected 0 (all cores) to " +
+           std::to_string(model::RunOptions::kMaxThreads);
+  if (!(std::isfinite(progress_interval_seconds) && progress_interval_seconds >= 0.0))
+    return "progress_interval_seconds must be a number >= 0";
   for (const std::string& m : methods)
     if (m != "raw" && m != "inpaint")
       return "--method '" + m + "': built-in methods are raw and inpaint";

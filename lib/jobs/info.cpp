@@ -10,6 +10,7 @@
 
 #include "core/for_each_frame.h"
 #include "io/dataset_registry.h"
+#include "jobs/error.h"
 
 namespace hdc::jobs {
 namespace {
@@ -69,7 +70,13 @@ json frame_facts(const io::Frame& f) {
 
 }  // namespace
 
+std::string InfoOptions::invalid_reason() const {
+  if (threads < 0) return "--threads: expected 0 (all cores) or more";
+  return "";
+}
+
 json dataset_info(const InfoOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty()) throw JobError(reason);
   const std::unique_ptr<io::Dataset> dataset = io::open_dataset(options.dataset);
   const std::size_t n = dataset->size();
   std::vector<json> facts(n);

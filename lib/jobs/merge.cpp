@@ -57,10 +57,16 @@ ShardRun read_shard(const fs::path& dir) {
 
 }  // namespace
 
+std::string MergeOptions::invalid_reason() const {
+  if (inputs.empty()) return "merge: no shard OUTDIR given";
+  if (out.empty()) return "merge: --out is required";
+  return "";
+}
+
 MergeResult run_merge(const MergeOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty()) throw JobError(reason);
   const std::vector<fs::path>& inputs = options.inputs;
   const fs::path& out = options.out;
-  if (inputs.empty()) throw JobError("merge: no shard OUTDIR given");
   if (const auto marker = read_completion(inputs.front());
       marker && marker->kind == kAlignmentKind) {
     MergeResult merged;

@@ -23,6 +23,10 @@ struct MergeOptions {
   bool write_report = true;  // needs the dataset at the root the shards recorded
   std::string command;       // recorded in summary.json (jobs/command_line.h)
   bool restart = false;      // replace another complete result in `out`
+
+  // "" when valid, else the option at fault (no input, no --out); the inputs' contents are
+  // checked by the job.
+  std::string invalid_reason() const;
 };
 
 struct MergeResult {

@@ -11,9 +11,14 @@
 namespace hdc::jobs {
 namespace fs = std::filesystem;
 
+std::string ReportRunOptions::invalid_reason() const {
+  if (from.empty()) return "report: give at least one --from folder";
+  if (out.empty()) return "report: --out is required";
+  return "";
+}
+
 fs::path run_report(const ReportRunOptions& options) {
-  if (options.from.empty()) throw JobError("report: give at least one --from folder");
-  if (options.out.empty()) throw JobError("report: --out is required");
+  if (const std::string reason = options.invalid_reason(); !reason.empty()) throw JobError(reason);
   io::require_utf8_path(options.out, "--out");
   nlohmann::json inputs = nlohmann::json::array();
   for (std::size_t i = 0; i < options.from.size(); ++i) {

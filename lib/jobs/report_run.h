@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "reports/report.h"
@@ -16,6 +17,10 @@ struct ReportRunOptions {
   reports::ReportOptions report;
   std::filesystem::path out;
   bool restart = false;  // replace another complete result in `out`
+
+  // "" when valid, else the option at fault (no --from, no --out); `report` is checked by
+  // reports::write_report, the inputs' contents by the job.
+  std::string invalid_reason() const;
 };
 
 // Returns out/report.html. Throws JobError for an incomplete input (saying how to finish it),

@@ -73,6 +73,11 @@ ScoringNormals prepare_scoring_normals(const io::Frame& frame, const Protocol& p
   return out;
 }
 
+std::string ExtraOptions::invalid_reason() const {
+  if (aligned && !enabled) return "aligned = true: needs enabled = true";
+  return "";
+}
+
 ExtraFrameScore score_extras(const io::Frame& frame, const cv::Mat& prediction,
                              const ScoringReference& reference, const ScoringNormals& normals,
                              const Protocol& protocol, const ExtraOptions& options) {

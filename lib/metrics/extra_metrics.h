@@ -28,6 +28,10 @@ struct ExtraOptions {
   bool enabled = false;  // 3D, normals, boundary and the delta curve
   bool aligned = false;  // also the scale/shift-aligned metrics
   GeometryOptions geometry;
+
+  // "" when valid, else the field and its constraint: `aligned` without `enabled` would be
+  // dropped unseen (the aligned metrics are among the extra ones).
+  std::string invalid_reason() const;
 };
 
 // Thresholds of the delta curve: 1.00, 1.01, ..., 1.25.

@@ -30,6 +30,7 @@ std::vector<cv::Point3f> back_project(const cv::Mat& depth, const cv::Mat& set,
 std::vector<double> nearest_distances(const std::vector<cv::Point3f>& from,
                                       const std::vector<cv::Point3f>& to);
 
+// No constraint: every max_chamfer_points is meaningful (0 = keep every point).
 struct GeometryOptions {
   std::size_t max_chamfer_points = 20000;  // per cloud, see back_project()
 };

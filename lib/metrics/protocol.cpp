@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <sstream>
 #include <string>
 #include <utility>
 
@@ -245,7 +246,8 @@ Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrid
   if (!overrides.failed_frame.empty())
     p.failed_frame = parse_failed_frame_rule(overrides.failed_frame);
   if (!overrides.rgb_input.empty()) p.rgb_input = parse_rgb_input(overrides.rgb_input);
-  validate(p);
+  if (const std::string reason = p.invalid_reason(); !reason.empty())
+    throw MetricsError("protocol '" + p.name + "': " + reason);
   return p;
 }
 
@@ -278,37 +280,55 @@ std::string default_protocol_for(const std::string& dataset) {
   throw MetricsError("no default protocol for dataset '" + dataset + "'");
 }
 
-void validate(const Protocol& p) {
-  const std::string where = "protocol '" + p.name + "': ";
-  if (p.score_width <= 0 || p.score_height <= 0) {
-    throw MetricsError(where + "scoring size must be positive");
-  }
-  if (p.loader_width < 0 || p.loader_height < 0 ||
-      (p.loader_width == 0) != (p.loader_height == 0)) {
-    throw MetricsError(where + "loader size must be both 0 (none) or both positive");
-  }
-  if (p.model_input_width <= 0 || p.model_input_height <= 0) {
-    throw MetricsError(where + "model input size must be positive");
-  }
-  if (p.gt_min_depth < 0 || p.gt_max_depth < 0 || p.input_min_depth < 0 || p.input_max_depth < 0) {
-    throw MetricsError(where + "depth bounds must be >= 0");
-  }
-  if (p.gt_max_depth > 0 && p.gt_min_depth > p.gt_max_depth) {
-    throw MetricsError(where + "GT min depth exceeds max depth");
-  }
-  if (p.input_max_depth > 0 && p.input_min_depth > p.input_max_depth) {
-    throw MetricsError(where + "input min depth exceeds max depth");
-  }
-  if (p.input_above_max != "zero" && p.input_above_max != "clamp") {
-    throw MetricsError(where + "input_above_max must be 'zero' or 'clamp'");
-  }
-  if (p.thresholds.size() != 3) throw MetricsError(where + "exactly three delta thresholds");
-  if (p.depth_bin_edges.size() == 1) throw MetricsError(where + "depth bins need >= 2 edges");
-  if (!std::is_sorted(p.depth_bin_edges.begin(), p.depth_bin_edges.end()) ||
-      std::adjacent_find(p.depth_bin_edges.begin(), p.depth_bin_edges.end()) !=
-          p.depth_bin_edges.end()) {
-    throw MetricsError(where + "depth bin edges must be strictly increasing");
-  }
+namespace {
+
+// "name = value" for a message, the value in its shortest form (1.05, not 1.050000).
+template <class T>
+std::string field(const char* name, T value) {
+  std::ostringstream s;
+  s << name << " = " << value;
+  return s.str();
+}
+
+}  // namespace
+
+std::string Protocol::invalid_reason() const {
+  for (const auto& [name, value] : {std::pair{"score_width", score_width},
+                                    {"score_height", score_height},
+                                    {"model_input_width", model_input_width},
+                                    {"model_input_height", model_input_height}})
+    if (value <= 0) return field(name, value) + ": a size must be positive";
+  if (loader_width < 0 || loader_height < 0 || (loader_width == 0) != (loader_height == 0))
+    return field("loader_width", loader_width) + ", " + field("loader_height", loader_height) +
+           ": the loader size must be both 0 (none) or both positive";
+  // NaN would pass every comparison below and silently disable the bound.
+  for (const auto& [name, value] : {std::pair{"gt_min_depth", gt_min_depth},
+                                    {"gt_max_depth", gt_max_depth},
+                                    {"valid_gt_min", valid_gt_min},
+                                    {"input_min_depth", input_min_depth},
+                                    {"input_max_depth", input_max_depth}})
+    if (!(std::isfinite(value) && value >= 0.0))
+      return field(name, value) + ": a depth must be a finite number >= 0";
+  if (gt_max_depth > 0 && gt_min_depth > gt_max_depth)
+    return field("gt_min_depth", gt_min_depth) + ": above " + field("gt_max_depth", gt_max_depth);
+  if (input_max_depth > 0 && input_min_depth > input_max_depth)
+    return field("input_min_depth", input_min_depth) + ": above " +
+           field("input_max_depth", input_max_depth);
+  if (input_above_max != "zero" && input_above_max != "clamp")
+    return "input_above_max = '" + input_above_max + "': must be 'zero' or 'clamp'";
+  if (thresholds.size() != 3)
+    return field("thresholds", thresholds.size()) +
+           " values: the metrics take exactly three delta thresholds";
+  // The ratio max(d/g, g/d) is never below 1: a threshold <= 1 would count no pixel.
+  for (const double t : thresholds)
+    if (!(std::isfinite(t) && t > 1.0)) return field("thresholds", t) + ": must be above 1";
+  if (depth_bin_edges.size() == 1) return "depth_bin_edges: one edge; the bins need >= 2";
+  for (std::size_t i = 0; i < depth_bin_edges.size(); ++i)
+    if (!std::isfinite(depth_bin_edges[i]) ||
+        (i > 0 && !(depth_bin_edges[i] > depth_bin_edges[i - 1])))
+      return field("depth_bin_edges", depth_bin_edges[i]) +
+             ": the edges must be finite and strictly increasing";
+  return "";
 }
 
 nlohmann::json to_json(const Protocol& p) {
@@ -369,7 +389,8 @@ Protocol protocol_from_json(const nlohmann::json& j) {
     p.thresholds = j.at("thresholds").get<std::vector<double>>();
     p.depth_bin_edges = j.at("depth_bin_edges").get<std::vector<double>>();
     p.frame_set = j.at("frame_set").get<std::vector<std::string>>();
-    validate(p);
+    if (const std::string reason = p.invalid_reason(); !reason.empty())
+      throw MetricsError("protocol '" + p.name + "': " + reason);
     return p;
   } catch (const nlohmann::json::exception& e) {
     throw MetricsError(std::string("protocol JSON: ") + e.what());

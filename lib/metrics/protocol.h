@@ -83,6 +83,11 @@ struct Protocol {
   // Which frames the protocol is defined on (ClearGrasp: which real subsets); empty = the
   // dataset selection given on the command line, recorded as such.
   std::vector<std::string> frame_set;
+
+  // "" when the parameters are consistent, else the first field at fault and the constraint it
+  // violates ("score_width = 0: the scoring size must be positive"). make_protocol,
+  // protocol_from_json and the evaluation refuse such a protocol (MetricsError).
+  std::string invalid_reason() const;
 };
 
 // Names accepted by make_protocol(), in a stable order: the paper protocols first, then the
@@ -116,7 +121,7 @@ struct ProtocolOverrides {
   std::string invalid_reason() const;
 };
 
-// The named protocol with its published defaults and `overrides` applied, validated. The one way
+// The named protocol with its published defaults and `overrides` applied, checked. The one way
 // to make a protocol (the CLI, the jobs and the Python module). Throws MetricsError for an
 // unknown name or invalid overrides.
 Protocol make_protocol(const std::string& name, const ProtocolOverrides& overrides = {});
@@ -129,9 +134,6 @@ void resolve_frame_set(Protocol& protocol, io::DatasetOptions& dataset);
 // The protocol a dataset uses when none is named: its reader's default_protocol
 // (io/dataset_registry.h). Throws MetricsError for an unknown dataset.
 std::string default_protocol_for(const std::string& dataset);
-
-// Throws MetricsError when parameters are inconsistent (non-positive size, min > max, ...).
-void validate(const Protocol& protocol);
 
 nlohmann::json to_json(const Protocol& protocol);
 Protocol protocol_from_json(const nlohmann::json& json);

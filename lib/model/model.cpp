@@ -89,31 +89,27 @@ std::string megabytes(double bytes) {
 
 }  // namespace
 
-bool RunOptions::is_valid(std::string* error) const {
-  std::string why;
+std::string RunOptions::invalid_reason() const {
   if (threads < 0 || threads > kMaxThreads)
-    why = "threads " + std::to_string(threads) + " is out of range: use 1 to " +
-          std::to_string(kMaxThreads) + ", or 0 for all cores";
-  else if (memory_limit < 0)
-    why = "memory limit " + std::to_string(memory_limit) +
-          " bytes is negative (0 = the memory available)";
-  if (error) *error = why;
-  return why.empty();
+    return "threads " + std::to_string(threads) + " is out of range: use 1 to " +
+           std::to_string(kMaxThreads) + ", or 0 for all cores";
+  if (memory_limit < 0)
+    return "memory_limit " + std::to_string(memory_limit) +
+           " bytes is negative (0 = the memory available)";
+  return "";
 }
 
 void Model::set_threads(int threads) {
   RunOptions o = options_;
   o.threads = threads;
-  std::string error;
-  if (!o.is_valid(&error)) throw ModelError(error);
+  if (const std::string reason = o.invalid_reason(); !reason.empty()) throw ModelError(reason);
   options_ = o;
 }
 
 void Model::set_memory_limit(std::int64_t bytes) {
   RunOptions o = options_;
   o.memory_limit = bytes;
-  std::string error;
-  if (!o.is_valid(&error)) throw ModelError(error);
+  if (const std::string reason = o.invalid_reason(); !reason.empty()) throw ModelError(reason);
   options_ = o;
 }
 

@@ -26,8 +26,9 @@ namespace hdc::model {
 class MemoryPlans;
 class Network;
 
-// What forward() runs with, checked as Ceres checks its Solver::Options: is_valid() says what is
-// wrong in one line, and Model's setters refuse such a value with that line as a ModelError.
+// What forward() runs with, checked as Ceres checks its Solver::Options: invalid_reason() says
+// what is wrong in one line ("" when valid), and Model's setters refuse such a value with that
+// line as a ModelError.
 struct RunOptions {
   static constexpr int kMaxThreads = 1024;  // as the main job caps --threads
   // 1..kMaxThreads, or 0 = all cores (at most kMaxThreads).
@@ -38,7 +39,7 @@ struct RunOptions {
   // memory.max less its use. An input that needs more is a ModelError naming that limit
   // instead of std::bad_alloc or the out-of-memory killer.
   std::int64_t memory_limit = 0;
-  bool is_valid(std::string* error) const;
+  std::string invalid_reason() const;
 };
 
 class Model {

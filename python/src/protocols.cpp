@@ -13,10 +13,9 @@ namespace hdc::python {
 namespace py = pybind11;
 namespace {
 
+// protocol_from_json checks the fields (Protocol::invalid_reason).
 metrics::Protocol from_dict(const py::handle& d) {
-  metrics::Protocol p = metrics::protocol_from_json(from_python(d));
-  metrics::validate(p);
-  return p;
+  return metrics::protocol_from_json(from_python(d));
 }
 
 // Protocol(name='transcg', empty_mask_rule='exclude', ...): every parameter, Python-style.
@@ -86,9 +85,7 @@ void register_protocols(py::module_& m) {
             throw metrics::MetricsError("protocol " + name + ": no parameter '" + k + "'");
           j[k] = from_python(value);
         }
-        p = metrics::protocol_from_json(j);
-        metrics::validate(p);
-        return p;
+        return metrics::protocol_from_json(j);  // checked there, as from_dict
       },
       py::arg("name"), py::arg("min_depth") = py::none(), py::arg("max_depth") = py::none(),
       py::arg("compat") = false,

@@ -4,6 +4,7 @@
 
 #include "arrays.h"
 #include "frame_object.h"
+#include "metrics/error.h"
 #include "protocol_object.h"
 
 namespace hdc::python {
@@ -13,6 +14,8 @@ metrics::ExtraOptions extra_options(bool extra_metrics, bool aligned) {
   metrics::ExtraOptions options;
   options.enabled = extra_metrics || aligned;
   options.aligned = aligned;
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw metrics::MetricsError("extra metrics: " + reason);
   return options;
 }
 

@@ -103,3 +103,10 @@ def test_predict_frame_is_the_main_jobs_model_method(transcg_root, tmp_path):
     ours = ev.summary()["methods"]["demo"]
     assert {k: v for k, v in ours.items() if k not in ("kind", "source")} == \
         {k: v for k, v in cli.items() if k not in ("kind", "source")}
+
+
+@pytest.mark.parametrize("threads", [-1, 5000])
+def test_threads_out_of_range_names_the_option(threads):
+    with pytest.raises(hdc_eval.ModelError, match=f"threads {threads} is out of range") as e:
+        hdc_eval.Model(WEIGHTS, threads=threads)
+    assert isinstance(e.value, hdc_eval.Error)

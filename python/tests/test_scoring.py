@@ -215,6 +215,19 @@ def test_protocols_print_their_parameters():
         t.no_such_field
 
 
+@pytest.mark.parametrize("field, value", [("score_width", 0), ("valid_gt_min", float("nan")),
+                                          ("thresholds", [1.05, 1.1]), ("input_above_max", "wrap"),
+                                          ("depth_bin_edges", [1.0, 0.5])])
+def test_protocol_keyword_out_of_range_names_the_field(field, value):
+    with pytest.raises(hdc_eval.MetricsError, match=field) as e:
+        hdc_eval.protocol("transcg", **{field: value})
+    assert isinstance(e.value, hdc_eval.Error)
+    fields = hdc_eval.protocol("transcg").to_dict()
+    fields[field] = value
+    with pytest.raises(hdc_eval.MetricsError, match=field):
+        hdc_eval.Protocol.from_dict(fields)
+
+
 def test_threads_add_concurrently(transcg_root):
     """add() and score() release the GIL; frames added from several threads aggregate exactly as
     added in order (the Evaluator orders frames by their dataset position)."""

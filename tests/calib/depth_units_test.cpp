@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+
+#include "calib/depth_alignment.h"
+#include "calib/error.h"
 
 #include "tabletop_frames.h"
 
@@ -84,6 +88,31 @@ TEST(CalibDepthUnits, TooFewPixelsIsInsufficientAndBadInputsThrow) {
   EXPECT_FALSE(u.finding);
   EXPECT_THROW(check_depth_units(f.raw_depth(cv::Rect(0, 0, 10, 10)), f.gt_depth, f.mask),
                std::runtime_error);
+}
+
+// Options are checked, never clamped: a ratio bound below 1 would flag every frame.
+TEST(CalibDepthUnits, InvalidOptionsAreRefusedByField) {
+  const io::Frame f = make_tabletop_frame({}, 320, 240);
+  const auto refusal = [&f](DepthUnitsOptions o) {
+    try {
+      check_depth_units(f.raw_depth, f.gt_depth, f.mask, o);
+    } catch (const CalibError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(refusal({}), "(accepted)");
+  EXPECT_NE(refusal({.min_pixels = 0}).find("min_pixels"), std::string::npos);
+  EXPECT_NE(refusal({.mask_dilation_px = -1}).find("mask_dilation_px"), std::string::npos);
+  EXPECT_NE(refusal({.units_ratio = 0.8}).find("units_ratio"), std::string::npos);
+  EXPECT_NE(refusal({.snap_ratio = std::nan("")}).find("snap_ratio"), std::string::npos);
+  // Through the depth fit, whose units check it is.
+  DepthAlignmentOptions d;
+  d.units.units_ratio = 0.5;
+  EXPECT_NE(d.invalid_reason().find("units.units_ratio"), std::string::npos) << d.invalid_reason();
+  d = {};
+  d.mask_dilation_px = -3;
+  EXPECT_NE(d.invalid_reason().find("mask_dilation_px"), std::string::npos) << d.invalid_reason();
 }
 
 }  // namespace

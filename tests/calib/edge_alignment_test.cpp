@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "calib/edge_maps.h"
+#include "calib/error.h"
 #include "tabletop_frames.h"
 
 namespace hdc::calib {
@@ -234,6 +236,29 @@ TEST(CalibEdgeAlignment, EdgesThatDisagreeLeaveTheOffsetUnknown) {
   EXPECT_LT(c.offset_error_px, 0.1);
   EXPECT_NEAR(c.dx_px, 3.0, 0.3);
   EXPECT_NEAR(c.dy_px, -2.0, 0.3);
+}
+
+// Options are checked, never clamped: Canny would silently swap a low threshold above the high.
+TEST(CalibEdgeMaps, InvalidOptionsAreRefusedByField) {
+  const io::Frame f = make_tabletop_frame({}, 320, 240);
+  const auto refusal = [](const std::function<void()>& run) {
+    try {
+      run();
+    } catch (const CalibError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(refusal([&] { rgb_edges(f.rgb, {.rgb_low = 120.0}); }).find("rgb_high"),
+            std::string::npos);
+  EXPECT_NE(refusal([&] { mask_edges(f.mask, {.rgb_blur_sigma = -1.0}); }).find("rgb_blur_sigma"),
+            std::string::npos);
+  EXPECT_NE(
+      refusal([&] { depth_edges(f.raw_depth, {.depth_low_step = 0.0}); }).find("depth_low_step"),
+      std::string::npos);
+  EXPECT_NE(
+      refusal([&] { depth_edges(f.raw_depth, {.depth_high_step = 0.01}); }).find("depth_high_step"),
+      std::string::npos);
 }
 
 TEST(CalibEdgeAlignment, MismatchedMapsThrow) {

@@ -147,6 +147,27 @@ TEST(CalibIntrinsicsCheck, SameCameraMustKeepItsIntrinsics) {
   EXPECT_EQ(c.variants().at("d435").size(), 2u);
 }
 
+// A NaN or inverted bound would pass every frame: refused, naming the field.
+TEST(CalibIntrinsicsCheck, InvalidOptionsAreRefusedByField) {
+  const io::Intrinsics k{921, 921, 642, 359, 1280, 720};
+  const auto refusal = [&k](IntrinsicsCheckOptions o) {
+    try {
+      check_frame_intrinsics("a", "d435", k, 1280, 720, o);
+    } catch (const CalibError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(refusal({}), "(accepted)");
+  EXPECT_NE(refusal({.max_centre_offset = std::nan("")}).find("max_centre_offset"),
+            std::string::npos);
+  EXPECT_NE(refusal({.max_aspect_deviation = -0.1}).find("max_aspect_deviation"),
+            std::string::npos);
+  EXPECT_NE(refusal({.min_fov_deg = 90.0, .max_fov_deg = 60.0}).find("max_fov_deg"),
+            std::string::npos);
+  EXPECT_THROW(IntrinsicsConsistency({.identical_tolerance = -1.0}), CalibError);
+}
+
 TEST(CalibIntrinsicsCheck, FlagsTheFrame) {
   io::Frame f = make_tabletop_frame();
   f.intrinsics.cx = 2.0 * f.width();
@@ -197,6 +218,15 @@ TEST(AlignmentOptionsCheck, OptionsOutsideTheirBoundsAreRefusedByName) {
   o = {};
   o.thresholds.scale = -1.0;
   EXPECT_NE(o.invalid_reason().find("thresholds.scale"), std::string::npos);
+  o = {};
+  o.edge_maps.rgb_low = -1.0;
+  EXPECT_NE(o.invalid_reason().find("edge_maps.rgb_low"), std::string::npos);
+  o = {};
+  o.intrinsics.min_fov_deg = 0.0;
+  EXPECT_NE(o.invalid_reason().find("intrinsics.min_fov_deg"), std::string::npos);
+  o = {};
+  o.depth.units.snap_ratio = 0.9;
+  EXPECT_NE(o.invalid_reason().find("depth.units.snap_ratio"), std::string::npos);
   hdc::io::Frame frame;
   o = {};
   o.depth.pyramid_levels = 0;

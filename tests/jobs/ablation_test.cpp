@@ -46,4 +46,26 @@ TEST(AblationJob, MislabelledUnknownRepeatedOrWrongArchitectureIsRefused) {
             std::string::npos);
 }
 
+// run_ablation refuses its options before reading any weights file, naming the option.
+TEST(AblationJob, InvalidOptionsAreRefusedByOption) {
+  const auto refusal = [](const hdc::jobs::AblationOptions& o) {
+    try {
+      hdc::jobs::run_ablation(o);
+    } catch (const JobError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  hdc::jobs::AblationOptions o;
+  o.run.dataset = hdc::test::small_transcg();
+  o.run.out = "never-written";
+  EXPECT_NE(refusal(o).find("at least one --variant"), std::string::npos);
+  o.variants = {{"half", "missing.h5"}};
+  EXPECT_NE(refusal(o).find("the label must be none, smfm, btmfm or both"), std::string::npos);
+  o.variants = {{"none", "missing.h5"}};
+  o.run.shard_count = 0;
+  EXPECT_NE(refusal(o).find("--shard"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists("never-written"));
+}
+
 }  // namespace

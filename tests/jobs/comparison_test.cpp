@@ -37,4 +37,23 @@ TEST(ComparisonJob, ExplicitChoicesAreTakenAsGiven) {
   EXPECT_THROW(reported_table(comparison("transcg", "table-9")), hdc::jobs::JobError);
 }
 
+// run_comparison refuses its own options and the run's before any work, naming the option.
+TEST(ComparisonJob, InvalidOptionsAreRefusedByOption) {
+  const auto refusal = [](const hdc::jobs::ComparisonOptions& o) {
+    try {
+      hdc::jobs::run_comparison(o);
+    } catch (const hdc::jobs::JobError& e) {
+      EXPECT_EQ(o.invalid_reason(), e.what());
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(refusal(comparison("transcg", "table-9")).find("--reported 'table-9'"),
+            std::string::npos);
+  EXPECT_NE(refusal(comparison("cleargrasp", "auto")).find("no paper table"), std::string::npos);
+  // A valid choice, but the run has no --root.
+  EXPECT_NE(refusal(comparison("transcg", "transcg")).find("--root is required"),
+            std::string::npos);
+}
+
 }  // namespace

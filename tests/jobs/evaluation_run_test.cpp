@@ -94,6 +94,12 @@ TEST(EvaluationRunJob, InvalidOptionsAreRefusedBeforeAnyWork) {
   o.checkpoint_seconds = std::nan("");
   refused(o, "--checkpoint-seconds");
   o = baselines(dir / "out");
+  o.threads = 5000;
+  refused(o, "--threads 5000");
+  o = baselines(dir / "out");
+  o.progress_interval_seconds = -1.0;
+  refused(o, "progress_interval_seconds");
+  o = baselines(dir / "out");
   o.checkpoint_seconds = -1.0;
   refused(o, "--checkpoint-seconds");
   o = baselines(dir / "out");

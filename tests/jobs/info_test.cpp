@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "job_fixture.h"
+#include "jobs/error.h"
 
 namespace {
 
@@ -23,6 +24,17 @@ TEST(InfoJob, FactsOfEveryFrameAndTheSummary) {
   }
   // One worker gives the same facts.
   EXPECT_EQ(hdc::jobs::dataset_info({d, hdc::io::OnError::kFail, 1}), info);
+}
+
+TEST(InfoJob, InvalidOptionsAreRefusedByOption) {
+  const hdc::jobs::InfoOptions o{hdc::test::small_transcg(), hdc::io::OnError::kFail, -1};
+  EXPECT_NE(o.invalid_reason().find("--threads"), std::string::npos) << o.invalid_reason();
+  try {
+    hdc::jobs::dataset_info(o);
+    ADD_FAILURE() << "accepted";
+  } catch (const hdc::jobs::JobError& e) {
+    EXPECT_NE(std::string(e.what()).find("--threads"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // jobs::run_merge called directly: two shards merge to the single run's results; inputs that
-// are not the complete shards of one run, or an output folder that is one of them, are refused.
+// are not the complete shards of one run, or an output folder that is one of them, are refused;
+// so are merge and report options without inputs or --out.
 #include "jobs/merge.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include "job_fixture.h"
 #include "jobs/error.h"
 #include "jobs/evaluation_run.h"
+#include "jobs/report_run.h"
 #include "support/test_support.h"
 
 namespace {
@@ -71,6 +73,24 @@ TEST_F(MergeJob, IncompleteOrRepeatedShardsAreRefused) {
   EXPECT_THROW(hdc::jobs::run_merge({{at("s1"), at("single")}, local_ / "m", false, ""}), JobError);
   EXPECT_THROW(hdc::jobs::run_merge({{}, local_ / "m", false, ""}), JobError);
   EXPECT_FALSE(fs::exists(local_ / "m"));
+}
+
+TEST_F(MergeJob, InvalidOptionsAreRefusedByOption) {
+  const auto refusal = [](const hdc::jobs::MergeOptions& o) {
+    try {
+      hdc::jobs::run_merge(o);
+    } catch (const JobError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(refusal({{}, local_ / "m", false, ""}).find("no shard OUTDIR"), std::string::npos);
+  EXPECT_NE(refusal({{at("s1"), at("s2")}, "", false, ""}).find("--out is required"),
+            std::string::npos);
+  const hdc::jobs::ReportRunOptions report{{at("s1")}, {}, "", false};
+  EXPECT_NE(report.invalid_reason().find("--out is required"), std::string::npos);
+  EXPECT_THROW(hdc::jobs::run_report(report), JobError);
+  EXPECT_NE(hdc::jobs::ReportRunOptions{}.invalid_reason().find("--from"), std::string::npos);
 }
 
 // Writing into one of the inputs would overwrite the shard being read.

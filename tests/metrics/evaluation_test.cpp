@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -270,6 +271,40 @@ TEST(Evaluation, BadRequestsAreClearErrors) {
   EvaluationOptions all_out = options(1);
   for (std::size_t i = 0; i < 3; ++i) all_out.exclude.insert(dataset.record(i).id);
   EXPECT_THROW(evaluate(dataset, methods(), all_out), MetricsError);
+}
+
+// evaluate() refuses invalid options before any frame, naming the field.
+TEST(Evaluation, InvalidOptionsAreRefusedByField) {
+  const MemoryDataset dataset(3, -1);
+  const auto refusal = [&dataset](const std::function<void(EvaluationOptions&)>& change) {
+    EvaluationOptions o = options(1);
+    change(o);
+    try {
+      evaluate(dataset, methods(), o);
+    } catch (const MetricsError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(refusal([](EvaluationOptions& o) { o.threads = -2; }).find("threads = -2"),
+            std::string::npos);
+  EXPECT_NE(refusal([](EvaluationOptions& o) {
+              o.shard_index = 2;
+              o.shard_count = 2;
+            }).find("shard 3/2 does not exist"),
+            std::string::npos);
+  EXPECT_NE(refusal([](EvaluationOptions& o) { o.shard_count = 0; }).find("shard_count = 0"),
+            std::string::npos);
+  EXPECT_NE(refusal([](EvaluationOptions& o) {
+              o.progress_interval_seconds = std::nan("");
+            }).find("progress_interval_seconds"),
+            std::string::npos);
+  EXPECT_NE(refusal([](EvaluationOptions& o) { o.extra.aligned = true; }).find("extra.aligned"),
+            std::string::npos);
+  EXPECT_NE(refusal([](EvaluationOptions& o) {
+              o.protocol.score_height = -1;
+            }).find("protocol 'transcg': score_height = -1"),
+            std::string::npos);
 }
 
 using hdc::test::read_text;

@@ -1,8 +1,11 @@
 // Protocol parameters, the nearest-resize rule, and scale invariance of `transcg` scoring.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <functional>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <string>
 
 #include "metrics/error.h"
 #include "metrics/frame_metrics.h"
@@ -30,7 +33,7 @@ TEST(Protocol, NamedProtocolsHaveThePublishedParameters) {
   EXPECT_EQ(make_protocol("cleargrasp-real-val").frame_set,
             std::vector<std::string>{"real-val/d435"});
   EXPECT_THROW(make_protocol("nyu"), MetricsError);
-  for (const auto& name : protocol_names()) EXPECT_NO_THROW(validate(make_protocol(name)));
+  for (const auto& name : protocol_names()) EXPECT_EQ(make_protocol(name).invalid_reason(), "");
 }
 
 TEST(Protocol, JsonRoundTripKeepsEveryParameter) {
@@ -144,13 +147,42 @@ TEST(ScoringReference, TwoStepResizeTakesTheLoadersPixels) {
   EXPECT_EQ(resize_to_scoring_size(small, two).data, small.data);
 }
 
-TEST(Protocol, InconsistentParametersAreRejected) {
+// Each inconsistency names its field; a protocol read back from JSON is refused with it.
+TEST(Protocol, InconsistentParametersAreRejectedByName) {
+  const auto refused = [](const std::function<void(Protocol&)>& change) {
+    Protocol p = make_protocol("transcg");
+    change(p);
+    try {
+      protocol_from_json(to_json(p));
+    } catch (const MetricsError& e) {
+      EXPECT_NE(std::string(e.what()).find(p.invalid_reason()), std::string::npos) << e.what();
+      return p.invalid_reason();
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(refused([](Protocol& p) { p.gt_min_depth = 2.0; }).find("gt_min_depth = 2: above"),
+            std::string::npos);
+  EXPECT_NE(refused([](Protocol& p) {
+              p.depth_bin_edges = {1.0, 0.5};
+            }).find("depth_bin_edges"),
+            std::string::npos);
+  EXPECT_NE(refused([](Protocol& p) { p.score_width = 0; }).find("score_width = 0"),
+            std::string::npos);
+  EXPECT_NE(refused([](Protocol& p) { p.loader_height = 240; }).find("loader_width = 0"),
+            std::string::npos);
+  EXPECT_NE(refused([](Protocol& p) { p.valid_gt_min = -0.5; }).find("valid_gt_min = -0.5"),
+            std::string::npos);
+  EXPECT_NE(refused([](Protocol& p) {
+              p.thresholds = {1.05, 1.0, 1.25};
+            }).find("thresholds = 1:"),
+            std::string::npos);
+  EXPECT_NE(refused([](Protocol& p) { p.input_above_max = "wrap"; }).find("input_above_max"),
+            std::string::npos);
+  // NaN passes every comparison: it is refused as not a number, not taken as "no bound".
   Protocol p = make_protocol("transcg");
-  p.gt_min_depth = 2.0;
-  EXPECT_THROW(validate(p), MetricsError);
-  p = make_protocol("transcg");
-  p.depth_bin_edges = {1.0, 0.5};
-  EXPECT_THROW(validate(p), MetricsError);
+  p.input_max_depth = std::nan("");
+  EXPECT_NE(p.invalid_reason().find("input_max_depth = nan"), std::string::npos)
+      << p.invalid_reason();
 }
 
 TEST(NearestResize, FloorRuleMatchesOpenCVInterNearest) {

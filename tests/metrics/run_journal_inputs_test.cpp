@@ -1,11 +1,16 @@
 // Resuming a run re-scores a finished frame whose input files changed since it
-// was scored (the journal records each frame's input fingerprint).
+// was scored (the journal records each frame's input fingerprint); invalid journal options are
+// refused by field.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <functional>
+#include <string>
 
 #include "io/frame.h"
 #include "io/input_fingerprint.h"
+#include "metrics/error.h"
 #include "runs/run_journal.h"
 #include "support/test_support.h"
 
@@ -71,6 +76,37 @@ TEST(RunJournalInputs, ChangedInputFilesAreScoredAgain) {
     journal.close();
   }
   EXPECT_FALSE(fs::exists(out / ".hdc-partial"));
+}
+
+TEST(RunJournalOptionsCheck, InvalidOptionsAreRefusedByField) {
+  hdc::test::TempDir dir;
+  const nlohmann::json fingerprint = to_json(RunDescription().fingerprint);
+  const auto refusal = [&](const std::function<void(RunJournalOptions&)>& change) {
+    RunJournalOptions o;
+    o.methods = 1;
+    o.method_names = {"raw"};
+    change(o);
+    try {
+      RunJournal journal(dir / "out", fingerprint, o);
+    } catch (const MetricsError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(refusal([](RunJournalOptions&) {}), "(accepted)");
+  EXPECT_NE(refusal([](RunJournalOptions& o) { o.batch_frames = 0; }).find("batch_frames = 0"),
+            std::string::npos);
+  EXPECT_NE(
+      refusal([](RunJournalOptions& o) { o.batch_seconds = std::nan(""); }).find("batch_seconds"),
+      std::string::npos);
+  EXPECT_NE(refusal([](RunJournalOptions& o) { o.batch_seconds = -1.0; }).find("batch_seconds"),
+            std::string::npos);
+  EXPECT_NE(refusal([](RunJournalOptions& o) {
+              o.kept_methods = {"inpaint"};
+            }).find("kept_methods: 'inpaint'"),
+            std::string::npos);
+  EXPECT_NE(refusal([](RunJournalOptions& o) { o.methods = 2; }).find("method_names"),
+            std::string::npos);
 }
 
 }  // namespace

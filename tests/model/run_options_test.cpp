@@ -1,4 +1,4 @@
-// Model's run options are checked before anything runs (issue #18 point 16): a thread count out
+// Model's run options are checked before anything runs: a thread count out
 // of range, an input below the network's minimum size and an input whose planned memory exceeds
 // the limit are one-line ModelErrors, not thousands of threads, a layer's internal message or
 // std::bad_alloc.
@@ -36,17 +36,18 @@ Tensor image(std::int64_t c, std::int64_t h, std::int64_t w, float v) {
 
 TEST(RunOptions, ThreadCountOutsideOneTo1024IsRefusedWithTheRange) {
   RunOptions o;
-  std::string why;
-  EXPECT_TRUE(o.is_valid(&why)) << why;
+  EXPECT_EQ(o.invalid_reason(), "");
   for (int ok : {0, 1, 2, 1024}) {
     o.threads = ok;
-    EXPECT_TRUE(o.is_valid(&why)) << ok << ": " << why;
+    EXPECT_EQ(o.invalid_reason(), "") << ok;
   }
   for (int bad : {-1, 1025, 10000}) {
     o.threads = bad;
-    EXPECT_FALSE(o.is_valid(&why)) << bad;
-    EXPECT_NE(why.find("1 to 1024"), std::string::npos) << why;
+    EXPECT_NE(o.invalid_reason().find("1 to 1024"), std::string::npos) << o.invalid_reason();
   }
+  o = {};
+  o.memory_limit = -5;
+  EXPECT_NE(o.invalid_reason().find("memory_limit -5"), std::string::npos) << o.invalid_reason();
   Model m = Model::load(golden("hdcnet-smfm0-btmfm0-240x320.h5"));
   const std::string e = error_of([&] { m.set_threads(10000); });
   EXPECT_NE(e.find("threads 10000"), std::string::npos) << e;
@@ -54,7 +55,9 @@ TEST(RunOptions, ThreadCountOutsideOneTo1024IsRefusedWithTheRange) {
   EXPECT_EQ(m.run_options().threads, 0);  // unchanged by the refused value
   m.set_threads(1024);
   EXPECT_EQ(m.run_options().threads, 1024);
-  EXPECT_NE(error_of([&] { m.set_memory_limit(-5); }).find("negative"), std::string::npos);
+  EXPECT_NE(error_of([&] { m.set_memory_limit(-5); }).find("memory_limit -5 bytes is negative"),
+            std::string::npos);
+  EXPECT_EQ(m.run_options().memory_limit, 0);
 }
 
 TEST(RunOptions, InputBelowTheMinimumSizeNamesTheMinimum) {

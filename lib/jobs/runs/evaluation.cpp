@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <exception>
 #include <fstream>
 #include <limits>
@@ -150,16 +151,30 @@ MethodResult empty_method_result(std::string name, std::string kind, std::string
                       {}};
 }
 
+std::string EvaluationOptions::invalid_reason() const {
+  if (std::string reason = protocol.invalid_reason(); !reason.empty())
+    return "protocol '" + protocol.name + "': " + reason;
+  if (threads < 0)
+    return "threads = " + std::to_string(threads) + ": must be 0 (all cores) or more";
+  if (shard_count < 1 || shard_index >= shard_count)
+    return "shard_index = " + std::to_string(shard_index) +
+           ", shard_count = " + std::to_string(shard_count) + ": shard " +
+           std::to_string(shard_index + 1) + "/" + std::to_string(shard_count) +
+           " does not exist (0 <= shard_index < shard_count)";
+  if (!(std::isfinite(progress_interval_seconds) && progress_interval_seconds >= 0.0))
+    return "progress_interval_seconds = " + std::to_string(progress_interval_seconds) +
+           ": must be a number >= 0";
+  if (std::string reason = extra.invalid_reason(); !reason.empty()) return "extra." + reason;
+  return "";
+}
+
 EvaluationResult evaluate(const io::Dataset& dataset,
                           const std::vector<std::unique_ptr<Predictor>>& methods,
                           const EvaluationOptions& options) {
+  if (const std::string reason = options.invalid_reason(); !reason.empty())
+    throw MetricsError("evaluation options: " + reason);
   const Protocol& protocol = options.protocol;
-  validate(protocol);
   check_method_names(methods);
-  if (options.shard_count < 1 || options.shard_index >= options.shard_count) {
-    throw MetricsError("shard " + std::to_string(options.shard_index + 1) + "/" +
-                       std::to_string(options.shard_count) + " does not exist");
-  }
 
   EvaluationResult result;
   result.dataset = dataset.name();

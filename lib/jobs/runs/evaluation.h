@@ -63,6 +63,11 @@ struct EvaluationOptions {
   // method and frame where enabled, else absent from every output (extra_metrics.h).
   ExtraOptions extra;
   double progress_interval_seconds = 2.0;
+
+  // "" when evaluate() can run with these options, else the first field at fault and the
+  // constraint it violates ("shard_index = 2, shard_count = 2: ..."); evaluate() refuses such
+  // options (MetricsError).
+  std::string invalid_reason() const;
 };
 
 struct EvaluatedFrame {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -93,14 +94,28 @@ std::vector<FrameResults> read_frame_scores(const fs::path& path, std::size_t me
   return frames;
 }
 
+std::string RunJournalOptions::invalid_reason() const {
+  if (method_names.size() != methods)
+    return "method_names: " + std::to_string(method_names.size()) +
+           " names for methods = " + std::to_string(methods);
+  // A kept method that is not run would silently keep nothing.
+  for (const std::string& kept : kept_methods)
+    if (std::find(method_names.begin(), method_names.end(), kept) == method_names.end())
+      return "kept_methods: '" + kept + "' is not in method_names";
+  if (batch_frames < 1) return "batch_frames = 0: a batch holds one frame at least";
+  if (!(std::isfinite(batch_seconds) && batch_seconds >= 0.0))
+    return "batch_seconds = " + std::to_string(batch_seconds) + ": must be a number >= 0";
+  return "";
+}
+
 RunJournal::RunJournal(fs::path out_dir, nlohmann::json fingerprint, RunJournalOptions options)
     : out_dir_(std::move(out_dir)),
       partial_(out_dir_ / ".hdc-partial"),
       fingerprint_(std::move(fingerprint)),
       options_(std::move(options)),
       last_batch_(std::chrono::steady_clock::now()) {
-  if (options_.method_names.size() != options_.methods)
-    throw MetricsError("run journal: method names do not match the method count");
+  if (const std::string reason = options_.invalid_reason(); !reason.empty())
+    throw MetricsError("run journal options: " + reason);
   for (const std::string& name : options_.method_names) {
     kept_.push_back(std::find(options_.kept_methods.begin(), options_.kept_methods.end(), name) !=
                     options_.kept_methods.end());

@@ -38,6 +38,10 @@ struct RunJournalOptions {
   // finished frame; on resume a frame whose fingerprint changed is dropped from previous() (and
   // from the journal) so that it is scored again. Empty: no check.
   std::function<std::string(const std::string& frame_id)> input_fingerprint;
+
+  // "" when valid, else the field and its constraint ("batch_frames = 0: ..."); the journal
+  // refuses invalid options (MetricsError).
+  std::string invalid_reason() const;
 };
 
 class RunJournal {

@@ -75,7 +75,8 @@ struct RunSelection {
 };
 RunSelection run_selection(const EvaluationResult& result);
 
-// How the report was asked for (so `merge` writes the same report).
+// How the report was asked for (so `merge` writes the same report). No constraint here: the
+// table name is reports::reported_table's to check, in the library above this one.
 struct RunReportOptions {
   std::string reported;  // paper table shown beside the measured rows; empty: none
   bool ablation = false;
