@@ -83,7 +83,14 @@ void register_protocols(py::module_& m) {
           const std::string k = py::str(key);
           if (!j.contains(k))
             throw metrics::MetricsError("protocol " + name + ": no parameter '" + k + "'");
-          j[k] = from_python(value);
+          try {
+            j[k] = from_python(value);
+          } catch (const py::error_already_set&) {
+            // NaN, infinity or an object JSON cannot hold: refused here, naming the keyword.
+            const std::string shown = py::repr(value).cast<std::string>();
+            throw metrics::MetricsError("protocol '" + name + "': " + k + " = " + shown +
+                                        ": not a finite number or JSON value");
+          }
         }
         return metrics::protocol_from_json(j);  // checked there, as from_dict
       },

@@ -215,7 +215,7 @@ def test_protocols_print_their_parameters():
         t.no_such_field
 
 
-@pytest.mark.parametrize("field, value", [("score_width", 0), ("valid_gt_min", float("nan")),
+@pytest.mark.parametrize("field, value", [("score_width", 0), ("valid_gt_min", -0.5),
                                           ("thresholds", [1.05, 1.1]), ("input_above_max", "wrap"),
                                           ("depth_bin_edges", [1.0, 0.5])])
 def test_protocol_keyword_out_of_range_names_the_field(field, value):
@@ -226,6 +226,14 @@ def test_protocol_keyword_out_of_range_names_the_field(field, value):
     fields[field] = value
     with pytest.raises(hdc_eval.MetricsError, match=field):
         hdc_eval.Protocol.from_dict(fields)
+
+
+def test_protocol_keyword_that_json_cannot_hold_names_the_field():
+    # NaN would pass every comparison; it never reaches the protocol as "no bound".
+    with pytest.raises(hdc_eval.MetricsError, match="gt_max_depth = nan"):
+        hdc_eval.protocol("transcg", gt_max_depth=float("nan"))
+    with pytest.raises(hdc_eval.MetricsError, match="score_width"):
+        hdc_eval.protocol("transcg", score_width=object())
 
 
 def test_threads_add_concurrently(transcg_root):
