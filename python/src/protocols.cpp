@@ -13,9 +13,30 @@ namespace hdc::python {
 namespace py = pybind11;
 namespace {
 
+// One parameter's value as JSON. NaN, infinity or an object JSON cannot hold is refused here,
+// naming the parameter, before it could reach the protocol (NaN passes every bound check).
+nlohmann::json parameter_value(const std::string& protocol, const std::string& key,
+                               const py::handle& value) {
+  try {
+    return from_python(value);
+  } catch (const py::error_already_set&) {
+    const std::string shown = py::repr(value).cast<std::string>();
+    throw metrics::MetricsError("protocol '" + protocol + "': " + key + " = " + shown +
+                                ": not a finite number or JSON value");
+  }
+}
+
 // protocol_from_json checks the fields (Protocol::invalid_reason).
-metrics::Protocol from_dict(const py::handle& d) {
-  return metrics::protocol_from_json(from_python(d));
+metrics::Protocol from_dict(const py::handle& fields) {
+  if (!py::isinstance<py::dict>(fields)) return metrics::protocol_from_json(from_python(fields));
+  const py::dict d = py::reinterpret_borrow<py::dict>(fields);
+  const std::string name = d.contains("name") ? py::str(d["name"]).cast<std::string>() : "";
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, value] : d) {
+    const std::string k = py::str(key);
+    j[k] = parameter_value(name, k, value);
+  }
+  return metrics::protocol_from_json(j);
 }
 
 // Protocol(name='transcg', empty_mask_rule='exclude', ...): every parameter, Python-style.
@@ -83,14 +104,7 @@ void register_protocols(py::module_& m) {
           const std::string k = py::str(key);
           if (!j.contains(k))
             throw metrics::MetricsError("protocol " + name + ": no parameter '" + k + "'");
-          try {
-            j[k] = from_python(value);
-          } catch (const py::error_already_set&) {
-            // NaN, infinity or an object JSON cannot hold: refused here, naming the keyword.
-            const std::string shown = py::repr(value).cast<std::string>();
-            throw metrics::MetricsError("protocol '" + name + "': " + k + " = " + shown +
-                                        ": not a finite number or JSON value");
-          }
+          j[k] = parameter_value(name, k, value);
         }
         return metrics::protocol_from_json(j);  // checked there, as from_dict
       },

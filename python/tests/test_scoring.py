@@ -234,6 +234,10 @@ def test_protocol_keyword_that_json_cannot_hold_names_the_field():
         hdc_eval.protocol("transcg", gt_max_depth=float("nan"))
     with pytest.raises(hdc_eval.MetricsError, match="score_width"):
         hdc_eval.protocol("transcg", score_width=object())
+    fields = hdc_eval.protocol("transcg").to_dict()
+    fields["valid_gt_min"] = float("inf")
+    with pytest.raises(hdc_eval.MetricsError, match="valid_gt_min = inf"):
+        hdc_eval.Protocol.from_dict(fields)
 
 
 def test_threads_add_concurrently(transcg_root):
