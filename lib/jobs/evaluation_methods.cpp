@@ -30,6 +30,10 @@ std::string MethodSpecs::invalid_reason() const {
     names.push_back(m);
   }
   if (names.empty()) return "no method to evaluate (give --weights, --pred or --method)";
+  // The models run with these threads (model::RunOptions' range).
+  if (threads < 0 || threads > model::RunOptions::kMaxThreads)
+    return "--threads " + std::to_string(threads) + ": expected 0 (all cores) to " +
+           std::to_string(model::RunOptions::kMaxThreads);
   if (const auto clash = core::file_name_collision(names))
     return "methods '" + clash->first + "' and '" + clash->second +
            "' would share their error-map files (" + core::file_name_part(clash->first) +

@@ -23,6 +23,7 @@
 #include "jobs/output_folder.h"
 #include "jobs/run_outputs.h"
 #include "metrics/protocol.h"
+#include "model/model.h"
 #include "runs/output_writer.h"
 #include "runs/predictor.h"
 #include "runs/run_journal.h"
@@ -90,6 +91,8 @@ std::string EvaluationRunOptions::invalid_reason() const {
   }
   if (!std::isfinite(checkpoint_seconds) || checkpoint_seconds < 0.0)
     return "--checkpoint-seconds must be a number >= 0";
+  if (!(std::isfinite(progress_interval_seconds) && progress_interval_seconds >= 0.0))
+    return "progress_interval_seconds must be a number >= 0";
   return method_specs(*this).invalid_reason();
 }
 
