@@ -69,7 +69,10 @@ NamedPath check_variant(const std::string& label, const std::filesystem::path& p
 std::string AblationOptions::invalid_reason() const {
   if (variants.empty()) return "ablate: give at least one --variant LABEL=WEIGHTS";
   if (std::string reason = labels_reason(variants); !reason.empty()) return reason;
-  return run.invalid_reason();
+  // The run as ablate makes it: the variants are its models.
+  EvaluationRunOptions with_models = run;
+  with_models.models.insert(with_models.models.begin(), variants.begin(), variants.end());
+  return with_models.invalid_reason();
 }
 
 std::vector<NamedPath> ablation_models(const std::vector<NamedPath>& variants) {
