@@ -382,9 +382,8 @@ const DatasetReaderInfo& dreds_reader() {
           "root = the folder holding DREDS-CatKnown/ and DREDS-CatNovel/",
       .options = {{DatasetOption::kSplit, "split folder", dreds_split_names(dreds_layout()),
                    "catknown-test"}},
-      // A SwinDRNet preset is separate work; cleargrasp's M = GT > 0 AND mask after NaN/Inf -> 0
-      // is the closest existing rule set.
-      .default_protocol = "cleargrasp",
+      // SwinDRNet's inference.py rules (metrics/protocol.cpp).
+      .default_protocol = "dreds-code",
       .frames = dreds_frame_contents(),
       .gt_normals = {},
       .open = &open_dreds,
@@ -401,7 +400,7 @@ const DatasetReaderInfo& std_reader() {
           "objects, root = the folder holding STD-CatKnown/ and STD-CatNovel/",
       .options = {{DatasetOption::kSplit, "split folder", dreds_split_names(std_layout()),
                    "catknown"}},
-      .default_protocol = "cleargrasp",
+      .default_protocol = "dreds-code",
       .frames = dreds_frame_contents(),
       .gt_normals = {},
       .open = &open_std,

@@ -100,18 +100,37 @@ Protocol transcg_code() {
   return p;
 }
 
+// SwinDRNet (repository PKU-EPIC/DREDS) as inference.py runs it: datasets/datasets.py's test
+// transform brings every map to 224x224 (nearest), trainer.py inference() scores with
+// utils/metrics_depth_restoration.py get_metrics_depth_restoration_inference(gt, pred, 224, 126,
+// mask), whose F.interpolate(size=[224, 126]) means 224 rows by 126 columns. Per-image means over
+// the images with a valid pixel (num_valid), not the validation loop's per-sample accumulation.
+Protocol dreds_code() {
+  Protocol p;
+  p.name = "dreds-code";
+  p.description =
+      "SwinDRNet inference.py as shipped: nearest 224x224 then 126 wide x 224 high, NaN/Inf GT "
+      "-> 0, M = GT > 0 AND mask, per-image means over the images with a valid pixel";
+  p.loader_width = 224;
+  p.loader_height = 224;
+  p.score_width = 126;
+  p.score_height = 224;
+  p.valid_gt_min = 0.0;
+  p.valid_gt_min_inclusive = false;
+  p.model_input_width = 224;
+  p.model_input_height = 224;
+  p.rgb_input = RgbInput::kF32Nearest;
+  p.empty_mask = EmptyMaskRule::kExclude;
+  p.depth_bin_edges = {0.0, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 10.0};
+  return p;
+}
+
 }  // namespace
 
 std::vector<std::string> protocol_names() {
-  return {"transcg",
-          "cleargrasp",
-          "cleargrasp-real-test",
-          "cleargrasp-real-val",
-          "cleargrasp-real",
-          "tdcnet-code",
-          "transcg-code",
-          "cleargrasp-code",
-          "cleargrasp-two-step"};
+  return {"transcg",         "cleargrasp",         "cleargrasp-real-test", "cleargrasp-real-val",
+          "cleargrasp-real", "tdcnet-code",        "transcg-code",         "cleargrasp-code",
+          "dreds-code",      "cleargrasp-two-step"};
 }
 
 std::vector<std::string> empty_mask_rule_names() {
@@ -179,6 +198,7 @@ Protocol preset(const std::string& name) {
   }
   if (name == "tdcnet-code") return tdcnet_code();
   if (name == "transcg-code") return transcg_code();
+  if (name == "dreds-code") return dreds_code();
   if (name == "cleargrasp-code") {
     // ClearGrasp eval_depth_completion.py: the same one-step 256x144 scoring; an empty pixel set
     // gives torch's mean of nothing (NaN), which its dataset sum carries.

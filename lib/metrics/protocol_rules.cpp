@@ -226,11 +226,51 @@ Sources cleargrasp_two_step_sources() {
   return s;
 }
 
+// SwinDRNet: repository PKU-EPIC/DREDS (SwinDRNet/inference.py, trainer.py, datasets/datasets.py,
+// utils/metrics_depth_restoration.py).
+Sources dreds_code_sources() {
+  return {
+      {"resize",
+       "SwinDRNet datasets/datasets.py augs_test: iaa.Resize 224x224, interpolation 'nearest'; "
+       "then utils/metrics_depth_restoration.py get_metrics_depth_restoration_inference(gt, pred, "
+       "224, 126, mask): F.interpolate(size=[224, 126], mode='nearest') = 224 rows, 126 columns "
+       "(trainer.py get_metrics_w 224, get_metrics_h 126)"},
+      {"gt_range",
+       "get_metrics_depth_restoration_inference: gt_depth[np.isnan] = 0, gt_depth[np.isinf] = 0"},
+      {"valid_gt",
+       "get_metrics_depth_restoration_inference: mask_valid_region = (gt_depth > 0) AND seg_mask; "
+       "trainer.py inference(): seg_mask = ins_mask (instance) or 1 - ins_mask (background). "
+       "datasets.py builds ins_mask from material_valid; inference.py's --mask_diffuse defaults "
+       "to True, so its instance region also holds diffuse objects (hdc-eval's DREDS/STD mask: "
+       "transparent and specular only)"},
+      {"empty_mask",
+       "get_metrics_depth_restoration_inference: an image with no valid pixel is skipped "
+       "(num_valid); trainer.py inference() divides the per-image sums by the valid frame count "
+       "(not the validation loop's division by the sample count)"},
+      {"failed_frame",
+       "none upstream: inference.py has no skipping (an unreadable frame stops the run); "
+       "hdc-eval's --on-error skip leaves it out"},
+      {"input_depth",
+       "datasets.py __getitem__: simulated/raw depth <= 0 -> 0 after the resize (NaN is kept "
+       "upstream; hdc-eval sets it to 0)"},
+      {"model_input_size", "inference.py --img_size 224 (Swin input)"},
+      {"rgb_input",
+       "datasets.py __getitem__: PIL RGB, augs_test nearest 224x224, ToTensor (/ 255)"},
+      {"thresholds",
+       "get_metrics_depth_restoration_inference: max(gt / pred, pred / gt) < 1.05 / 1.10 / "
+       "1.25; RMSE, AbsRel, MAE per image"},
+      {"frame_set",
+       "the test split folder given to inference.py (--val_data_path); trainer.py's val_loader "
+       "(batch_size, shuffle, drop_last) drops N mod batch_size random frames upstream: not "
+       "reproduced, every frame is scored"}};
+}
+
 Sources sources_of(const std::string& preset) {
   if (preset == "transcg") return transcg_sources();
   if (preset == "tdcnet-code") return tdcnet_code_sources();
   if (preset == "transcg-code") return transcg_code_sources();
   if (preset == "cleargrasp-code") return cleargrasp_code_sources();
+  if (preset == "dreds-code") return dreds_code_sources();
   if (preset == "cleargrasp-two-step") return cleargrasp_two_step_sources();
   if (preset.rfind("cleargrasp", 0) == 0) return cleargrasp_sources();
   return {};

@@ -363,7 +363,7 @@ TEST(DredsDataset, EmptyOrMissingSelectionIsAnError) {
 TEST(DredsRegistry, BothReadersDeclareTheirSplits) {
   const DatasetReaderInfo& dreds = find_dataset_reader("dreds");
   EXPECT_EQ(dreds.display_name, "DREDS");
-  EXPECT_EQ(dreds.default_protocol, "cleargrasp");
+  EXPECT_EQ(dreds.default_protocol, "dreds-code");
   ASSERT_EQ(dreds.options.size(), 1u);
   const ReaderOption* split = find_option(dreds, DatasetOption::kSplit);
   ASSERT_NE(split, nullptr);

@@ -44,11 +44,16 @@ TEST(ProtocolsCli, ListsPresetsShowsSourcesAndDiffsRuleByRule) {
   std::string out;
   ASSERT_EQ(run_command(hdc_eval_exe() + " protocols", &out), 0) << out;
   for (const char* name : {"transcg", "cleargrasp", "tdcnet-code", "transcg-code",
-                           "cleargrasp-code", "cleargrasp-two-step"})
+                           "cleargrasp-code", "dreds-code", "cleargrasp-two-step"})
     EXPECT_NE(out.find(name), std::string::npos) << name << "\n" << out;
   ASSERT_EQ(run_command(hdc_eval_exe() + " protocols --show tdcnet-code", &out), 0) << out;
   EXPECT_NE(out.find("utils/metrics.py"), std::string::npos) << out;
   EXPECT_NE(out.find("configs/inference.yaml"), std::string::npos) << out;
+  ASSERT_EQ(run_command(hdc_eval_exe() + " protocols --show dreds-code", &out), 0) << out;
+  EXPECT_NE(out.find("nearest to 224x224, then to 126x224"), std::string::npos) << out;
+  EXPECT_NE(out.find("get_metrics_depth_restoration_inference"), std::string::npos) << out;
+  EXPECT_NE(out.find("inference.py"), std::string::npos) << out;
+  EXPECT_NE(out.find("model_input_size: 224x224"), std::string::npos) << out;
   ASSERT_EQ(run_command(hdc_eval_exe() + " protocols --diff transcg tdcnet-code", &out), 0) << out;
   EXPECT_NE(out.find("nearest to 320x240, then to 256x144"), std::string::npos) << out;
   EXPECT_NE(out.find("zero-error-zero-delta"), std::string::npos) << out;

@@ -95,6 +95,24 @@ TEST(Protocol, UpstreamPresetsHaveTheirRepositoriesRules) {
   EXPECT_EQ(make_protocol("cleargrasp-code").empty_mask, EmptyMaskRule::kNan);
   EXPECT_EQ(make_protocol("cleargrasp-code").failed_frame, FailedFrameRule::kCountAsZero);
   EXPECT_EQ(make_protocol("cleargrasp").failed_frame, FailedFrameRule::kExclude);
+  // SwinDRNet: 224x224 loader, then torch's size=[224, 126] = 224 rows by 126 columns.
+  const Protocol d = make_protocol("dreds-code");
+  EXPECT_EQ(d.loader_width, 224);
+  EXPECT_EQ(d.loader_height, 224);
+  EXPECT_EQ(d.score_width, 126);
+  EXPECT_EQ(d.score_height, 224);
+  EXPECT_DOUBLE_EQ(d.valid_gt_min, 0.0);
+  EXPECT_FALSE(d.valid_gt_min_inclusive);
+  EXPECT_DOUBLE_EQ(d.gt_min_depth, 0.0);
+  EXPECT_DOUBLE_EQ(d.gt_max_depth, 0.0);
+  EXPECT_EQ(d.empty_mask, EmptyMaskRule::kExclude);
+  EXPECT_EQ(d.failed_frame, FailedFrameRule::kExclude);
+  EXPECT_EQ(d.model_input_width, 224);
+  EXPECT_EQ(d.model_input_height, 224);
+  EXPECT_EQ(d.rgb_input, RgbInput::kF32Nearest);
+  EXPECT_EQ(d.thresholds, (std::vector<double>{1.05, 1.10, 1.25}));
+  EXPECT_EQ(default_protocol_for("dreds"), "dreds-code");
+  EXPECT_EQ(default_protocol_for("std"), "dreds-code");
   // The paper protocols stay the defaults.
   EXPECT_EQ(default_protocol_for("transcg"), "transcg");
   EXPECT_EQ(make_protocol("transcg").empty_mask, EmptyMaskRule::kExclude);

@@ -61,6 +61,20 @@ TEST(UpstreamPresets, TransCGAndTDCNetCodeMatchTheirNumpyImplementations) {
   EXPECT_NE(log.find("OK:"), std::string::npos) << log;
 }
 
+// `dreds-code` against a numpy implementation of SwinDRNet's inference metrics
+// (tests/metrics/dreds_code_reference.py) on synthetic DREDS frames built to hit the 224-rows by
+// 126-columns scoring size, an empty instance region, NaN/Inf GT and zero predictions.
+TEST(UpstreamPresets, DredsCodeMatchesItsNumpyImplementation) {
+  TempDir dir;
+  std::string log;
+  const auto script = source_dir() / "tests/metrics/dreds_code_reference.py";
+  const int rc = run_command(python3() + " " + quote(script) + " --hdc-eval " +
+                                 quote(hdc_eval_exe()) + " --workdir " + quote(dir.path()),
+                             &log);
+  ASSERT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("OK:"), std::string::npos) << log;
+}
+
 // A model run inside the main job gets the input the upstream pipeline builds (float32 before the
 // bilinear resize for tdcnet-code, float32 nearest for transcg-code): its predictions equal the
 // PyTorch reference module's on that input to < 1e-6 m (tests/metrics/model_input_reference.py).
