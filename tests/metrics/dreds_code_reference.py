@@ -180,9 +180,10 @@ def main():
         preds[fid] = p
 
     out = os.path.join(a.workdir, "out")
+    pred_dir = os.path.join(a.workdir, "pred")
     run(a.hdc_eval, ["--dataset", "dreds", "--root", root, "--split", "catknown-test",
-                     "--protocol", "dreds-code", "--pred", "model=" + os.path.join(a.workdir, "pred"),
-                     "--threads", "2", "--no-report", "--out", out])
+                     "--protocol", "dreds-code", "--pred", "model=" + pred_dir, "--threads", "2",
+                     "--no-report", "--out", out])
     with open(os.path.join(out, "summary.json")) as f:
         summary = json.load(f)
     with open(os.path.join(out, "per_frame.csv")) as f:
