@@ -109,8 +109,9 @@ Protocol dreds_code() {
   Protocol p;
   p.name = "dreds-code";
   p.description =
-      "SwinDRNet inference.py as shipped: nearest 224x224 then 126 wide x 224 high, NaN/Inf GT "
-      "-> 0, M = GT > 0 AND mask, per-image means over the images with a valid pixel";
+      "SwinDRNet inference.py's scoring: nearest 224x224 then 126 wide x 224 high, NaN/Inf GT "
+      "-> 0, M = GT > 0 AND mask (transparent + specular; inference.py's default also counts "
+      "diffuse objects), per-image means over the images with a valid pixel";
   p.loader_width = 224;
   p.loader_height = 224;
   p.score_width = 126;
