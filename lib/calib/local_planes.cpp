@@ -48,11 +48,19 @@ LocalPlanes fit_local_planes(const cv::Mat& depth, int radius) {
           }
         }
         if (n < 6) continue;
-        Eigen::Matrix3d a;
-        a << n, sx, sy, sx, sxx, sxy, sy, sxy, syy;
-        if (std::abs(a.determinant()) < 1e-6 * n * n * n) continue;  // collinear neighbours
+        // The symmetric 3x3 system solved by its adjugate: per pixel, a factorisation costs more
+        // than the sums (and far more in the sanitizer build), and the determinant is needed
+        // for the collinearity guard anyway.
+        const double c00 = sxx * syy - sxy * sxy, c01 = sy * sxy - sx * syy,
+                     c02 = sx * sxy - sy * sxx, c11 = n * syy - sy * sy, c12 = sx * sy - n * sxy,
+                     c22 = n * sxx - sx * sx;
+        const double det = n * c00 + sx * c01 + sy * c02;
+        if (std::abs(det) < 1e-6 * n * n * n) continue;  // collinear neighbours
         const Eigen::Vector3d b(sz, sxz, syz);
-        const Eigen::Vector3d plane = a.ldlt().solve(b);
+        const Eigen::Vector3d plane =
+            Eigen::Vector3d(c00 * sz + c01 * sxz + c02 * syz, c01 * sz + c11 * sxz + c12 * syz,
+                            c02 * sz + c12 * sxz + c22 * syz) /
+            det;
         // The least-squares fit's residual sum of squares: sum dz^2 - plane . b.
         const double rss = std::max(szz - plane.dot(b), 0.0);
         value[x] = static_cast<float>(zc + plane[0]);

@@ -21,6 +21,7 @@ ProtocolEffectsOptions transcg_to_tdcnet_code() {
   o.from = "transcg";
   o.to = "tdcnet-code";
   o.dataset = hdc::test::small_transcg();
+  o.dataset.split = "test";  // one scene: the model runs twice per step (12 times here)
   o.methods.models = {{"demo", hdc::test::demo_weights("tdcnet-demo-smfm0-btmfm0.h5")}};
   o.methods.builtins = {"raw"};
   o.methods.threads = 1;
