@@ -33,24 +33,7 @@ import sys
 import cv2
 import numpy as np
 
-KEYS = ["rmse", "rel", "mae", "d105", "d110", "d125"]
-THRESHOLDS = [1.05, 1.10, 1.25]
-failures = []
-
-
-def fail(msg):
-    failures.append(msg)
-
-
-def close(a, b, rel=1e-6, abs_tol=1e-9):
-    return math.isclose(a, b, rel_tol=rel, abs_tol=abs_tol)
-
-
-def nearest(a, w, h):
-    """cv2.INTER_NEAREST / torch 'nearest': dst (x, y) <- src (floor(x W/w), floor(y H/h))."""
-    ys = (np.arange(h) * a.shape[0]) // h
-    xs = (np.arange(w) * a.shape[1]) // w
-    return a[ys][:, xs]
+from reference_checks import KEYS, THRESHOLDS, close, fail, failures, nearest  # noqa: E402,F401
 
 
 def frames_of(root):
